@@ -1,0 +1,42 @@
+//! Planar serial chains and their inverse-kinematics solvers.
+//!
+//! # Conventions
+//! - Units: lengths in any unit you like (the walls use about -100..100); angles in
+//!   radians.
+//! - Axes: +X right, +Y up; positive angles turn counter-clockwise.
+//! - A [`Chain`] has `N >= 1` rigid links joined by revolute joints. Joint `i` sits at the
+//!   start of link `i`; its angle is relative to link `i - 1`, and joint 0's angle is
+//!   measured from +X. Free joints keep their angle in `(-π, π]`.
+//! - A [`JointLimit`] bounds a relative angle; every solver stays within the limits.
+//!
+//! # Solvers
+//! [`Solver`] enumerates them ([`Solver::ALL`]); each lives in its own module:
+//! [`solvers::closed_form`], [`solvers::jacobian_transpose`], [`solvers::pseudo_inverse`],
+//! [`solvers::dls`], [`solvers::ccd`], [`solvers::fabrik`]. A solve reports its iterations,
+//! restarts, final distance and whether it reached the target ([`SolveReport`]); an
+//! unreachable target leaves the chain stretched towards it, never NaN.
+//!
+//! # Animation
+//! [`Chain::step_towards`] moves a chain towards a pose with an angular speed cap,
+//! independent of frame rate; [`Solver::step`] does one such step towards a target;
+//! [`Chain::interpolate`] blends two poses.
+//!
+//! ```
+//! use ik::{Chain, Solver, SolveParams};
+//! use glam::Vec2;
+//!
+//! let mut arm = Chain::straight(Vec2::new(0.0, 10.0), &[5.0, 10.0, 5.0, 10.0])?;
+//! let hold = Vec2::new(12.0, 25.0);
+//! let report = Solver::Fabrik.solve(&mut arm, hold, &SolveParams::default())?;
+//! assert!(report.reached);
+//! assert_eq!(report.end, arm.end_effector());
+//! # Ok::<(), ik::IkError>(())
+//! ```
+
+mod chain;
+mod error;
+pub mod solvers;
+
+pub use chain::{Chain, JointLimit, wrap_angle};
+pub use error::IkError;
+pub use solvers::{Elbow, SolveParams, SolveReport, Solver, UnknownSolver};

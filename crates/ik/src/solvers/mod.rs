@@ -1,0 +1,610 @@
+//! The solvers, one file each, behind the [`Solver`] enum.
+//!
+//! Iterative solvers share one driver: it runs a solver's iteration until the free end is
+//! within tolerance, detects a stalled solve (a bad local minimum, report figure 12, or a
+//! singular pose where the update vanishes) and restarts deterministically from a mirrored
+//! pose, then from sampled poses, keeping the best pose found.
+
+use glam::Vec2;
+
+use crate::chain::{end_local, fk_local, inner_reach, validate_point};
+use crate::{Chain, IkError, JointLimit};
+
+pub mod ccd;
+pub mod closed_form;
+pub mod dls;
+pub mod fabrik;
+pub mod jacobian_transpose;
+pub mod pseudo_inverse;
+
+/// Which way a two-link chain bends, for the closed-form solver.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Elbow {
+    /// The second joint's angle is positive (counter-clockwise bend).
+    #[default]
+    Positive,
+    /// The second joint's angle is negative (clockwise bend).
+    Negative,
+}
+
+impl Elbow {
+    /// The other bend.
+    #[inline]
+    #[must_use]
+    pub fn flipped(self) -> Self {
+        match self {
+            Self::Positive => Self::Negative,
+            Self::Negative => Self::Positive,
+        }
+    }
+}
+
+/// An inverse-kinematics solver.
+///
+/// ```
+/// use ik::{Chain, Solver, SolveParams};
+/// use glam::Vec2;
+///
+/// for solver in Solver::ALL {
+///     let mut chain = Chain::new(Vec2::ZERO, &[1.0, 1.0], &[0.3, 0.3]).unwrap();
+///     let report = solver.solve(&mut chain, Vec2::new(1.2, 0.8), &SolveParams::default()).unwrap();
+///     assert!(report.reached, "{solver} failed: {report:?}");
+/// }
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Solver {
+    /// Exact atan2/acos solution for two links ([`closed_form`]).
+    ClosedForm,
+    /// Gradient descent along `Jᵀe` with Buss's optimal step ([`jacobian_transpose`]).
+    JacobianTranspose,
+    /// Gauss-Newton with `Jᵀ(JJᵀ)⁻¹` ([`pseudo_inverse`]).
+    PseudoInverse,
+    /// Damped least squares, `Jᵀ(JJᵀ + λ²I)⁻¹` ([`dls`]).
+    DampedLeastSquares,
+    /// Cyclic coordinate descent ([`ccd`]).
+    Ccd,
+    /// Forward and backward reaching IK ([`fabrik`]).
+    Fabrik,
+}
+
+impl Solver {
+    /// Every solver, in a stable order (for pickers and tests).
+    pub const ALL: [Self; 6] = [
+        Self::ClosedForm,
+        Self::JacobianTranspose,
+        Self::PseudoInverse,
+        Self::DampedLeastSquares,
+        Self::Ccd,
+        Self::Fabrik,
+    ];
+
+    /// A short stable identifier: `closed_form`, `jacobian_transpose`, `pseudo_inverse`,
+    /// `dls`, `ccd`, `fabrik`. [`str::parse`] reads it back.
+    ///
+    /// ```
+    /// use ik::Solver;
+    /// for s in Solver::ALL {
+    ///     assert_eq!(s.id().parse::<Solver>().unwrap(), s);
+    /// }
+    /// ```
+    #[must_use]
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::ClosedForm => "closed_form",
+            Self::JacobianTranspose => "jacobian_transpose",
+            Self::PseudoInverse => "pseudo_inverse",
+            Self::DampedLeastSquares => "dls",
+            Self::Ccd => "ccd",
+            Self::Fabrik => "fabrik",
+        }
+    }
+
+    /// A human-readable name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ClosedForm => "Closed form (2 links)",
+            Self::JacobianTranspose => "Jacobian transpose",
+            Self::PseudoInverse => "Pseudo-inverse",
+            Self::DampedLeastSquares => "Damped least squares",
+            Self::Ccd => "CCD",
+            Self::Fabrik => "FABRIK",
+        }
+    }
+
+    /// Whether the solver can solve a chain of `links` links (the closed form needs 2).
+    #[must_use]
+    pub fn fits(self, links: usize) -> bool {
+        match self {
+            Self::ClosedForm => links == 2,
+            _ => links >= 1,
+        }
+    }
+
+    /// Whether the solver iterates (all but the closed form).
+    #[must_use]
+    pub fn is_iterative(self) -> bool {
+        self != Self::ClosedForm
+    }
+
+    /// Solves `chain` so that its free end reaches `target` (world coordinates), starting
+    /// from its current pose, and leaves it in the solved pose. An unreachable target leaves
+    /// the chain as close as the solver got, reported as not reached.
+    ///
+    /// # Errors
+    /// [`IkError::NonFiniteTarget`], [`IkError::InvalidParameter`] for bad `params`, and
+    /// [`IkError::ClosedFormNeedsTwoLinks`].
+    pub fn solve(
+        self,
+        chain: &mut Chain,
+        target: Vec2,
+        params: &SolveParams,
+    ) -> Result<SolveReport, IkError> {
+        validate_point(target, false)?;
+        params.validate()?;
+        let base = chain.base();
+        let local = target - base;
+        let lengths = chain.lengths().to_vec();
+        let limits = chain.limits().to_vec();
+        let links = Links {
+            lengths: &lengths,
+            limits: &limits,
+        };
+        let mut report = match self {
+            Self::ClosedForm => closed_form::solve(links, chain.angles_mut(), local, params)?,
+            _ => drive(self, links, chain.angles_mut(), local, params),
+        };
+        report.end += base;
+        Ok(report)
+    }
+
+    /// One animation step towards `target`: solves a copy of the chain from its current
+    /// pose, then moves the chain towards that solution at no more than `max_speed`
+    /// rad/s for `dt` seconds (see [`Chain::step_towards`]). Returns the report of the
+    /// solve (the goal pose) and whether the chain has arrived at it.
+    ///
+    /// # Errors
+    /// As [`Solver::solve`] and [`Chain::step_towards`].
+    ///
+    /// ```
+    /// use ik::{Chain, Solver, SolveParams};
+    /// use glam::Vec2;
+    /// let mut chain = Chain::straight(Vec2::ZERO, &[1.0, 1.0, 1.0]).unwrap();
+    /// let target = Vec2::new(0.5, 2.0);
+    /// let mut frames = 0;
+    /// while !Solver::Fabrik.step(&mut chain, target, &SolveParams::default(), 3.0, 1.0 / 60.0).unwrap().1 {
+    ///     frames += 1;
+    ///     assert!(frames < 600);
+    /// }
+    /// assert!(chain.end_effector().distance(target) < 1e-3);
+    /// ```
+    pub fn step(
+        self,
+        chain: &mut Chain,
+        target: Vec2,
+        params: &SolveParams,
+        max_speed: f32,
+        dt: f32,
+    ) -> Result<(SolveReport, bool), IkError> {
+        let mut goal = chain.clone();
+        let report = self.solve(&mut goal, target, params)?;
+        let arrived = chain.step_towards(goal.angles(), max_speed, dt)?;
+        Ok((report, arrived))
+    }
+}
+
+impl std::fmt::Display for Solver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error of parsing a [`Solver`] from an unknown identifier.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown solver `{0}`; expected one of closed_form, jacobian_transpose, pseudo_inverse, dls, ccd, fabrik"
+)]
+pub struct UnknownSolver(pub String);
+
+impl std::str::FromStr for Solver {
+    type Err = UnknownSolver;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|solver| solver.id() == s)
+            .ok_or_else(|| UnknownSolver(s.to_owned()))
+    }
+}
+
+/// Parameters of a solve. Build with struct update syntax:
+/// `SolveParams { max_iterations: 50, ..Default::default() }`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct SolveParams {
+    /// Iterations per attempt; each restart gets as many again (default: `200`).
+    pub max_iterations: u32,
+    /// The target counts as reached within `tolerance * reach` of the free end, where
+    /// `reach` is the chain's total length (default: `1e-4`).
+    pub tolerance: f32,
+    /// How many deterministic restarts a stalled solve may make (default: `8`).
+    pub max_restarts: u32,
+    /// A solve is stalled when the distance to the target shrinks by less than 1% over this
+    /// many iterations (default: `24`).
+    pub stall_window: u32,
+    /// Which bend the closed form prefers; the other is used when joint limits exclude it
+    /// (default: [`Elbow::Positive`]).
+    pub elbow: Elbow,
+    /// Damped least squares' damping `λ`, as a fraction of the chain's reach
+    /// (default: `0.05`).
+    pub damping: f32,
+    /// The most any joint turns in one iteration of a Jacobian solver, in radians; larger
+    /// steps are scaled down to keep the linearisation valid (default: `0.5`).
+    pub max_step: f32,
+}
+
+impl Default for SolveParams {
+    fn default() -> Self {
+        Self {
+            max_iterations: 200,
+            tolerance: 1e-4,
+            max_restarts: 8,
+            stall_window: 24,
+            elbow: Elbow::Positive,
+            damping: 0.05,
+            max_step: 0.5,
+        }
+    }
+}
+
+impl SolveParams {
+    /// Checks every field's range.
+    ///
+    /// # Errors
+    /// [`IkError::InvalidParameter`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), IkError> {
+        let positive = |name: &'static str, value: f32| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(IkError::InvalidParameter {
+                    name,
+                    value,
+                    expected: "finite and > 0",
+                })
+            }
+        };
+        if self.max_iterations == 0 {
+            return Err(IkError::InvalidParameter {
+                name: "max_iterations",
+                value: 0.0,
+                expected: ">= 1",
+            });
+        }
+        if self.stall_window == 0 {
+            return Err(IkError::InvalidParameter {
+                name: "stall_window",
+                value: 0.0,
+                expected: ">= 1",
+            });
+        }
+        positive("tolerance", self.tolerance)?;
+        positive("damping", self.damping)?;
+        positive("max_step", self.max_step)
+    }
+}
+
+/// What a solve did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveReport {
+    /// Iterations run, over all attempts (1 for the closed form).
+    pub iterations: u32,
+    /// Restarts made after a stall.
+    pub restarts: u32,
+    /// Stalls detected (a restart follows each, while restarts remain).
+    pub stalls: u32,
+    /// Final distance from the free end to the target.
+    pub distance: f32,
+    /// Whether `distance <= tolerance * reach`.
+    pub reached: bool,
+    /// The free end, in world coordinates; equal to forward kinematics of the final pose.
+    pub end: Vec2,
+}
+
+/// The fixed parts of a chain, borrowed by the solvers.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Links<'a> {
+    pub lengths: &'a [f32],
+    pub limits: &'a [Option<JointLimit>],
+}
+
+impl Links<'_> {
+    pub fn reach(&self) -> f32 {
+        self.lengths.iter().sum()
+    }
+}
+
+/// Reusable buffers for one solve.
+#[derive(Debug, Default)]
+pub(crate) struct Scratch {
+    pub positions: Vec<Vec2>,
+    pub columns: Vec<Vec2>,
+    pub step: Vec<f32>,
+    /// Solver history carried between iterations (conjugate directions, pattern moves);
+    /// cleared on a restart.
+    pub gradient: Vec<f32>,
+    pub direction: Vec<f32>,
+    pub anchor: Vec<f32>,
+    pub saved: Vec<f32>,
+    pub history_steps: u32,
+}
+
+impl Scratch {
+    /// Forgets what earlier iterations left, for a fresh start.
+    pub fn clear_history(&mut self) {
+        self.gradient.clear();
+        self.direction.clear();
+        self.anchor.clear();
+        self.history_steps = 0;
+    }
+}
+
+fn iterate(
+    solver: Solver,
+    links: Links<'_>,
+    angles: &mut [f32],
+    target: Vec2,
+    params: &SolveParams,
+    scratch: &mut Scratch,
+) {
+    match solver {
+        Solver::JacobianTranspose => {
+            jacobian_transpose::iterate(links, angles, target, params, scratch);
+        }
+        Solver::PseudoInverse => pseudo_inverse::iterate(links, angles, target, params, scratch),
+        Solver::DampedLeastSquares | Solver::ClosedForm => {
+            dls::iterate(links, angles, target, params, scratch);
+        }
+        Solver::Ccd => ccd::iterate(links, angles, target, scratch),
+        Solver::Fabrik => fabrik::iterate(links, angles, target, scratch),
+    }
+}
+
+/// The iterative driver: iterations, convergence, stall detection and restarts.
+///
+/// For the Jacobian solvers, a target outside the annulus `[inner reach, reach]` is
+/// replaced by its projection onto the annulus: the closest the free end can get, as a
+/// stretched or folded chain. Chasing the unreachable point itself makes them crawl (the
+/// error is radial and the chain can barely move that way). CCD and FABRIK stretch towards
+/// far targets by construction. The report gives the distance to the real target.
+pub(crate) fn drive(
+    solver: Solver,
+    links: Links<'_>,
+    angles: &mut [f32],
+    target: Vec2,
+    params: &SolveParams,
+) -> SolveReport {
+    let reach = links.reach();
+    let tolerance = params.tolerance * reach;
+    let inner = inner_reach(links.lengths);
+    let r = target.length();
+    let jacobian_based = matches!(
+        solver,
+        Solver::JacobianTranspose | Solver::PseudoInverse | Solver::DampedLeastSquares
+    );
+    let inside = r <= reach && r >= inner;
+    let aim = if !jacobian_based || inside || r == 0.0 {
+        target
+    } else {
+        target * (reach.min(r.max(inner)) / r)
+    };
+    // The least possible distance to `aim` without joint limits; the solve is judged by its
+    // excess over it, so an unreachable target is done once the chain is stretched.
+    let floor = if aim == target {
+        (r - reach).max(inner - r).max(0.0)
+    } else {
+        0.0
+    };
+    let excess = |angles: &[f32]| end_local(links.lengths, angles).distance(aim) - floor;
+    let mut scratch = Scratch::default();
+    let mut best = angles.to_vec();
+    let mut best_excess = excess(angles);
+    let mut iterations = 0;
+    let mut restarts = 0;
+    let mut stalls = 0;
+    let mut current = best_excess;
+    loop {
+        let mut window_start = current;
+        let mut stalled = false;
+        for i in 0..params.max_iterations {
+            if current <= tolerance {
+                break;
+            }
+            iterate(solver, links, angles, aim, params, &mut scratch);
+            iterations += 1;
+            current = excess(angles);
+            if current < best_excess {
+                best_excess = current;
+                best.copy_from_slice(angles);
+            }
+            // Less than 1% progress over a window is a stall worth a restart.
+            if (i + 1) % params.stall_window == 0 {
+                if current > 0.99 * window_start {
+                    stalled = true;
+                    break;
+                }
+                window_start = current;
+            }
+        }
+        if best_excess <= tolerance {
+            break;
+        }
+        if stalled {
+            stalls += 1;
+        }
+        if restarts >= params.max_restarts {
+            break;
+        }
+        restart_pose(links, angles, aim, restarts);
+        scratch.clear_history();
+        restarts += 1;
+        current = excess(angles);
+    }
+    angles.copy_from_slice(&best);
+    let end = end_local(links.lengths, angles);
+    let distance = end.distance(target);
+    SolveReport {
+        iterations,
+        restarts,
+        stalls,
+        distance,
+        reached: distance <= tolerance,
+        end,
+    }
+}
+
+/// A deterministic fresh start: the first restart mirrors the current pose across the
+/// line from the base to the target (the other "elbow" of the whole chain); later ones
+/// sample each joint from a fixed sequence (SplitMix64 seeded by the attempt number).
+fn restart_pose(links: Links<'_>, angles: &mut [f32], target: Vec2, attempt: u32) {
+    use crate::chain::constrain;
+    if attempt == 0 {
+        let axis = target.y.atan2(target.x);
+        for (i, (a, &l)) in angles.iter_mut().zip(links.limits).enumerate() {
+            let mirrored = if i == 0 { 2.0 * axis - *a } else { -*a };
+            *a = constrain(l, mirrored);
+        }
+        return;
+    }
+    let mut state = 0x9E37_79B9_7F4A_7C15_u64.wrapping_mul(u64::from(attempt) + 1);
+    for (a, &l) in angles.iter_mut().zip(links.limits) {
+        let u = split_mix(&mut state);
+        *a = match l {
+            Some(limit) => limit.min + (limit.max - limit.min) * u,
+            None => std::f32::consts::PI * (2.0 * u - 1.0),
+        };
+    }
+}
+
+/// SplitMix64 (Steele, Lea and Flood 2014) mapped to `[0, 1)`.
+fn split_mix(state: &mut u64) -> f32 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// The columns of the free end's Jacobian, `ẑ × (end - pᵢ)`, with the columns of joints
+/// that sit on a limit and would be pushed past it by the error `e` zeroed (the active
+/// set of projected gradient descent). Also returns the error `target - end`.
+pub(crate) fn jacobian(
+    links: Links<'_>,
+    angles: &[f32],
+    target: Vec2,
+    scratch: &mut Scratch,
+) -> Vec2 {
+    fk_local(links.lengths, angles, &mut scratch.positions);
+    let end = scratch.positions[links.lengths.len()];
+    let e = target - end;
+    scratch.columns.clear();
+    for (i, (&a, &l)) in angles.iter().zip(links.limits).enumerate() {
+        let column = (end - scratch.positions[i]).perp();
+        let blocked = l.is_some_and(|limit| {
+            let g = column.dot(e);
+            (g > 0.0 && a >= limit.max - 1e-6) || (g < 0.0 && a <= limit.min + 1e-6)
+        });
+        scratch
+            .columns
+            .push(if blocked { Vec2::ZERO } else { column });
+    }
+    e
+}
+
+/// Applies `scratch.step` (one entry per joint), scaled down so that no joint turns by more
+/// than `max_step`, moving every angle into its limits. The linearised step can overshoot
+/// (a far target makes the free end swing past it), so the step is halved until it brings
+/// the free end closer than `error` (backtracking line search); after 8 halvings the pose
+/// is left as it was and `false` returned.
+pub(crate) fn apply_step(
+    links: Links<'_>,
+    angles: &mut [f32],
+    target: Vec2,
+    error: f32,
+    max_step: f32,
+    scratch: &mut Scratch,
+) -> bool {
+    use crate::chain::constrain;
+    let largest = scratch.step.iter().fold(0.0_f32, |m, s| m.max(s.abs()));
+    let mut scale = if largest > max_step {
+        max_step / largest
+    } else {
+        1.0
+    };
+    scratch.saved.clear();
+    scratch.saved.extend_from_slice(angles);
+    for _ in 0..8 {
+        for ((a, (&old, &s)), &l) in angles
+            .iter_mut()
+            .zip(scratch.saved.iter().zip(&scratch.step))
+            .zip(links.limits)
+        {
+            *a = constrain(l, old + s * scale);
+        }
+        if end_local(links.lengths, angles).distance(target) < error {
+            return true;
+        }
+        scale *= 0.5;
+    }
+    angles.copy_from_slice(&scratch.saved);
+    false
+}
+
+/// `Jᵀ (JJᵀ + λ²I)⁻¹ e` into `scratch.step`, with the 2x2 inverse in closed form.
+/// Returns `false` (and leaves no step) when the matrix is numerically singular.
+pub(crate) fn damped_step(e: Vec2, lambda_sq: f32, scratch: &mut Scratch) -> bool {
+    let (mut a, mut b, mut c) = (lambda_sq, 0.0_f32, lambda_sq);
+    for col in &scratch.columns {
+        a += col.x * col.x;
+        b += col.x * col.y;
+        c += col.y * col.y;
+    }
+    let det = a * c - b * b;
+    let trace = a + c;
+    if !det.is_finite() || det <= 1e-7 * trace * trace {
+        return false;
+    }
+    // (JJᵀ)⁻¹ e
+    let w = Vec2::new(c * e.x - b * e.y, a * e.y - b * e.x) / det;
+    scratch.step.clear();
+    scratch
+        .step
+        .extend(scratch.columns.iter().map(|col| col.dot(w)));
+    true
+}
+
+/// `α Jᵀ e` with Buss's optimal `α = ⟨e, JJᵀe⟩ / ⟨JJᵀe, JJᵀe⟩` into `scratch.step`: the
+/// step that minimises the linearised error along the gradient.
+pub(crate) fn transpose_step(e: Vec2, scratch: &mut Scratch) {
+    scratch.step.clear();
+    let mut jjte = Vec2::ZERO;
+    for col in &scratch.columns {
+        let g = col.dot(e);
+        scratch.step.push(g);
+        jjte += *col * g;
+    }
+    let denom = jjte.length_squared();
+    let alpha = if denom > f32::MIN_POSITIVE {
+        e.dot(jjte) / denom
+    } else {
+        0.0
+    };
+    for s in &mut scratch.step {
+        *s *= alpha;
+    }
+}
