@@ -1,0 +1,383 @@
+//! D* Lite: incremental replanning as the climber learns about the wall.
+//!
+//! Koenig and Likhachev, "D* Lite", AAAI 2002 (the basic version, their Figure 3). The
+//! search runs backwards from the goal, so the `g` values it keeps are costs-to-goal; when
+//! the climber moves, only the key modifier `k_m` grows, and when edges change (a hold
+//! turns out slippery, the wall is edited), only the vertices whose cost-to-goal actually
+//! depends on them are repaired. Reading the path off is a greedy walk down `g`.
+//!
+//! Blocking a milestone is private to one planner (one climber's knowledge): the shared
+//! [`Roadmap`] is not changed. Roadmap edits reach the planner through the [`Changes`]
+//! they return.
+//!
+//! ```
+//! use planner::{DStarLite, MilestoneId, Roadmap, RoadmapParams, Wall};
+//! use glam::Vec2;
+//! // A 3x3 grid of holds, 5 apart.
+//! let holds: Vec<Vec2> = (0..9).map(|i| Vec2::new(5.0 * (i % 3) as f32, 5.0 * (i / 3) as f32)).collect();
+//! let roadmap = Roadmap::build(&Wall { holds, ..Default::default() }, RoadmapParams { max_edge: 6.0, ..Default::default() })?;
+//! let mut planner = DStarLite::new(&roadmap, MilestoneId(0), MilestoneId(8))?;
+//! let first = planner.path(&roadmap).unwrap();
+//! assert!((first.cost - 20.0).abs() < 1e-6);
+//! // The centre hold turns out slippery; the route avoids it and costs the same here.
+//! planner.block(&roadmap, MilestoneId(4))?;
+//! let second = planner.path(&roadmap).unwrap();
+//! assert!(!second.milestones.contains(&MilestoneId(4)));
+//! # Ok::<(), planner::PlannerError>(())
+//! ```
+
+// D* Lite's consistency test `g == rhs` is exact by design: both are sums of the same
+// edge costs, and a tolerance would stop repairs early.
+#![expect(clippy::float_cmp, reason = "D* Lite compares g and rhs exactly")]
+
+use std::collections::BinaryHeap;
+
+use glam::Vec2;
+
+use crate::{Changes, MilestoneId, Path, PlannerError, Roadmap};
+
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+struct Key(f64, f64);
+
+impl Key {
+    fn less(self, other: Self) -> bool {
+        self.0 < other.0 || (self.0 == other.0 && self.1 < other.1)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct QueueEntry {
+    key: Key,
+    node: u32,
+}
+
+impl Eq for QueueEntry {}
+
+impl Ord for QueueEntry {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        // Min-heap on the key.
+        other
+            .key
+            .0
+            .total_cmp(&self.key.0)
+            .then_with(|| other.key.1.total_cmp(&self.key.1))
+            .then_with(|| other.node.cmp(&self.node))
+    }
+}
+
+impl PartialOrd for QueueEntry {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// An incremental shortest-path planner over a [`Roadmap`], for one climber.
+#[derive(Debug, Clone)]
+pub struct DStarLite {
+    start: MilestoneId,
+    goal: MilestoneId,
+    last: MilestoneId,
+    km: f64,
+    scale: f64,
+    g: Vec<f64>,
+    rhs: Vec<f64>,
+    /// The key each node has in the queue, if it is in it (entries with other keys are stale).
+    queued: Vec<Option<Key>>,
+    queue: BinaryHeap<QueueEntry>,
+    blocked: Vec<bool>,
+    /// Vertex expansions, for benchmarks and tests.
+    expansions: u64,
+}
+
+impl DStarLite {
+    /// A planner from `start` to `goal`; the first search runs here.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`].
+    pub fn new(
+        roadmap: &Roadmap,
+        start: MilestoneId,
+        goal: MilestoneId,
+    ) -> Result<Self, PlannerError> {
+        for id in [start, goal] {
+            if !roadmap.contains(id) {
+                return Err(PlannerError::UnknownMilestone(id));
+            }
+        }
+        let n = roadmap.id_bound();
+        let mut planner = Self {
+            start,
+            goal,
+            last: start,
+            km: 0.0,
+            scale: 0.0,
+            g: vec![f64::INFINITY; n],
+            rhs: vec![f64::INFINITY; n],
+            queued: vec![None; n],
+            queue: BinaryHeap::new(),
+            blocked: vec![false; n],
+            expansions: 0,
+        };
+        planner.reset(roadmap);
+        Ok(planner)
+    }
+
+    /// Forgets the search (keeping what is blocked) and plans from scratch.
+    fn reset(&mut self, roadmap: &Roadmap) {
+        let n = roadmap.id_bound();
+        self.g = vec![f64::INFINITY; n];
+        self.rhs = vec![f64::INFINITY; n];
+        self.queued = vec![None; n];
+        self.blocked.resize(n, false);
+        self.queue.clear();
+        self.km = 0.0;
+        self.last = self.start;
+        self.scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
+        self.rhs[self.goal.index()] = 0.0;
+        let key = self.key(roadmap, self.goal);
+        self.push(self.goal, key);
+        self.compute(roadmap);
+    }
+
+    /// The climber's current milestone.
+    #[must_use]
+    pub fn start(&self) -> MilestoneId {
+        self.start
+    }
+
+    /// The goal milestone.
+    #[must_use]
+    pub fn goal(&self) -> MilestoneId {
+        self.goal
+    }
+
+    /// How many vertices the searches have expanded so far.
+    #[must_use]
+    pub fn expansions(&self) -> u64 {
+        self.expansions
+    }
+
+    /// Whether this planner treats a milestone as blocked.
+    #[must_use]
+    pub fn is_blocked(&self, id: MilestoneId) -> bool {
+        self.blocked.get(id.index()).copied().unwrap_or(false)
+    }
+
+    /// The shortest path from the current milestone to the goal, read off the search, or
+    /// `None` when there is none.
+    #[must_use]
+    pub fn path(&self, roadmap: &Roadmap) -> Option<Path> {
+        if !self.g[self.start.index()].is_finite() {
+            return None;
+        }
+        let mut milestones = vec![self.start];
+        let mut cost = 0.0;
+        let mut at = self.start;
+        while at != self.goal {
+            if milestones.len() > roadmap.id_bound() {
+                return None;
+            }
+            let mut best: Option<(f64, f64, MilestoneId)> = None;
+            for e in roadmap.neighbors(at) {
+                let c = self.cost(at, e.to, f64::from(e.cost));
+                let total = c + self.g_of(e.to);
+                if total.is_finite() && best.is_none_or(|(b, _, _)| total < b) {
+                    best = Some((total, c, e.to));
+                }
+            }
+            let (_, c, next) = best?;
+            cost += c;
+            milestones.push(next);
+            at = next;
+        }
+        Some(Path { milestones, cost })
+    }
+
+    /// The climber moved to milestone `to` (usually the next one on the path).
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`].
+    pub fn move_to(&mut self, roadmap: &Roadmap, to: MilestoneId) -> Result<(), PlannerError> {
+        if !roadmap.contains(to) {
+            return Err(PlannerError::UnknownMilestone(to));
+        }
+        self.start = to;
+        Ok(())
+    }
+
+    /// The climber found milestone `id` unusable (it slipped there): every edge touching it
+    /// now costs infinity for this planner, and the path is repaired.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`].
+    pub fn block(&mut self, roadmap: &Roadmap, id: MilestoneId) -> Result<(), PlannerError> {
+        self.set_blocked(roadmap, id, true)
+    }
+
+    /// Undoes [`DStarLite::block`].
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`].
+    pub fn unblock(&mut self, roadmap: &Roadmap, id: MilestoneId) -> Result<(), PlannerError> {
+        self.set_blocked(roadmap, id, false)
+    }
+
+    fn set_blocked(
+        &mut self,
+        roadmap: &Roadmap,
+        id: MilestoneId,
+        blocked: bool,
+    ) -> Result<(), PlannerError> {
+        if !roadmap.contains(id) {
+            return Err(PlannerError::UnknownMilestone(id));
+        }
+        self.grow(roadmap.id_bound());
+        if self.blocked[id.index()] == blocked {
+            return Ok(());
+        }
+        self.blocked[id.index()] = blocked;
+        let edges: Vec<(MilestoneId, MilestoneId)> =
+            roadmap.neighbors(id).iter().map(|e| (id, e.to)).collect();
+        self.repair(roadmap, &edges, &[id]);
+        Ok(())
+    }
+
+    /// The roadmap changed (an edit returned `changes`): repair the search. The goal and the
+    /// current milestone must still exist.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`] when the goal or the current milestone was
+    /// removed; plan anew with [`DStarLite::new`] then.
+    pub fn apply(&mut self, roadmap: &Roadmap, changes: &Changes) -> Result<(), PlannerError> {
+        for id in [self.goal, self.start] {
+            if !roadmap.contains(id) {
+                return Err(PlannerError::UnknownMilestone(id));
+            }
+        }
+        self.grow(roadmap.id_bound());
+        // A cheaper edge may lower the heuristic scale; the keys must stay admissible.
+        let scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
+        if scale < self.scale {
+            self.reset(roadmap);
+            return Ok(());
+        }
+        self.repair(roadmap, &changes.edges, &changes.milestones);
+        Ok(())
+    }
+
+    fn grow(&mut self, n: usize) {
+        if self.g.len() < n {
+            self.g.resize(n, f64::INFINITY);
+            self.rhs.resize(n, f64::INFINITY);
+            self.queued.resize(n, None);
+            self.blocked.resize(n, false);
+        }
+    }
+
+    fn repair(
+        &mut self,
+        roadmap: &Roadmap,
+        edges: &[(MilestoneId, MilestoneId)],
+        milestones: &[MilestoneId],
+    ) {
+        self.km += self.heuristic(roadmap, self.last, self.start);
+        self.last = self.start;
+        let mut touched: Vec<MilestoneId> = edges
+            .iter()
+            .flat_map(|&(a, b)| [a, b])
+            .chain(milestones.iter().copied())
+            .collect();
+        touched.sort_unstable();
+        touched.dedup();
+        for u in touched {
+            self.update_vertex(roadmap, u);
+        }
+        self.compute(roadmap);
+    }
+
+    fn g_of(&self, id: MilestoneId) -> f64 {
+        self.g.get(id.index()).copied().unwrap_or(f64::INFINITY)
+    }
+
+    fn cost(&self, a: MilestoneId, b: MilestoneId, cost: f64) -> f64 {
+        if self.is_blocked(a) || self.is_blocked(b) {
+            f64::INFINITY
+        } else {
+            cost
+        }
+    }
+
+    fn heuristic(&self, roadmap: &Roadmap, a: MilestoneId, b: MilestoneId) -> f64 {
+        match (roadmap.position(a), roadmap.position(b)) {
+            (Some(pa), Some(pb)) => self.scale * f64::from(pa.distance(pb)),
+            _ => 0.0,
+        }
+    }
+
+    fn key(&self, roadmap: &Roadmap, s: MilestoneId) -> Key {
+        let m = self.g[s.index()].min(self.rhs[s.index()]);
+        Key(m + self.heuristic(roadmap, self.start, s) + self.km, m)
+    }
+
+    fn push(&mut self, s: MilestoneId, key: Key) {
+        self.queued[s.index()] = Some(key);
+        self.queue.push(QueueEntry { key, node: s.0 });
+    }
+
+    /// The smallest live key, discarding stale entries.
+    fn top(&mut self) -> Option<(Key, MilestoneId)> {
+        while let Some(&QueueEntry { key, node }) = self.queue.peek() {
+            if self.queued[node as usize] == Some(key) {
+                return Some((key, MilestoneId(node)));
+            }
+            self.queue.pop();
+        }
+        None
+    }
+
+    fn update_vertex(&mut self, roadmap: &Roadmap, u: MilestoneId) {
+        if u != self.goal {
+            let mut best = f64::INFINITY;
+            if roadmap.contains(u) {
+                for e in roadmap.neighbors(u) {
+                    best = best.min(self.cost(u, e.to, f64::from(e.cost)) + self.g_of(e.to));
+                }
+            }
+            self.rhs[u.index()] = best;
+        }
+        self.queued[u.index()] = None;
+        if self.g[u.index()] != self.rhs[u.index()] && roadmap.contains(u) {
+            let key = self.key(roadmap, u);
+            self.push(u, key);
+        }
+    }
+
+    fn compute(&mut self, roadmap: &Roadmap) {
+        loop {
+            let start_key = self.key(roadmap, self.start);
+            let Some((k_old, u)) = self.top() else { break };
+            let s = self.start.index();
+            if !(k_old.less(start_key) || self.rhs[s] != self.g[s]) {
+                break;
+            }
+            self.expansions += 1;
+            let k_new = self.key(roadmap, u);
+            if k_old.less(k_new) {
+                self.push(u, k_new);
+                continue;
+            }
+            self.queue.pop();
+            self.queued[u.index()] = None;
+            let neighbours: Vec<MilestoneId> = roadmap.neighbors(u).iter().map(|e| e.to).collect();
+            if self.g[u.index()] > self.rhs[u.index()] {
+                self.g[u.index()] = self.rhs[u.index()];
+            } else {
+                self.g[u.index()] = f64::INFINITY;
+                self.update_vertex(roadmap, u);
+            }
+            for p in neighbours {
+                self.update_vertex(roadmap, p);
+            }
+        }
+    }
+}

@@ -1,0 +1,1351 @@
+//! The probabilistic roadmap: milestones on the wall's holds, connected along the edges of
+//! their Delaunay triangulation.
+//!
+//! PRM after Kavraki, Švestka, Latombe and Overmars, "Probabilistic Roadmaps for Path
+//! Planning in High-Dimensional Configuration Spaces" (1996). Instead of testing every pair
+//! of milestones (the original's O(n²) build), candidate edges are the edges of the
+//! Delaunay triangulation (computed by the `spade` crate), which link each milestone to its
+//! natural neighbours: O(n log n) to build, about 3n edges, and, among them, the short
+//! moves a climber makes. An edge is kept when its length lies in `[min_edge, max_edge]`
+//! (the report's cure for unreachable moves) and no obstacle's margin touches it.
+//!
+//! With [`RoadmapParams::extra_edges`] on, every pair of milestones within `max_edge` of
+//! each other is also a candidate, so the roadmap holds every feasible move the reach
+//! allows (longer moves across a hold that the triangulation routes around). It is off by
+//! default: Delaunay neighbours already give near-shortest routes (the Delaunay graph is a
+//! 2-spanner of the plane) with a third of the edges.
+//!
+//! Milestone ids are stable: they are kept in the vertex data, since spade's removal
+//! renumbers its own handles, and are never reused. Edits (adding, moving and removing
+//! holds and obstacles) update only the affected edges and return the [`Changes`] that an
+//! incremental planner ([`crate::DStarLite`]) needs.
+
+use std::collections::HashMap;
+
+use glam::Vec2;
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+use spade::handles::FixedVertexHandle;
+use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+
+use crate::error::check_point;
+use crate::{Obstacle, Obstacles, PlannerError};
+
+/// A milestone's stable identifier. Hand-placed holds get ids `0..holds.len()` in order,
+/// sampled milestones the ids after them, and added milestones fresh ids; ids are never
+/// reused after a removal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MilestoneId(pub u32);
+
+impl MilestoneId {
+    /// The id as an index into per-milestone arrays.
+    #[inline]
+    #[must_use]
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl std::fmt::Display for MilestoneId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "#{}", self.0)
+    }
+}
+
+/// How edges are chosen. Build with struct update syntax:
+/// `RoadmapParams { max_edge: 12.0, ..Default::default() }`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
+pub struct RoadmapParams {
+    /// Shortest edge kept, in wall units (default: `0.0`).
+    pub min_edge: f32,
+    /// Longest edge kept, in wall units: about the agent's reach (default: `25.0`).
+    pub max_edge: f32,
+    /// Also connect milestones within `max_edge` that are not Delaunay neighbours
+    /// (default: `false`; see the module docs).
+    pub extra_edges: bool,
+}
+
+impl Default for RoadmapParams {
+    fn default() -> Self {
+        Self {
+            min_edge: 0.0,
+            max_edge: 25.0,
+            extra_edges: false,
+        }
+    }
+}
+
+impl RoadmapParams {
+    /// Checks the ranges.
+    ///
+    /// # Errors
+    /// [`PlannerError::InvalidParameter`] or [`PlannerError::EmptyEdgeRange`].
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        if !(self.min_edge.is_finite() && self.min_edge >= 0.0) {
+            return Err(PlannerError::InvalidParameter {
+                name: "min_edge",
+                value: self.min_edge,
+                expected: "finite and >= 0",
+            });
+        }
+        if !(self.max_edge.is_finite() && self.max_edge > 0.0) {
+            return Err(PlannerError::InvalidParameter {
+                name: "max_edge",
+                value: self.max_edge,
+                expected: "finite and > 0",
+            });
+        }
+        if self.min_edge > self.max_edge {
+            return Err(PlannerError::EmptyEdgeRange {
+                min: self.min_edge,
+                max: self.max_edge,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Seeded uniform sampling of milestones in a rectangle, at least `min_spacing` apart
+/// (from each other and from the hand-placed holds), outside every obstacle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Sampling {
+    /// How many milestones to place. Fewer are placed when the region is full (after
+    /// `30 * count` tries).
+    pub count: usize,
+    /// Lower-left corner of the region.
+    pub min: Vec2,
+    /// Upper-right corner of the region.
+    pub max: Vec2,
+    /// Least distance between milestones (0 for none).
+    pub min_spacing: f32,
+    /// Seed of the PCG-64 generator: the same seed gives the same milestones everywhere.
+    pub seed: u64,
+}
+
+impl Sampling {
+    fn validate(&self) -> Result<(), PlannerError> {
+        check_point("sampling corner", self.min)?;
+        check_point("sampling corner", self.max)?;
+        if self.min.x >= self.max.x || self.min.y >= self.max.y {
+            return Err(PlannerError::InvalidParameter {
+                name: "max",
+                value: self.max.x.min(self.max.y),
+                expected: "above and to the right of `min`",
+            });
+        }
+        if !(self.min_spacing.is_finite() && self.min_spacing >= 0.0) {
+            return Err(PlannerError::InvalidParameter {
+                name: "min_spacing",
+                value: self.min_spacing,
+                expected: "finite and >= 0",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What a roadmap is built from.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Wall {
+    /// Hand-placed holds (milestone ids `0..holds.len()`).
+    pub holds: Vec<Vec2>,
+    /// Obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Sampled milestones, if any.
+    pub sampling: Option<Sampling>,
+}
+
+/// An edge cost function: the cost of moving from one milestone position to another.
+/// It must return a finite value >= 0; A* stays exact for any such function (its heuristic
+/// is scaled by the smallest cost-to-length ratio on the roadmap).
+pub type CostFn = fn(Vec2, Vec2) -> f32;
+
+/// The default edge cost: Euclidean length.
+#[must_use]
+pub fn length_cost(a: Vec2, b: Vec2) -> f32 {
+    a.distance(b)
+}
+
+/// One end of an edge, with the edge's cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Edge {
+    /// The milestone at the other end.
+    pub to: MilestoneId,
+    /// The cost of the move.
+    pub cost: f32,
+}
+
+/// What an edit changed, for incremental planners.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Changes {
+    /// Edges added, removed, or whose cost changed, as unordered pairs.
+    pub edges: Vec<(MilestoneId, MilestoneId)>,
+    /// Milestones added, removed or moved.
+    pub milestones: Vec<MilestoneId>,
+}
+
+impl Changes {
+    /// Whether nothing changed.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.edges.is_empty() && self.milestones.is_empty()
+    }
+
+    /// Appends another edit's changes.
+    pub fn extend(&mut self, other: Changes) {
+        self.edges.extend(other.edges);
+        self.milestones.extend(other.milestones);
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Vertex {
+    position: Point2<f64>,
+    id: MilestoneId,
+}
+
+impl HasPosition for Vertex {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        self.position
+    }
+}
+
+fn point(p: Vec2) -> Point2<f64> {
+    Point2::new(f64::from(p.x), f64::from(p.y))
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Slot {
+    position: Vec2,
+    handle: FixedVertexHandle,
+    /// Inside an obstacle added after it: kept (it is the user's hold) but isolated.
+    inside_obstacle: bool,
+}
+
+/// A roadmap over a wall's milestones. See the module docs.
+///
+/// ```
+/// use planner::{Roadmap, RoadmapParams, Wall, MilestoneId};
+/// use glam::Vec2;
+/// let wall = Wall {
+///     holds: vec![Vec2::new(0.0, 0.0), Vec2::new(5.0, 5.0), Vec2::new(0.0, 10.0), Vec2::new(-5.0, 5.0)],
+///     ..Default::default()
+/// };
+/// let roadmap = Roadmap::build(&wall, RoadmapParams { max_edge: 8.0, ..Default::default() })?;
+/// assert_eq!(roadmap.milestone_count(), 4);
+/// // The diagonals are 10 long: only the four sides (length 7.07) are kept.
+/// assert_eq!(roadmap.edge_count(), 4);
+/// assert!(roadmap.connected(MilestoneId(0), MilestoneId(2)));
+/// # Ok::<(), planner::PlannerError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Roadmap {
+    params: RoadmapParams,
+    obstacles: Obstacles,
+    triangulation: DelaunayTriangulation<Vertex>,
+    slots: Vec<Option<Slot>>,
+    adjacency: Vec<Vec<Edge>>,
+    component: Vec<u32>,
+    buckets: Buckets,
+    cost_fn: CostFn,
+    min_cost_ratio: f32,
+}
+
+impl PartialEq for Roadmap {
+    /// Same parameters, obstacles, milestones (ids and positions) and edges (with costs),
+    /// in any order.
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params
+            && self.obstacles == other.obstacles
+            && self.slots.len() == other.slots.len()
+            && self.slots.iter().zip(&other.slots).all(|(a, b)| {
+                a.map(|s| (s.position, s.inside_obstacle))
+                    == b.map(|s| (s.position, s.inside_obstacle))
+            })
+            && self.adjacency.len() == other.adjacency.len()
+            && self
+                .adjacency
+                .iter()
+                .zip(&other.adjacency)
+                .all(|(a, b)| sorted(a) == sorted(b))
+    }
+}
+
+fn sorted(edges: &[Edge]) -> Vec<(MilestoneId, u32)> {
+    let mut v: Vec<(MilestoneId, u32)> = edges.iter().map(|e| (e.to, e.cost.to_bits())).collect();
+    v.sort_unstable();
+    v
+}
+
+/// A spatial hash of milestone positions for radius queries.
+#[derive(Debug, Clone, Default)]
+struct Buckets {
+    cell: f32,
+    map: HashMap<(i32, i32), Vec<MilestoneId>>,
+}
+
+impl Buckets {
+    fn new(cell: f32) -> Self {
+        Self {
+            cell: cell.max(1e-3),
+            map: HashMap::new(),
+        }
+    }
+
+    fn key(&self, p: Vec2) -> (i32, i32) {
+        (
+            (p.x / self.cell).floor() as i32,
+            (p.y / self.cell).floor() as i32,
+        )
+    }
+
+    fn insert(&mut self, id: MilestoneId, p: Vec2) {
+        self.map.entry(self.key(p)).or_default().push(id);
+    }
+
+    fn remove(&mut self, id: MilestoneId, p: Vec2) {
+        let key = self.key(p);
+        if let Some(v) = self.map.get_mut(&key) {
+            v.retain(|&x| x != id);
+            if v.is_empty() {
+                self.map.remove(&key);
+            }
+        }
+    }
+
+    /// Every id stored within `radius` of `p` (and maybe a little farther: the caller checks).
+    fn near(&self, p: Vec2, radius: f32, out: &mut Vec<MilestoneId>) {
+        out.clear();
+        let (c0, r0) = self.key(p - Vec2::splat(radius));
+        let (c1, r1) = self.key(p + Vec2::splat(radius));
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                if let Some(v) = self.map.get(&(c, r)) {
+                    out.extend_from_slice(v);
+                }
+            }
+        }
+        out.sort_unstable();
+    }
+}
+
+impl Roadmap {
+    /// Builds the roadmap of a wall: holds and sampled milestones, Delaunay candidate
+    /// edges filtered by length and obstacles, and connected components.
+    ///
+    /// # Errors
+    /// [`PlannerError::NonFinite`] for a bad hold, [`PlannerError::HoldInsideObstacle`],
+    /// [`PlannerError::DuplicateHold`], [`PlannerError::EmptyWall`], and the parameter,
+    /// sampling and obstacle errors.
+    pub fn build(wall: &Wall, params: RoadmapParams) -> Result<Self, PlannerError> {
+        params.validate()?;
+        let obstacles = Obstacles::new(wall.obstacles.clone())?;
+        for &h in &wall.holds {
+            check_point("hold", h)?;
+        }
+        for (hold, &p) in wall.holds.iter().enumerate() {
+            if let Some(obstacle) = obstacles.containing(p) {
+                return Err(PlannerError::HoldInsideObstacle {
+                    hold,
+                    point: p,
+                    obstacle,
+                });
+            }
+        }
+        let spacing = wall.sampling.map_or(0.0, |s| s.min_spacing);
+        let mut buckets = Buckets::new(params.max_edge.max(spacing));
+        let mut positions: Vec<Vec2> =
+            Vec::with_capacity(wall.holds.len() + wall.sampling.map_or(0, |s| s.count));
+        {
+            let mut exact: HashMap<(u32, u32), usize> = HashMap::with_capacity(wall.holds.len());
+            for (hold, &p) in wall.holds.iter().enumerate() {
+                // +0.0 folds -0.0 into 0.0 so that equal positions have equal bits.
+                let key = ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
+                if let Some(&existing) = exact.get(&key) {
+                    return Err(PlannerError::DuplicateHold {
+                        hold,
+                        point: p,
+                        existing: MilestoneId(existing as u32),
+                    });
+                }
+                exact.insert(key, hold);
+                buckets.insert(MilestoneId(hold as u32), p);
+                positions.push(p);
+            }
+        }
+        if let Some(sampling) = wall.sampling {
+            sampling.validate()?;
+            sample(&sampling, &obstacles, &mut buckets, &mut positions);
+        }
+        if positions.is_empty() {
+            return Err(PlannerError::EmptyWall);
+        }
+        let vertices: Vec<Vertex> = positions
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| Vertex {
+                position: point(p),
+                id: MilestoneId(i as u32),
+            })
+            .collect();
+        let triangulation = DelaunayTriangulation::<Vertex>::bulk_load(vertices).map_err(|_| {
+            PlannerError::NonFinite {
+                what: "milestone",
+                point: Vec2::NAN,
+            }
+        })?;
+        let mut slots: Vec<Option<Slot>> = vec![None; positions.len()];
+        for v in triangulation.vertices() {
+            let id = v.data().id;
+            slots[id.index()] = Some(Slot {
+                position: positions[id.index()],
+                handle: v.fix(),
+                inside_obstacle: false,
+            });
+        }
+        let mut roadmap = Self {
+            params,
+            obstacles,
+            triangulation,
+            slots,
+            adjacency: vec![Vec::new(); positions.len()],
+            component: Vec::new(),
+            buckets,
+            cost_fn: length_cost,
+            min_cost_ratio: 1.0,
+        };
+        roadmap.connect_all()?;
+        roadmap.update_components();
+        Ok(roadmap)
+    }
+
+    /// Recomputes every edge from the triangulation (and the extra candidates).
+    fn connect_all(&mut self) -> Result<(), PlannerError> {
+        for adj in &mut self.adjacency {
+            adj.clear();
+        }
+        let pairs: Vec<(MilestoneId, MilestoneId)> = self
+            .triangulation
+            .undirected_edges()
+            .map(|e| {
+                let [a, b] = e.vertices();
+                (a.data().id, b.data().id)
+            })
+            .collect();
+        for (a, b) in pairs {
+            self.try_connect(a, b)?;
+        }
+        if self.params.extra_edges {
+            let mut near = Vec::new();
+            for i in 0..self.slots.len() {
+                let a = MilestoneId(i as u32);
+                let Some(slot) = self.slots[i] else { continue };
+                self.buckets
+                    .near(slot.position, self.params.max_edge, &mut near);
+                for &b in near.iter().filter(|&&b| b > a) {
+                    if !self.has_edge(a, b) {
+                        self.try_connect(a, b)?;
+                    }
+                }
+            }
+        }
+        self.refresh_cost_ratio();
+        Ok(())
+    }
+
+    /// Adds the edge `a`-`b` if it is valid; returns whether it was added.
+    fn try_connect(&mut self, a: MilestoneId, b: MilestoneId) -> Result<bool, PlannerError> {
+        let (Some(sa), Some(sb)) = (self.slot(a), self.slot(b)) else {
+            return Ok(false);
+        };
+        if sa.inside_obstacle || sb.inside_obstacle || self.has_edge(a, b) {
+            return Ok(false);
+        }
+        let (pa, pb) = (sa.position, sb.position);
+        let length = pa.distance(pb);
+        if length < self.params.min_edge
+            || length > self.params.max_edge
+            || self.obstacles.blocks(pa, pb)
+        {
+            return Ok(false);
+        }
+        let cost = (self.cost_fn)(pa, pb);
+        if !(cost.is_finite() && cost >= 0.0) {
+            return Err(PlannerError::InvalidEdgeCost {
+                from: a,
+                to: b,
+                cost,
+            });
+        }
+        self.adjacency[a.index()].push(Edge { to: b, cost });
+        self.adjacency[b.index()].push(Edge { to: a, cost });
+        if length > 0.0 {
+            self.min_cost_ratio = self.min_cost_ratio.min(cost / length);
+        }
+        Ok(true)
+    }
+
+    fn disconnect(&mut self, a: MilestoneId, b: MilestoneId) {
+        self.adjacency[a.index()].retain(|e| e.to != b);
+        self.adjacency[b.index()].retain(|e| e.to != a);
+    }
+
+    fn refresh_cost_ratio(&mut self) {
+        let mut ratio = 1.0_f32;
+        for (i, adj) in self.adjacency.iter().enumerate() {
+            let Some(pa) = self.position(MilestoneId(i as u32)) else {
+                continue;
+            };
+            for e in adj {
+                if let Some(pb) = self.position(e.to) {
+                    let length = pa.distance(pb);
+                    if length > 0.0 {
+                        ratio = ratio.min(e.cost / length);
+                    }
+                }
+            }
+        }
+        self.min_cost_ratio = ratio;
+    }
+
+    fn slot(&self, id: MilestoneId) -> Option<Slot> {
+        self.slots.get(id.index()).copied().flatten()
+    }
+
+    fn update_components(&mut self) {
+        self.component = vec![u32::MAX; self.slots.len()];
+        let mut next = 0;
+        let mut stack = Vec::new();
+        for start in 0..self.slots.len() {
+            if self.slots[start].is_none() || self.component[start] != u32::MAX {
+                continue;
+            }
+            self.component[start] = next;
+            stack.push(start);
+            while let Some(u) = stack.pop() {
+                for e in &self.adjacency[u] {
+                    let v = e.to.index();
+                    if self.component[v] == u32::MAX {
+                        self.component[v] = next;
+                        stack.push(v);
+                    }
+                }
+            }
+            next += 1;
+        }
+    }
+
+    // ----- Queries -------------------------------------------------------------------
+
+    /// The parameters.
+    #[must_use]
+    pub fn params(&self) -> RoadmapParams {
+        self.params
+    }
+
+    /// The obstacles.
+    #[must_use]
+    pub fn obstacles(&self) -> &[Obstacle] {
+        self.obstacles.as_slice()
+    }
+
+    /// Whether the segment `a`-`b` comes within the margin of an obstacle.
+    #[must_use]
+    pub fn segment_blocked(&self, a: Vec2, b: Vec2) -> bool {
+        self.obstacles.blocks(a, b)
+    }
+
+    /// The first obstacle whose margin contains `p`.
+    #[must_use]
+    pub fn obstacle_at(&self, p: Vec2) -> Option<usize> {
+        self.obstacles.containing(p)
+    }
+
+    /// Number of milestones.
+    #[must_use]
+    pub fn milestone_count(&self) -> usize {
+        self.triangulation.num_vertices()
+    }
+
+    /// One more than the largest id ever given: the length of per-milestone arrays.
+    #[must_use]
+    pub fn id_bound(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Number of (undirected) edges.
+    #[must_use]
+    pub fn edge_count(&self) -> usize {
+        self.adjacency.iter().map(Vec::len).sum::<usize>() / 2
+    }
+
+    /// Every live milestone id, in increasing order.
+    pub fn milestones(&self) -> impl Iterator<Item = MilestoneId> + '_ {
+        self.slots
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.is_some())
+            .map(|(i, _)| MilestoneId(i as u32))
+    }
+
+    /// Whether the milestone exists.
+    #[must_use]
+    pub fn contains(&self, id: MilestoneId) -> bool {
+        self.slot(id).is_some()
+    }
+
+    /// A milestone's position.
+    #[must_use]
+    pub fn position(&self, id: MilestoneId) -> Option<Vec2> {
+        self.slot(id).map(|s| s.position)
+    }
+
+    /// Whether a milestone is isolated because an obstacle now covers it.
+    #[must_use]
+    pub fn is_covered(&self, id: MilestoneId) -> bool {
+        self.slot(id).is_some_and(|s| s.inside_obstacle)
+    }
+
+    /// The edges leaving a milestone (empty for an unknown id).
+    #[must_use]
+    pub fn neighbors(&self, id: MilestoneId) -> &[Edge] {
+        self.adjacency.get(id.index()).map_or(&[], Vec::as_slice)
+    }
+
+    /// Whether an edge joins `a` and `b`.
+    #[must_use]
+    pub fn has_edge(&self, a: MilestoneId, b: MilestoneId) -> bool {
+        self.neighbors(a).iter().any(|e| e.to == b)
+    }
+
+    /// The cost of the edge `a`-`b`, if there is one.
+    #[must_use]
+    pub fn edge_cost(&self, a: MilestoneId, b: MilestoneId) -> Option<f32> {
+        self.neighbors(a).iter().find(|e| e.to == b).map(|e| e.cost)
+    }
+
+    /// Every edge once, as `(a, b, cost)` with `a < b`.
+    pub fn edges(&self) -> impl Iterator<Item = (MilestoneId, MilestoneId, f32)> + '_ {
+        self.adjacency.iter().enumerate().flat_map(|(i, adj)| {
+            let a = MilestoneId(i as u32);
+            adj.iter()
+                .filter(move |e| e.to > a)
+                .map(move |e| (a, e.to, e.cost))
+        })
+    }
+
+    /// The connected component of a milestone (an arbitrary but stable label).
+    #[must_use]
+    pub fn component(&self, id: MilestoneId) -> Option<u32> {
+        self.component
+            .get(id.index())
+            .copied()
+            .filter(|&c| c != u32::MAX)
+    }
+
+    /// Whether a route joins `a` and `b`: answered from the components, without a search.
+    #[must_use]
+    pub fn connected(&self, a: MilestoneId, b: MilestoneId) -> bool {
+        matches!((self.component(a), self.component(b)), (Some(x), Some(y)) if x == y)
+    }
+
+    /// The milestone nearest to `p` (by straight-line distance, obstacles ignored).
+    #[must_use]
+    pub fn nearest(&self, p: Vec2) -> Option<MilestoneId> {
+        if !p.is_finite() {
+            return None;
+        }
+        self.triangulation
+            .nearest_neighbor(point(p))
+            .map(|v| v.data().id)
+    }
+
+    /// The cost of a move between two points, by the roadmap's cost function.
+    pub(crate) fn move_cost(&self, a: Vec2, b: Vec2) -> f32 {
+        (self.cost_fn)(a, b)
+    }
+
+    /// The smallest edge cost per unit of length: A*'s heuristic scale.
+    pub(crate) fn heuristic_scale(&self) -> f32 {
+        self.min_cost_ratio
+    }
+
+    /// The milestones a free point (an agent's position, not a hold) would link to, with
+    /// the costs: every milestone within `max_edge` whose segment to `p` is clear. The
+    /// roadmap itself is not changed.
+    ///
+    /// # Errors
+    /// [`PlannerError::NonFinite`] or [`PlannerError::EndpointInsideObstacle`].
+    pub fn attachments(&self, p: Vec2, role: crate::Role) -> Result<Vec<Edge>, PlannerError> {
+        check_point(
+            if role == crate::Role::Start {
+                "start"
+            } else {
+                "goal"
+            },
+            p,
+        )?;
+        if let Some(obstacle) = self.obstacles.containing(p) {
+            return Err(PlannerError::EndpointInsideObstacle {
+                role,
+                point: p,
+                obstacle,
+            });
+        }
+        let mut near = Vec::new();
+        self.buckets.near(p, self.params.max_edge, &mut near);
+        let mut out = Vec::new();
+        for id in near {
+            let Some(slot) = self.slot(id) else { continue };
+            if slot.inside_obstacle
+                || slot.position.distance(p) > self.params.max_edge
+                || self.obstacles.blocks(p, slot.position)
+            {
+                continue;
+            }
+            let cost = (self.cost_fn)(p, slot.position);
+            if cost.is_finite() && cost >= 0.0 {
+                out.push(Edge { to: id, cost });
+            }
+        }
+        Ok(out)
+    }
+
+    // ----- Edits ---------------------------------------------------------------------
+
+    /// Replaces the edge cost function and recomputes every edge's cost.
+    ///
+    /// # Errors
+    /// [`PlannerError::InvalidEdgeCost`] if it returns a negative or non-finite cost; the
+    /// roadmap is then left as it was.
+    ///
+    /// ```
+    /// use planner::{Roadmap, RoadmapParams, Wall};
+    /// use glam::Vec2;
+    /// let wall = Wall { holds: vec![Vec2::ZERO, Vec2::new(0.0, 4.0)], ..Default::default() };
+    /// let mut roadmap = Roadmap::build(&wall, RoadmapParams::default())?;
+    /// // Moving up costs twice as much as its length.
+    /// roadmap.set_cost_fn(|a, b| a.distance(b) * if b.y > a.y { 2.0 } else { 1.0 })?;
+    /// assert_eq!(roadmap.edge_cost(planner::MilestoneId(0), planner::MilestoneId(1)), Some(8.0));
+    /// # Ok::<(), planner::PlannerError>(())
+    /// ```
+    pub fn set_cost_fn(&mut self, cost_fn: CostFn) -> Result<Changes, PlannerError> {
+        let old = self.cost_fn;
+        self.cost_fn = cost_fn;
+        let mut new_adjacency = self.adjacency.clone();
+        for (i, adj) in new_adjacency.iter_mut().enumerate() {
+            let a = MilestoneId(i as u32);
+            let Some(pa) = self.position(a) else { continue };
+            for e in adj.iter_mut() {
+                let pb = self.position(e.to).unwrap_or(pa);
+                let cost = cost_fn(pa, pb);
+                if !(cost.is_finite() && cost >= 0.0) {
+                    self.cost_fn = old;
+                    return Err(PlannerError::InvalidEdgeCost {
+                        from: a,
+                        to: e.to,
+                        cost,
+                    });
+                }
+                e.cost = cost;
+            }
+        }
+        self.adjacency = new_adjacency;
+        self.refresh_cost_ratio();
+        Ok(Changes {
+            edges: self.edges().map(|(a, b, _)| (a, b)).collect(),
+            milestones: Vec::new(),
+        })
+    }
+
+    /// Sets the cost of one edge (a climber found a move harder or easier than it looked).
+    ///
+    /// # Errors
+    /// [`PlannerError::NoSuchEdge`] or [`PlannerError::InvalidEdgeCost`].
+    pub fn set_edge_cost(
+        &mut self,
+        a: MilestoneId,
+        b: MilestoneId,
+        cost: f32,
+    ) -> Result<Changes, PlannerError> {
+        if !self.has_edge(a, b) {
+            return Err(PlannerError::NoSuchEdge(a, b));
+        }
+        if !(cost.is_finite() && cost >= 0.0) {
+            return Err(PlannerError::InvalidEdgeCost {
+                from: a,
+                to: b,
+                cost,
+            });
+        }
+        for (x, y) in [(a, b), (b, a)] {
+            for e in &mut self.adjacency[x.index()] {
+                if e.to == y {
+                    e.cost = cost;
+                }
+            }
+        }
+        self.refresh_cost_ratio();
+        Ok(Changes {
+            edges: vec![(a, b)],
+            milestones: Vec::new(),
+        })
+    }
+
+    /// Changes the edge parameters and recomputes every edge (the triangulation is kept).
+    ///
+    /// # Errors
+    /// As [`RoadmapParams::validate`].
+    pub fn set_params(&mut self, params: RoadmapParams) -> Result<Changes, PlannerError> {
+        params.validate()?;
+        let before: Vec<(MilestoneId, MilestoneId)> =
+            self.edges().map(|(a, b, _)| (a, b)).collect();
+        self.params = params;
+        self.buckets = {
+            let mut b = Buckets::new(params.max_edge);
+            for id in self.milestones().collect::<Vec<_>>() {
+                if let Some(p) = self.position(id) {
+                    b.insert(id, p);
+                }
+            }
+            b
+        };
+        self.connect_all()?;
+        self.update_components();
+        let mut edges = before;
+        edges.extend(self.edges().map(|(a, b, _)| (a, b)));
+        Ok(Changes {
+            edges,
+            milestones: Vec::new(),
+        })
+    }
+
+    /// Adds a milestone (a new hold) and connects it.
+    ///
+    /// # Errors
+    /// [`PlannerError::NonFinite`], [`PlannerError::InsideObstacle`], or
+    /// [`PlannerError::DuplicateHold`] when a milestone already sits there.
+    ///
+    /// ```
+    /// use planner::{Roadmap, RoadmapParams, Wall, MilestoneId};
+    /// use glam::Vec2;
+    /// let wall = Wall { holds: vec![Vec2::ZERO, Vec2::new(0.0, 20.0)], ..Default::default() };
+    /// let mut roadmap = Roadmap::build(&wall, RoadmapParams { max_edge: 12.0, ..Default::default() })?;
+    /// assert!(!roadmap.connected(MilestoneId(0), MilestoneId(1)));
+    /// let (id, _changes) = roadmap.add_milestone(Vec2::new(0.0, 10.0))?;
+    /// assert_eq!(id, MilestoneId(2));
+    /// assert!(roadmap.connected(MilestoneId(0), MilestoneId(1)));
+    /// # Ok::<(), planner::PlannerError>(())
+    /// ```
+    pub fn add_milestone(&mut self, p: Vec2) -> Result<(MilestoneId, Changes), PlannerError> {
+        let id = MilestoneId(self.slots.len() as u32);
+        let changes = self.insert_at(id, p)?;
+        Ok((id, changes))
+    }
+
+    fn insert_at(&mut self, id: MilestoneId, p: Vec2) -> Result<Changes, PlannerError> {
+        check_point("milestone", p)?;
+        if let Some(obstacle) = self.obstacles.containing(p) {
+            return Err(PlannerError::InsideObstacle { point: p, obstacle });
+        }
+        if let Some(v) = self.triangulation.locate_vertex(point(p)) {
+            return Err(PlannerError::DuplicateHold {
+                hold: id.index(),
+                point: p,
+                existing: v.data().id,
+            });
+        }
+        let handle = self
+            .triangulation
+            .insert(Vertex {
+                position: point(p),
+                id,
+            })
+            .map_err(|_| PlannerError::NonFinite {
+                what: "milestone",
+                point: p,
+            })?;
+        if id.index() >= self.slots.len() {
+            self.slots.resize(id.index() + 1, None);
+            self.adjacency.resize(id.index() + 1, Vec::new());
+        }
+        self.slots[id.index()] = Some(Slot {
+            position: p,
+            handle,
+            inside_obstacle: false,
+        });
+        self.buckets.insert(id, p);
+        let mut changes = Changes {
+            edges: Vec::new(),
+            milestones: vec![id],
+        };
+        // The new vertex's neighbours ring the cavity whose edges the insertion flipped:
+        // an edge between two of them that is no longer Delaunay goes (unless it is an
+        // extra edge that the reach still allows).
+        let ring: Vec<MilestoneId> = self.ring(handle);
+        for &a in &ring {
+            let stale: Vec<MilestoneId> = self.adjacency[a.index()]
+                .iter()
+                .map(|e| e.to)
+                .filter(|b| ring.contains(b) && *b > a)
+                .collect();
+            for b in stale {
+                if !self.is_delaunay(a, b) && !self.extra_allowed(a, b) {
+                    self.disconnect(a, b);
+                    changes.edges.push((a, b));
+                }
+            }
+        }
+        for &b in &ring {
+            if self.try_connect(id, b)? {
+                changes.edges.push((id, b));
+            }
+        }
+        if self.params.extra_edges {
+            let mut near = Vec::new();
+            self.buckets.near(p, self.params.max_edge, &mut near);
+            for b in near {
+                if b != id && self.try_connect(id, b)? {
+                    changes.edges.push((id, b));
+                }
+            }
+        }
+        self.update_components();
+        Ok(changes)
+    }
+
+    fn ring(&self, handle: FixedVertexHandle) -> Vec<MilestoneId> {
+        self.triangulation
+            .vertex(handle)
+            .out_edges()
+            .map(|e| e.to().data().id)
+            .collect()
+    }
+
+    fn is_delaunay(&self, a: MilestoneId, b: MilestoneId) -> bool {
+        match (self.slot(a), self.slot(b)) {
+            (Some(sa), Some(sb)) => self
+                .triangulation
+                .get_edge_from_neighbors(sa.handle, sb.handle)
+                .is_some(),
+            _ => false,
+        }
+    }
+
+    fn extra_allowed(&self, a: MilestoneId, b: MilestoneId) -> bool {
+        self.params.extra_edges
+            && matches!((self.position(a), self.position(b)), (Some(pa), Some(pb)) if pa.distance(pb) <= self.params.max_edge)
+    }
+
+    /// Removes a milestone and its edges, and connects the neighbours the triangulation now
+    /// joins across the hole.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`].
+    pub fn remove_milestone(&mut self, id: MilestoneId) -> Result<Changes, PlannerError> {
+        let slot = self.slot(id).ok_or(PlannerError::UnknownMilestone(id))?;
+        let ring = self.ring(slot.handle);
+        let mut changes = Changes {
+            edges: self.adjacency[id.index()]
+                .iter()
+                .map(|e| (id, e.to))
+                .collect(),
+            milestones: vec![id],
+        };
+        for e in std::mem::take(&mut self.adjacency[id.index()]) {
+            self.adjacency[e.to.index()].retain(|x| x.to != id);
+        }
+        self.triangulation.remove(slot.handle);
+        self.slots[id.index()] = None;
+        self.buckets.remove(id, slot.position);
+        // spade moves its last vertex into the freed handle: follow it.
+        if slot.handle.index() < self.triangulation.num_vertices() {
+            let moved = self.triangulation.vertex(slot.handle).data().id;
+            if let Some(s) = self.slots[moved.index()].as_mut() {
+                s.handle = slot.handle;
+            }
+        }
+        for (i, &a) in ring.iter().enumerate() {
+            for &b in &ring[i + 1..] {
+                if self.is_delaunay(a, b) && self.try_connect(a, b)? {
+                    changes.edges.push((a, b));
+                }
+            }
+        }
+        self.update_components();
+        Ok(changes)
+    }
+
+    /// Moves a milestone, keeping its id.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`], and as [`Roadmap::add_milestone`]; on error the
+    /// roadmap is unchanged.
+    pub fn move_milestone(&mut self, id: MilestoneId, to: Vec2) -> Result<Changes, PlannerError> {
+        let from = self
+            .position(id)
+            .ok_or(PlannerError::UnknownMilestone(id))?;
+        check_point("milestone", to)?;
+        if let Some(obstacle) = self.obstacles.containing(to) {
+            return Err(PlannerError::InsideObstacle {
+                point: to,
+                obstacle,
+            });
+        }
+        if let Some(v) = self.triangulation.locate_vertex(point(to)) {
+            let existing = v.data().id;
+            if existing != id {
+                return Err(PlannerError::DuplicateHold {
+                    hold: id.index(),
+                    point: to,
+                    existing,
+                });
+            }
+            return Ok(Changes::default());
+        }
+        let mut changes = self.remove_milestone(id)?;
+        match self.insert_at(id, to) {
+            Ok(more) => changes.extend(more),
+            Err(e) => {
+                // Cannot happen after the checks above; put it back regardless.
+                self.insert_at(id, from)?;
+                return Err(e);
+            }
+        }
+        Ok(changes)
+    }
+
+    /// Adds an obstacle: edges it touches are removed, and milestones it covers isolated
+    /// (they stay, being the user's holds, and reconnect when it goes).
+    ///
+    /// # Errors
+    /// The obstacle's validation error.
+    pub fn add_obstacle(&mut self, obstacle: Obstacle) -> Result<(usize, Changes), PlannerError> {
+        let index = self.obstacles.push(obstacle)?;
+        let changes = self.apply_new_obstacle(obstacle);
+        Ok((index, changes))
+    }
+
+    /// Covers the milestones inside a newly placed obstacle and drops the edges it blocks.
+    fn apply_new_obstacle(&mut self, obstacle: Obstacle) -> Changes {
+        let mut changes = Changes::default();
+        let ids: Vec<MilestoneId> = self.milestones().collect();
+        for a in ids {
+            let Some(pa) = self.position(a) else { continue };
+            if obstacle.contains(pa) {
+                if let Some(s) = self.slots[a.index()].as_mut() {
+                    s.inside_obstacle = true;
+                }
+                changes.milestones.push(a);
+            }
+            let blocked: Vec<MilestoneId> = self.adjacency[a.index()]
+                .iter()
+                .map(|e| e.to)
+                .filter(|&b| b > a && self.position(b).is_some_and(|pb| obstacle.blocks(pa, pb)))
+                .collect();
+            for b in blocked {
+                self.disconnect(a, b);
+                changes.edges.push((a, b));
+            }
+        }
+        self.update_components();
+        changes
+    }
+
+    /// Removes an obstacle; edges it blocked come back, and milestones it covered rejoin.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownObstacle`].
+    pub fn remove_obstacle(&mut self, index: usize) -> Result<(Obstacle, Changes), PlannerError> {
+        let old = self.obstacles.remove(index)?;
+        let changes = self.reconnect_near(old)?;
+        Ok((old, changes))
+    }
+
+    /// Replaces an obstacle (moved, resized, new margin), keeping its index.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownObstacle`] or the new obstacle's validation error.
+    pub fn replace_obstacle(
+        &mut self,
+        index: usize,
+        obstacle: Obstacle,
+    ) -> Result<Changes, PlannerError> {
+        let old = self.obstacles.replace(index, obstacle)?;
+        let mut changes = self.reconnect_near(old)?;
+        changes.extend(self.apply_new_obstacle(obstacle));
+        Ok(changes)
+    }
+
+    /// After `old` went away: uncover milestones and restore the candidate edges near it.
+    fn reconnect_near(&mut self, old: Obstacle) -> Result<Changes, PlannerError> {
+        let mut changes = Changes::default();
+        let (lo, hi) = old.bounds();
+        let ids: Vec<MilestoneId> = self.milestones().collect();
+        for &a in &ids {
+            if self.is_covered(a) {
+                let p = self.position(a).unwrap_or(Vec2::ZERO);
+                if self.obstacles.containing(p).is_none() {
+                    if let Some(s) = self.slots[a.index()].as_mut() {
+                        s.inside_obstacle = false;
+                    }
+                    changes.milestones.push(a);
+                }
+            }
+        }
+        let pad = Vec2::splat(self.params.max_edge);
+        let candidates: Vec<(MilestoneId, MilestoneId)> = self
+            .triangulation
+            .undirected_edges()
+            .map(|e| {
+                let [a, b] = e.vertices();
+                (a.data().id, b.data().id)
+            })
+            .filter(|&(a, b)| {
+                let (pa, pb) = (
+                    self.position(a).unwrap_or(Vec2::ZERO),
+                    self.position(b).unwrap_or(Vec2::ZERO),
+                );
+                let (elo, ehi) = (pa.min(pb), pa.max(pb));
+                elo.cmple(hi + pad).all() && ehi.cmpge(lo - pad).all()
+            })
+            .collect();
+        for (a, b) in candidates {
+            if self.try_connect(a, b)? {
+                changes.edges.push((a, b));
+            }
+        }
+        if self.params.extra_edges {
+            let mut near = Vec::new();
+            for &a in &ids {
+                let Some(pa) = self.position(a) else { continue };
+                if !(pa.cmple(hi + pad).all() && pa.cmpge(lo - pad).all()) {
+                    continue;
+                }
+                self.buckets.near(pa, self.params.max_edge, &mut near);
+                for &b in &near {
+                    if b != a && self.try_connect(a, b)? {
+                        changes.edges.push((a, b));
+                    }
+                }
+            }
+        }
+        self.update_components();
+        Ok(changes)
+    }
+
+    /// Checks the roadmap's internal bookkeeping (for tests): every id's handle points at
+    /// its vertex, and the edges are exactly the valid candidates.
+    #[doc(hidden)]
+    #[must_use]
+    pub fn check_invariants(&self) -> Option<String> {
+        for v in self.triangulation.vertices() {
+            let id = v.data().id;
+            match self.slot(id) {
+                Some(s) if s.handle == v.fix() => {}
+                other => {
+                    return Some(format!(
+                        "milestone {id}: slot {other:?} does not match handle {:?}",
+                        v.fix()
+                    ));
+                }
+            }
+        }
+        let mut expected = self.clone();
+        if let Err(e) = expected.connect_all() {
+            return Some(e.to_string());
+        }
+        let mut mine: Vec<_> = self.edges().map(|(a, b, _)| (a, b)).collect();
+        let mut theirs: Vec<_> = expected.edges().map(|(a, b, _)| (a, b)).collect();
+        mine.sort_unstable();
+        theirs.sort_unstable();
+        (mine != theirs).then(|| {
+            format!(
+                "edges differ from a rebuild: {} vs {}",
+                mine.len(),
+                theirs.len()
+            )
+        })
+    }
+}
+
+/// Seeded rejection sampling with a minimum spacing, outside obstacles.
+fn sample(
+    sampling: &Sampling,
+    obstacles: &Obstacles,
+    buckets: &mut Buckets,
+    positions: &mut Vec<Vec2>,
+) {
+    let mut rng = Pcg64::seed_from_u64(sampling.seed);
+    let spacing = sampling.min_spacing;
+    // A fine grid for the spacing test; the caller's buckets are for edge lengths.
+    let mut spacing_grid = Buckets::new(if spacing > 0.0 { spacing } else { 1.0 });
+    for (i, &p) in positions.iter().enumerate() {
+        spacing_grid.insert(MilestoneId(i as u32), p);
+    }
+    let mut near = Vec::new();
+    let target = positions.len() + sampling.count;
+    let mut tries = 0usize;
+    while positions.len() < target && tries < 30 * sampling.count.max(1) {
+        tries += 1;
+        let p = Vec2::new(
+            rng.random_range(sampling.min.x..sampling.max.x),
+            rng.random_range(sampling.min.y..sampling.max.y),
+        );
+        if obstacles.containing(p).is_some() {
+            continue;
+        }
+        if spacing > 0.0 {
+            spacing_grid.near(p, spacing, &mut near);
+            if near
+                .iter()
+                .any(|id| positions[id.index()].distance(p) < spacing)
+            {
+                continue;
+            }
+        } else if positions.last() == Some(&p) {
+            continue;
+        }
+        let id = MilestoneId(positions.len() as u32);
+        spacing_grid.insert(id, p);
+        buckets.insert(id, p);
+        positions.push(p);
+    }
+}
+
+#[cfg(feature = "serde")]
+mod serde_impl {
+    //! Roadmaps serialize as their parameters, obstacles, milestones (by id, `null` for a
+    //! removed id), covered milestones and edges. Loading rebuilds the triangulation and
+    //! the indexes and checks that every edge joins live milestones. The cost function is
+    //! not stored: a loaded roadmap keeps the stored edge costs and uses
+    //! [`length_cost`](super::length_cost) for edges made later, until
+    //! [`Roadmap::set_cost_fn`](super::Roadmap::set_cost_fn) is called again.
+
+    use glam::Vec2;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use spade::{DelaunayTriangulation, Triangulation};
+
+    use super::{
+        Buckets, Edge, MilestoneId, Roadmap, RoadmapParams, Slot, Vertex, length_cost, point,
+    };
+    use crate::{Obstacle, Obstacles};
+
+    #[derive(Serialize, Deserialize)]
+    struct Stored {
+        version: u32,
+        params: RoadmapParams,
+        obstacles: Vec<Obstacle>,
+        milestones: Vec<Option<Vec2>>,
+        covered: Vec<MilestoneId>,
+        edges: Vec<(MilestoneId, MilestoneId, f32)>,
+    }
+
+    impl Serialize for Roadmap {
+        fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+            Stored {
+                version: 1,
+                params: self.params,
+                obstacles: self.obstacles.as_slice().to_vec(),
+                milestones: self.slots.iter().map(|s| s.map(|s| s.position)).collect(),
+                covered: self
+                    .milestones()
+                    .filter(|&id| self.is_covered(id))
+                    .collect(),
+                edges: self.edges().collect(),
+            }
+            .serialize(serializer)
+        }
+    }
+
+    impl<'de> Deserialize<'de> for Roadmap {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            use serde::de::Error;
+            let stored = Stored::deserialize(deserializer)?;
+            if stored.version != 1 {
+                return Err(D::Error::custom(format!(
+                    "unsupported roadmap version {}",
+                    stored.version
+                )));
+            }
+            stored.params.validate().map_err(D::Error::custom)?;
+            let obstacles = Obstacles::new(stored.obstacles).map_err(D::Error::custom)?;
+            let n = stored.milestones.len();
+            let mut triangulation = DelaunayTriangulation::<Vertex>::new();
+            let mut slots: Vec<Option<Slot>> = vec![None; n];
+            let mut buckets = Buckets::new(stored.params.max_edge);
+            for (i, p) in stored.milestones.iter().enumerate() {
+                let Some(p) = *p else { continue };
+                let id = MilestoneId(i as u32);
+                crate::error::check_point("milestone", p).map_err(D::Error::custom)?;
+                if triangulation.locate_vertex(point(p)).is_some() {
+                    return Err(D::Error::custom(format!(
+                        "milestone {id} duplicates another's position"
+                    )));
+                }
+                let handle = triangulation
+                    .insert(Vertex {
+                        position: point(p),
+                        id,
+                    })
+                    .map_err(|e| D::Error::custom(format!("milestone {id}: {e:?}")))?;
+                slots[i] = Some(Slot {
+                    position: p,
+                    handle,
+                    inside_obstacle: false,
+                });
+                buckets.insert(id, p);
+            }
+            // Read the handles back from the finished triangulation.
+            for v in triangulation.vertices() {
+                if let Some(s) = slots[v.data().id.index()].as_mut() {
+                    s.handle = v.fix();
+                }
+            }
+            for id in stored.covered {
+                match slots.get_mut(id.index()).and_then(Option::as_mut) {
+                    Some(s) => s.inside_obstacle = true,
+                    None => {
+                        return Err(D::Error::custom(format!(
+                            "covered milestone {id} does not exist"
+                        )));
+                    }
+                }
+            }
+            let mut adjacency = vec![Vec::new(); n];
+            for (a, b, cost) in stored.edges {
+                let live = |id: MilestoneId| slots.get(id.index()).is_some_and(Option::is_some);
+                if !live(a) || !live(b) || a == b {
+                    return Err(D::Error::custom(format!(
+                        "edge {a}-{b} does not join two milestones"
+                    )));
+                }
+                if !(cost.is_finite() && cost >= 0.0) {
+                    return Err(D::Error::custom(format!("edge {a}-{b} has cost {cost}")));
+                }
+                adjacency[a.index()].push(Edge { to: b, cost });
+                adjacency[b.index()].push(Edge { to: a, cost });
+            }
+            let mut roadmap = Roadmap {
+                params: stored.params,
+                obstacles,
+                triangulation,
+                slots,
+                adjacency,
+                component: Vec::new(),
+                buckets,
+                cost_fn: length_cost,
+                min_cost_ratio: 1.0,
+            };
+            roadmap.refresh_cost_ratio();
+            roadmap.update_components();
+            Ok(roadmap)
+        }
+    }
+}

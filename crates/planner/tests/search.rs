@@ -1,0 +1,204 @@
+//! A* against Dijkstra, and D* Lite against A* from scratch.
+
+mod common;
+
+use common::{dijkstra, path_cost, random_roadmap};
+use glam::Vec2;
+use planner::{DStarLite, MilestoneId, Obstacle};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(1.0)
+}
+
+#[test]
+fn astar_is_exactly_optimal() {
+    for seed in 0..12 {
+        let roadmap = random_roadmap(seed, 600, 30, seed % 2 == 1);
+        let ids: Vec<MilestoneId> = roadmap.milestones().collect();
+        let mut rng = Pcg64::seed_from_u64(seed + 1000);
+        for _ in 0..40 {
+            let a = ids[rng.random_range(0..ids.len())];
+            let b = ids[rng.random_range(0..ids.len())];
+            let expected = dijkstra(&roadmap, a, b, &|_| false);
+            let got = roadmap.astar(a, b).unwrap();
+            match (expected, got) {
+                (None, None) => assert!(!roadmap.connected(a, b)),
+                (Some(cost), Some(path)) => {
+                    assert!(
+                        close(cost, path.cost),
+                        "seed {seed}: A* {} vs Dijkstra {cost}",
+                        path.cost
+                    );
+                    assert!(close(path_cost(&roadmap, &path.milestones), path.cost));
+                    assert_eq!(path.milestones.first(), Some(&a));
+                    assert_eq!(path.milestones.last(), Some(&b));
+                }
+                (e, g) => panic!("seed {seed}: Dijkstra {e:?} but A* {g:?}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn astar_is_exact_with_custom_costs() {
+    let mut roadmap = random_roadmap(3, 400, 10, false);
+    // Climbing up costs three times its length, going down half: the heuristic must scale.
+    roadmap
+        .set_cost_fn(|a, b| a.distance(b) * if b.y > a.y { 3.0 } else { 0.5 })
+        .unwrap();
+    let ids: Vec<MilestoneId> = roadmap.milestones().collect();
+    let mut rng = Pcg64::seed_from_u64(9);
+    for _ in 0..60 {
+        let a = ids[rng.random_range(0..ids.len())];
+        let b = ids[rng.random_range(0..ids.len())];
+        let expected = dijkstra(&roadmap, a, b, &|_| false);
+        let got = roadmap.astar(a, b).unwrap().map(|p| p.cost);
+        match (expected, got) {
+            (Some(x), Some(y)) => assert!(close(x, y), "{x} vs {y}"),
+            (x, y) => assert_eq!(x, y),
+        }
+    }
+}
+
+/// Follows the D* Lite path, blocking a hold ahead every few moves and editing the wall
+/// now and then; after every change the repaired path must cost what A* from scratch
+/// finds on the changed roadmap with the same holds blocked.
+#[test]
+fn dstar_lite_matches_astar_after_moves_blocks_and_edits() {
+    for seed in 0..10 {
+        let mut roadmap = random_roadmap(100 + seed, 500, 20, seed % 3 == 0);
+        let ids: Vec<MilestoneId> = roadmap.milestones().collect();
+        let mut rng = Pcg64::seed_from_u64(seed);
+        // A far pair in one component.
+        let (start, goal) = loop {
+            let a = ids[rng.random_range(0..ids.len())];
+            let b = ids[rng.random_range(0..ids.len())];
+            let (pa, pb) = (roadmap.position(a).unwrap(), roadmap.position(b).unwrap());
+            if roadmap.connected(a, b) && pa.distance(pb) > 100.0 {
+                break (a, b);
+            }
+        };
+        let mut planner = DStarLite::new(&roadmap, start, goal).unwrap();
+        let mut blocked: Vec<MilestoneId> = Vec::new();
+        let mut at = start;
+        let mut checks = 0;
+        for step in 0..60 {
+            let reference = roadmap
+                .astar_avoiding(at, goal, |m| blocked.contains(&m))
+                .unwrap();
+            let path = planner.path(&roadmap);
+            match (&reference, &path) {
+                (Some(r), Some(p)) => {
+                    assert!(
+                        close(r.cost, p.cost),
+                        "seed {seed} step {step}: D* {} vs A* {}",
+                        p.cost,
+                        r.cost
+                    );
+                    assert!(close(path_cost(&roadmap, &p.milestones), p.cost));
+                    assert!(
+                        p.milestones
+                            .iter()
+                            .skip(1)
+                            .all(|m| !blocked.contains(m) || *m == goal)
+                    );
+                }
+                (None, None) => break,
+                _ => panic!("seed {seed} step {step}: A* {reference:?} vs D* {path:?}"),
+            }
+            checks += 1;
+            let p = path.unwrap();
+            if p.milestones.len() < 3 {
+                break;
+            }
+            match step % 5 {
+                // Slip: the next hold is bad.
+                4 => {
+                    let bad = p.milestones[1];
+                    if bad != goal {
+                        blocked.push(bad);
+                        planner.block(&roadmap, bad).unwrap();
+                    }
+                }
+                // Wall edit: an obstacle across the path ahead, or a new hold near it.
+                2 if step % 10 == 2 => {
+                    let (a, b) = (
+                        roadmap.position(p.milestones[1]).unwrap(),
+                        roadmap.position(p.milestones[2]).unwrap(),
+                    );
+                    let mid = (a + b) * 0.5;
+                    let obstacle = Obstacle::segment(
+                        mid + (b - a).perp() * 0.3,
+                        mid - (b - a).perp() * 0.3,
+                        0.1,
+                    )
+                    .unwrap();
+                    let protected = [at, goal].map(|m| roadmap.position(m).unwrap());
+                    if protected.iter().all(|&q| !obstacle.contains(q)) {
+                        let (_, changes) = roadmap.add_obstacle(obstacle).unwrap();
+                        planner.apply(&roadmap, &changes).unwrap();
+                    }
+                }
+                2 => {
+                    let a = roadmap.position(p.milestones[1]).unwrap();
+                    let q = a + Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+                    if let Ok((_, changes)) = roadmap.add_milestone(q) {
+                        planner.apply(&roadmap, &changes).unwrap();
+                    }
+                }
+                // Climb one move.
+                _ => {
+                    at = p.milestones[1];
+                    planner.move_to(&roadmap, at).unwrap();
+                }
+            }
+        }
+        assert!(checks > 5, "seed {seed}: only {checks} checks");
+    }
+}
+
+#[test]
+fn no_route_is_none_without_search_and_unknown_ids_are_errors() {
+    use planner::{PlannerError, Roadmap, RoadmapParams, Wall};
+    let wall = Wall {
+        holds: vec![Vec2::ZERO, Vec2::new(1.0, 0.0), Vec2::new(50.0, 0.0)],
+        ..Default::default()
+    };
+    let roadmap = Roadmap::build(
+        &wall,
+        RoadmapParams {
+            max_edge: 5.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(!roadmap.connected(MilestoneId(0), MilestoneId(2)));
+    assert_eq!(roadmap.astar(MilestoneId(0), MilestoneId(2)).unwrap(), None);
+    assert_eq!(
+        roadmap.astar(MilestoneId(0), MilestoneId(9)).unwrap_err(),
+        PlannerError::UnknownMilestone(MilestoneId(9))
+    );
+    let planner = DStarLite::new(&roadmap, MilestoneId(0), MilestoneId(2)).unwrap();
+    assert_eq!(planner.path(&roadmap), None);
+}
+
+#[test]
+fn free_points_attach_without_leaking_into_the_roadmap() {
+    let roadmap = random_roadmap(5, 300, 5, false);
+    let before = roadmap.clone();
+    for i in 0..20 {
+        let s = Vec2::new(-80.0 + i as f32, -85.0);
+        let g = Vec2::new(80.0 - i as f32, 85.0);
+        let Ok(route) = roadmap.plan_points(s, g) else {
+            continue;
+        };
+        if let Some(route) = route {
+            assert!(route.cost >= f64::from(s.distance(g)) * (1.0 - 1e-6));
+            assert!(!route.milestones.is_empty());
+        }
+    }
+    assert_eq!(roadmap, before);
+    assert_eq!(roadmap.milestone_count(), before.milestone_count());
+}
