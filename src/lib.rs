@@ -16,3 +16,8 @@
 pub use agents;
 pub use ik;
 pub use planner;
+
+/// The README's code examples, run as doc tests.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

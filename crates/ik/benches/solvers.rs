@@ -8,6 +8,7 @@
 //!   small to stop early, no restarts), reported per iteration.
 
 use std::hint::black_box;
+use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec2;
@@ -40,6 +41,7 @@ fn cases(links: usize, count: usize, seed: u64) -> Vec<Case> {
 
 fn bench_solve(c: &mut Criterion) {
     let mut group = c.benchmark_group("ik_solve");
+    group.warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(2));
     for links in [2, 3, 4, 10] {
         let set = cases(links, 256, 7 + links as u64);
         for solver in Solver::ALL.into_iter().filter(|s| s.fits(links)) {
@@ -65,6 +67,7 @@ fn bench_solve(c: &mut Criterion) {
 fn bench_iteration(c: &mut Criterion) {
     const ITERATIONS: u32 = 10;
     let mut group = c.benchmark_group("ik_iteration");
+    group.warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(2));
     let params = SolveParams {
         max_iterations: ITERATIONS,
         tolerance: f32::MIN_POSITIVE,

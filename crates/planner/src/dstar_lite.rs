@@ -1,6 +1,6 @@
 //! D* Lite: incremental replanning as the climber learns about the wall.
 //!
-//! Koenig and Likhachev, "D* Lite", AAAI 2002 (the basic version, their Figure 3). The
+//! Koenig and Likhachev, "D* Lite", AAAI 2002 (the optimised version, their Figure 4). The
 //! search runs backwards from the goal, so the `g` values it keeps are costs-to-goal; when
 //! the climber moves, only the key modifier `k_m` grows, and when edges change (a hold
 //! turns out slippery, the wall is edited), only the vertices whose cost-to-goal actually
@@ -85,6 +85,8 @@ pub struct DStarLite {
     queued: Vec<Option<Key>>,
     queue: BinaryHeap<QueueEntry>,
     blocked: Vec<bool>,
+    /// Milestone positions, for the heuristic (a removed milestone keeps its last one).
+    positions: Vec<Vec2>,
     /// Vertex expansions, for benchmarks and tests.
     expansions: u64,
 }
@@ -116,6 +118,7 @@ impl DStarLite {
             queued: vec![None; n],
             queue: BinaryHeap::new(),
             blocked: vec![false; n],
+            positions: Vec::new(),
             expansions: 0,
         };
         planner.reset(roadmap);
@@ -129,12 +132,19 @@ impl DStarLite {
         self.rhs = vec![f64::INFINITY; n];
         self.queued = vec![None; n];
         self.blocked.resize(n, false);
+        self.positions = (0..n)
+            .map(|i| {
+                roadmap
+                    .position(MilestoneId(i as u32))
+                    .unwrap_or(Vec2::ZERO)
+            })
+            .collect();
         self.queue.clear();
         self.km = 0.0;
         self.last = self.start;
         self.scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
         self.rhs[self.goal.index()] = 0.0;
-        let key = self.key(roadmap, self.goal);
+        let key = self.key(self.goal);
         self.push(self.goal, key);
         self.compute(roadmap);
     }
@@ -177,15 +187,23 @@ impl DStarLite {
             if milestones.len() > roadmap.id_bound() {
                 return None;
             }
-            let mut best: Option<(f64, f64, MilestoneId)> = None;
+            // `at` itself is never blocked here: the walk starts at the climber and only
+            // steps onto milestones with a finite cost.
+            let (mut best, mut step, mut next) = (f64::INFINITY, 0.0, at);
             for e in roadmap.neighbors(at) {
-                let c = self.cost(at, e.to, f64::from(e.cost));
-                let total = c + self.g_of(e.to);
-                if total.is_finite() && best.is_none_or(|(b, _, _)| total < b) {
-                    best = Some((total, c, e.to));
+                if self.blocked[e.to.index()] {
+                    continue;
+                }
+                let c = f64::from(e.cost);
+                let total = c + self.g[e.to.index()];
+                if total < best {
+                    (best, step, next) = (total, c, e.to);
                 }
             }
-            let (_, c, next) = best?;
+            if !best.is_finite() {
+                return None;
+            }
+            let c = step;
             cost += c;
             milestones.push(next);
             at = next;
@@ -261,6 +279,11 @@ impl DStarLite {
             self.reset(roadmap);
             return Ok(());
         }
+        for &m in &changes.milestones {
+            if let Some(p) = roadmap.position(m) {
+                self.positions[m.index()] = p;
+            }
+        }
         self.repair(roadmap, &changes.edges, &changes.milestones);
         Ok(())
     }
@@ -271,6 +294,7 @@ impl DStarLite {
             self.rhs.resize(n, f64::INFINITY);
             self.queued.resize(n, None);
             self.blocked.resize(n, false);
+            self.positions.resize(n, Vec2::ZERO);
         }
     }
 
@@ -280,7 +304,7 @@ impl DStarLite {
         edges: &[(MilestoneId, MilestoneId)],
         milestones: &[MilestoneId],
     ) {
-        self.km += self.heuristic(roadmap, self.last, self.start);
+        self.km += self.heuristic(self.last, self.start);
         self.last = self.start;
         let mut touched: Vec<MilestoneId> = edges
             .iter()
@@ -307,16 +331,13 @@ impl DStarLite {
         }
     }
 
-    fn heuristic(&self, roadmap: &Roadmap, a: MilestoneId, b: MilestoneId) -> f64 {
-        match (roadmap.position(a), roadmap.position(b)) {
-            (Some(pa), Some(pb)) => self.scale * f64::from(pa.distance(pb)),
-            _ => 0.0,
-        }
+    fn heuristic(&self, a: MilestoneId, b: MilestoneId) -> f64 {
+        self.scale * f64::from(self.positions[a.index()].distance(self.positions[b.index()]))
     }
 
-    fn key(&self, roadmap: &Roadmap, s: MilestoneId) -> Key {
+    fn key(&self, s: MilestoneId) -> Key {
         let m = self.g[s.index()].min(self.rhs[s.index()]);
-        Key(m + self.heuristic(roadmap, self.start, s) + self.km, m)
+        Key(m + self.heuristic(self.start, s) + self.km, m)
     }
 
     fn push(&mut self, s: MilestoneId, key: Key) {
@@ -335,48 +356,80 @@ impl DStarLite {
         None
     }
 
+    /// `rhs(u) = min over successors s' of c(u, s') + g(s')`, then requeue `u`.
     fn update_vertex(&mut self, roadmap: &Roadmap, u: MilestoneId) {
         if u != self.goal {
-            let mut best = f64::INFINITY;
-            if roadmap.contains(u) {
-                for e in roadmap.neighbors(u) {
-                    best = best.min(self.cost(u, e.to, f64::from(e.cost)) + self.g_of(e.to));
-                }
-            }
-            self.rhs[u.index()] = best;
+            self.rhs[u.index()] = self.best_successor(roadmap, u);
         }
+        self.enqueue(roadmap, u);
+    }
+
+    fn best_successor(&self, roadmap: &Roadmap, u: MilestoneId) -> f64 {
+        let mut best = f64::INFINITY;
+        for e in roadmap.neighbors(u) {
+            best = best.min(self.cost(u, e.to, f64::from(e.cost)) + self.g_of(e.to));
+        }
+        best
+    }
+
+    /// Puts `u` in the queue with its current key if it is inconsistent, else takes it out.
+    fn enqueue(&mut self, roadmap: &Roadmap, u: MilestoneId) {
         self.queued[u.index()] = None;
         if self.g[u.index()] != self.rhs[u.index()] && roadmap.contains(u) {
-            let key = self.key(roadmap, u);
+            let key = self.key(u);
             self.push(u, key);
         }
     }
 
+    /// ComputeShortestPath of the optimised D* Lite (the paper's Figure 4): a predecessor's
+    /// `rhs` is lowered in O(1) when `u` becomes consistent, and recomputed over its
+    /// successors only when it depended on `u`'s old value.
     fn compute(&mut self, roadmap: &Roadmap) {
         loop {
-            let start_key = self.key(roadmap, self.start);
+            let start_key = self.key(self.start);
             let Some((k_old, u)) = self.top() else { break };
             let s = self.start.index();
             if !(k_old.less(start_key) || self.rhs[s] != self.g[s]) {
                 break;
             }
             self.expansions += 1;
-            let k_new = self.key(roadmap, u);
+            let k_new = self.key(u);
             if k_old.less(k_new) {
                 self.push(u, k_new);
                 continue;
             }
             self.queue.pop();
             self.queued[u.index()] = None;
-            let neighbours: Vec<MilestoneId> = roadmap.neighbors(u).iter().map(|e| e.to).collect();
-            if self.g[u.index()] > self.rhs[u.index()] {
-                self.g[u.index()] = self.rhs[u.index()];
+            let ui = u.index();
+            if self.g[ui] > self.rhs[ui] {
+                self.g[ui] = self.rhs[ui];
+                let gu = self.g[ui];
+                for e in roadmap.neighbors(u) {
+                    let p = e.to;
+                    if p != self.goal {
+                        let via = self.cost(p, u, f64::from(e.cost)) + gu;
+                        if via < self.rhs[p.index()] {
+                            self.rhs[p.index()] = via;
+                        }
+                    }
+                    self.enqueue(roadmap, p);
+                }
             } else {
-                self.g[u.index()] = f64::INFINITY;
-                self.update_vertex(roadmap, u);
-            }
-            for p in neighbours {
-                self.update_vertex(roadmap, p);
+                let g_old = self.g[ui];
+                self.g[ui] = f64::INFINITY;
+                for e in roadmap.neighbors(u) {
+                    let p = e.to;
+                    if p != self.goal
+                        && self.rhs[p.index()] == self.cost(p, u, f64::from(e.cost)) + g_old
+                    {
+                        self.rhs[p.index()] = self.best_successor(roadmap, p);
+                    }
+                    self.enqueue(roadmap, p);
+                }
+                if u != self.goal {
+                    self.rhs[ui] = self.best_successor(roadmap, u);
+                }
+                self.enqueue(roadmap, u);
             }
         }
     }

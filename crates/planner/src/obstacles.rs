@@ -197,6 +197,8 @@ pub fn segment_segment_distance(p1: Vec2, q1: Vec2, p2: Vec2, q2: Vec2) -> f32 {
 #[derive(Debug, Clone, Default)]
 pub struct Obstacles {
     list: Vec<Obstacle>,
+    /// Each obstacle's inflated box, `(min, max)`.
+    boxes: Vec<(Vec2, Vec2)>,
     grid: Grid,
 }
 
@@ -228,6 +230,7 @@ impl Obstacles {
         }
         let mut set = Self {
             list,
+            boxes: Vec::new(),
             grid: Grid::default(),
         };
         set.rebuild_grid();
@@ -284,6 +287,7 @@ impl Obstacles {
     }
 
     fn rebuild_grid(&mut self) {
+        self.boxes = self.list.iter().map(Obstacle::bounds).collect();
         let mut grid = Grid::default();
         if self.list.is_empty() {
             self.grid = grid;
@@ -291,8 +295,7 @@ impl Obstacles {
         }
         let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
         let mut mean_extent = 0.0;
-        for o in &self.list {
-            let (a, b) = o.bounds();
+        for &(a, b) in &self.boxes {
             lo = lo.min(a);
             hi = hi.max(b);
             mean_extent += (b - a).max_element();
@@ -307,8 +310,7 @@ impl Obstacles {
         grid.cols = ((span.x / cell).ceil() as i32).max(1);
         grid.rows = ((span.y / cell).ceil() as i32).max(1);
         grid.cells = vec![Vec::new(); (grid.cols * grid.rows) as usize];
-        for (i, o) in self.list.iter().enumerate() {
-            let (a, b) = o.bounds();
+        for (i, &(a, b)) in self.boxes.iter().enumerate() {
             let (c0, r0) = grid.cell_of(a);
             let (c1, r1) = grid.cell_of(b);
             if (c1 - c0 + 1) * (r1 - r0 + 1) > 256 {
@@ -324,14 +326,18 @@ impl Obstacles {
         self.grid = grid;
     }
 
-    /// Calls `f` with the index of every obstacle whose inflated box may touch the box
+    /// Calls `f` with the index of every obstacle whose inflated box touches the box
     /// `lo`..`hi`, each at most once, until `f` returns `true`; returns whether it did.
     fn any_near(&self, lo: Vec2, hi: Vec2, mut f: impl FnMut(usize) -> bool) -> bool {
         if self.list.is_empty() {
             return false;
         }
+        let overlaps = |i: usize| {
+            let (a, b) = self.boxes[i];
+            a.x <= hi.x && a.y <= hi.y && b.x >= lo.x && b.y >= lo.y
+        };
         for &i in &self.grid.everywhere {
-            if f(i as usize) {
+            if overlaps(i as usize) && f(i as usize) {
                 return true;
             }
         }
@@ -342,15 +348,18 @@ impl Obstacles {
         for r in r0..=r1 {
             for c in c0..=c1 {
                 for &i in &g.cells[(r * g.cols + c) as usize] {
+                    let i = i as usize;
+                    if !overlaps(i) {
+                        continue;
+                    }
                     // Visit an obstacle only from the first cell of the query it occupies.
                     if !single {
-                        let (a, _) = self.list[i as usize].bounds();
-                        let (oc, or) = g.cell_of(a);
+                        let (oc, or) = g.cell_of(self.boxes[i].0);
                         if (oc.max(c0), or.max(r0)) != (c, r) {
                             continue;
                         }
                     }
-                    if f(i as usize) {
+                    if f(i) {
                         return true;
                     }
                 }
@@ -381,9 +390,12 @@ impl Obstacles {
 
 impl Grid {
     fn cell_of(&self, p: Vec2) -> (i32, i32) {
-        let c = ((p.x - self.origin.x) / self.cell).floor() as i32;
-        let r = ((p.y - self.origin.y) / self.cell).floor() as i32;
-        (c.clamp(0, self.cols - 1), r.clamp(0, self.rows - 1))
+        // Clamped to >= 0 before the cast, truncation is floor (and needs no libm call).
+        let q = ((p - self.origin) / self.cell).max(Vec2::ZERO);
+        (
+            (q.x as i32).min(self.cols - 1),
+            (q.y as i32).min(self.rows - 1),
+        )
     }
 }
 

@@ -283,55 +283,141 @@ fn sorted(edges: &[Edge]) -> Vec<(MilestoneId, u32)> {
     v
 }
 
-/// A spatial hash of milestone positions for radius queries.
+/// A uniform grid of milestone positions for radius queries. Points outside the grid's
+/// bounds (added by later edits) live in the border cells; queries clamp the same way, so
+/// they still find them.
 #[derive(Debug, Clone, Default)]
 struct Buckets {
+    origin: Vec2,
     cell: f32,
-    map: HashMap<(i32, i32), Vec<MilestoneId>>,
+    cols: i32,
+    rows: i32,
+    cells: Vec<Vec<MilestoneId>>,
 }
 
 impl Buckets {
-    fn new(cell: f32) -> Self {
+    /// A grid over `points` with cells of about `cell` (coarser if that would make more
+    /// than a million cells).
+    fn new(cell: f32, points: &[Vec2]) -> Self {
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        for &p in points {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        if points.is_empty() {
+            (lo, hi) = (Vec2::ZERO, Vec2::ONE);
+        }
+        let span = (hi - lo).max(Vec2::splat(1e-3));
+        let cell = cell.max(1e-3).max((span.x * span.y / 1.0e6).sqrt());
+        let cols = ((span.x / cell).floor() as i32 + 1).max(1);
+        let rows = ((span.y / cell).floor() as i32 + 1).max(1);
         Self {
-            cell: cell.max(1e-3),
-            map: HashMap::new(),
+            origin: lo,
+            cell,
+            cols,
+            rows,
+            cells: vec![Vec::new(); (cols * rows) as usize],
         }
     }
 
-    fn key(&self, p: Vec2) -> (i32, i32) {
-        (
-            (p.x / self.cell).floor() as i32,
-            (p.y / self.cell).floor() as i32,
-        )
+    fn cell_of(&self, p: Vec2) -> (i32, i32) {
+        let q = (p - self.origin) / self.cell;
+        // Clamp in f32 first: the casts saturate, and negatives go to the border.
+        let c = q.x.clamp(0.0, (self.cols - 1) as f32) as i32;
+        let r = q.y.clamp(0.0, (self.rows - 1) as f32) as i32;
+        (c, r)
     }
 
     fn insert(&mut self, id: MilestoneId, p: Vec2) {
-        self.map.entry(self.key(p)).or_default().push(id);
+        let (c, r) = self.cell_of(p);
+        self.cells[(r * self.cols + c) as usize].push(id);
     }
 
     fn remove(&mut self, id: MilestoneId, p: Vec2) {
-        let key = self.key(p);
-        if let Some(v) = self.map.get_mut(&key) {
-            v.retain(|&x| x != id);
-            if v.is_empty() {
-                self.map.remove(&key);
+        let (c, r) = self.cell_of(p);
+        self.cells[(r * self.cols + c) as usize].retain(|&x| x != id);
+    }
+
+    /// Every id stored within `radius` of `p`, and maybe a little farther: the caller checks.
+    fn near(&self, p: Vec2, radius: f32, out: &mut Vec<MilestoneId>) {
+        out.clear();
+        let (c0, r0) = self.cell_of(p - Vec2::splat(radius));
+        let (c1, r1) = self.cell_of(p + Vec2::splat(radius));
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                out.extend_from_slice(&self.cells[(r * self.cols + c) as usize]);
             }
         }
     }
+}
 
-    /// Every id stored within `radius` of `p` (and maybe a little farther: the caller checks).
-    fn near(&self, p: Vec2, radius: f32, out: &mut Vec<MilestoneId>) {
-        out.clear();
-        let (c0, r0) = self.key(p - Vec2::splat(radius));
-        let (c1, r1) = self.key(p + Vec2::splat(radius));
-        for r in r0..=r1 {
-            for c in c0..=c1 {
-                if let Some(v) = self.map.get(&(c, r)) {
-                    out.extend_from_slice(v);
+/// A grid for the spacing test while sampling: cells of `spacing / √2`, so each holds at
+/// most one point, and a candidate only needs the 5x5 cells around its own.
+struct SpacingGrid {
+    origin: Vec2,
+    cell: f32,
+    cols: i32,
+    rows: i32,
+    cells: Vec<u32>,
+}
+
+impl SpacingGrid {
+    fn new(lo: Vec2, hi: Vec2, spacing: f32) -> Option<Self> {
+        let cell = spacing / std::f32::consts::SQRT_2;
+        let span = hi - lo;
+        let cols = (span.x / cell).floor() + 1.0;
+        let rows = (span.y / cell).floor() + 1.0;
+        if spacing.is_nan() || spacing <= 0.0 || cols * rows > 16.0e6 {
+            return None;
+        }
+        Some(Self {
+            origin: lo,
+            cell,
+            cols: cols as i32,
+            rows: rows as i32,
+            cells: vec![u32::MAX; (cols * rows) as usize],
+        })
+    }
+
+    fn cell_of(&self, p: Vec2) -> Option<(i32, i32)> {
+        let q = (p - self.origin) / self.cell;
+        if q.x < 0.0 || q.y < 0.0 {
+            return None;
+        }
+        // Non-negative, so truncation is floor.
+        let (c, r) = (q.x as i32, q.y as i32);
+        (c < self.cols && r < self.rows).then_some((c, r))
+    }
+
+    /// Whether `p` keeps `spacing` from every point placed (outside points are ignored
+    /// here and checked by the caller).
+    fn clear(&self, p: Vec2, spacing: f32, positions: &[Vec2]) -> bool {
+        let Some((c, r)) = self.cell_of(p) else {
+            return true;
+        };
+        for rr in (r - 2).max(0)..=(r + 2).min(self.rows - 1) {
+            for cc in (c - 2).max(0)..=(c + 2).min(self.cols - 1) {
+                let i = self.cells[(rr * self.cols + cc) as usize];
+                if i != u32::MAX && positions[i as usize].distance(p) < spacing {
+                    return false;
                 }
             }
         }
-        out.sort_unstable();
+        true
+    }
+
+    /// Stores point `index` in its cell; `false` when it is outside the grid or the cell
+    /// is taken.
+    fn try_insert(&mut self, index: usize, p: Vec2) -> bool {
+        let Some((c, r)) = self.cell_of(p) else {
+            return false;
+        };
+        let slot = &mut self.cells[(r * self.cols + c) as usize];
+        if *slot != u32::MAX {
+            return false;
+        }
+        *slot = index as u32;
+        true
     }
 }
 
@@ -358,8 +444,6 @@ impl Roadmap {
                 });
             }
         }
-        let spacing = wall.sampling.map_or(0.0, |s| s.min_spacing);
-        let mut buckets = Buckets::new(params.max_edge.max(spacing));
         let mut positions: Vec<Vec2> =
             Vec::with_capacity(wall.holds.len() + wall.sampling.map_or(0, |s| s.count));
         {
@@ -375,13 +459,12 @@ impl Roadmap {
                     });
                 }
                 exact.insert(key, hold);
-                buckets.insert(MilestoneId(hold as u32), p);
                 positions.push(p);
             }
         }
         if let Some(sampling) = wall.sampling {
             sampling.validate()?;
-            sample(&sampling, &obstacles, &mut buckets, &mut positions);
+            sample(&sampling, &obstacles, &mut positions);
         }
         if positions.is_empty() {
             return Err(PlannerError::EmptyWall);
@@ -400,6 +483,10 @@ impl Roadmap {
                 point: Vec2::NAN,
             }
         })?;
+        let mut buckets = Buckets::new(params.max_edge, &positions);
+        for (i, &p) in positions.iter().enumerate() {
+            buckets.insert(MilestoneId(i as u32), p);
+        }
         let mut slots: Vec<Option<Slot>> = vec![None; positions.len()];
         for v in triangulation.vertices() {
             let id = v.data().id;
@@ -427,19 +514,29 @@ impl Roadmap {
 
     /// Recomputes every edge from the triangulation (and the extra candidates).
     fn connect_all(&mut self) -> Result<(), PlannerError> {
-        for adj in &mut self.adjacency {
-            adj.clear();
+        // Delaunay edges are unique, so they are collected first and laid out with exact
+        // capacities; extra edges then go through the checked path.
+        let mut found: Vec<(MilestoneId, MilestoneId, f32)> =
+            Vec::with_capacity(3 * self.slots.len());
+        for e in self.triangulation.undirected_edges() {
+            let [a, b] = e.vertices();
+            let (a, b) = (a.data().id, b.data().id);
+            if let Some(cost) = self.valid_edge(a, b)? {
+                found.push((a, b, cost));
+            }
         }
-        let pairs: Vec<(MilestoneId, MilestoneId)> = self
-            .triangulation
-            .undirected_edges()
-            .map(|e| {
-                let [a, b] = e.vertices();
-                (a.data().id, b.data().id)
-            })
-            .collect();
-        for (a, b) in pairs {
-            self.try_connect(a, b)?;
+        let mut degree = vec![0usize; self.slots.len()];
+        for &(a, b, _) in &found {
+            degree[a.index()] += 1;
+            degree[b.index()] += 1;
+        }
+        for (adj, &d) in self.adjacency.iter_mut().zip(&degree) {
+            adj.clear();
+            adj.reserve_exact(d);
+        }
+        for (a, b, cost) in found {
+            self.adjacency[a.index()].push(Edge { to: b, cost });
+            self.adjacency[b.index()].push(Edge { to: a, cost });
         }
         if self.params.extra_edges {
             let mut near = Vec::new();
@@ -449,9 +546,7 @@ impl Roadmap {
                 self.buckets
                     .near(slot.position, self.params.max_edge, &mut near);
                 for &b in near.iter().filter(|&&b| b > a) {
-                    if !self.has_edge(a, b) {
-                        self.try_connect(a, b)?;
-                    }
+                    self.try_connect(a, b)?;
                 }
             }
         }
@@ -459,13 +554,14 @@ impl Roadmap {
         Ok(())
     }
 
-    /// Adds the edge `a`-`b` if it is valid; returns whether it was added.
-    fn try_connect(&mut self, a: MilestoneId, b: MilestoneId) -> Result<bool, PlannerError> {
+    /// The cost of the edge `a`-`b` if it would be valid: both live and uncovered, length
+    /// in range, clear of obstacles.
+    fn valid_edge(&self, a: MilestoneId, b: MilestoneId) -> Result<Option<f32>, PlannerError> {
         let (Some(sa), Some(sb)) = (self.slot(a), self.slot(b)) else {
-            return Ok(false);
+            return Ok(None);
         };
-        if sa.inside_obstacle || sb.inside_obstacle || self.has_edge(a, b) {
-            return Ok(false);
+        if sa.inside_obstacle || sb.inside_obstacle {
+            return Ok(None);
         }
         let (pa, pb) = (sa.position, sb.position);
         let length = pa.distance(pb);
@@ -473,7 +569,7 @@ impl Roadmap {
             || length > self.params.max_edge
             || self.obstacles.blocks(pa, pb)
         {
-            return Ok(false);
+            return Ok(None);
         }
         let cost = (self.cost_fn)(pa, pb);
         if !(cost.is_finite() && cost >= 0.0) {
@@ -483,10 +579,24 @@ impl Roadmap {
                 cost,
             });
         }
+        Ok(Some(cost))
+    }
+
+    /// Adds the edge `a`-`b` if it is valid and new; returns whether it was added.
+    fn try_connect(&mut self, a: MilestoneId, b: MilestoneId) -> Result<bool, PlannerError> {
+        if a == b || self.has_edge(a, b) {
+            return Ok(false);
+        }
+        let Some(cost) = self.valid_edge(a, b)? else {
+            return Ok(false);
+        };
         self.adjacency[a.index()].push(Edge { to: b, cost });
         self.adjacency[b.index()].push(Edge { to: a, cost });
-        if length > 0.0 {
-            self.min_cost_ratio = self.min_cost_ratio.min(cost / length);
+        if let (Some(pa), Some(pb)) = (self.position(a), self.position(b)) {
+            let length = pa.distance(pb);
+            if length > 0.0 {
+                self.min_cost_ratio = self.min_cost_ratio.min(cost / length);
+            }
         }
         Ok(true)
     }
@@ -512,6 +622,20 @@ impl Roadmap {
             }
         }
         self.min_cost_ratio = ratio;
+    }
+
+    fn rebuild_buckets(&mut self) {
+        let live: Vec<(MilestoneId, Vec2)> = self
+            .slots
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| s.map(|s| (MilestoneId(i as u32), s.position)))
+            .collect();
+        let points: Vec<Vec2> = live.iter().map(|&(_, p)| p).collect();
+        self.buckets = Buckets::new(self.params.max_edge, &points);
+        for (id, p) in live {
+            self.buckets.insert(id, p);
+        }
     }
 
     fn slot(&self, id: MilestoneId) -> Option<Slot> {
@@ -807,15 +931,7 @@ impl Roadmap {
         let before: Vec<(MilestoneId, MilestoneId)> =
             self.edges().map(|(a, b, _)| (a, b)).collect();
         self.params = params;
-        self.buckets = {
-            let mut b = Buckets::new(params.max_edge);
-            for id in self.milestones().collect::<Vec<_>>() {
-                if let Some(p) = self.position(id) {
-                    b.insert(id, p);
-                }
-            }
-            b
-        };
+        self.rebuild_buckets();
         self.connect_all()?;
         self.update_components();
         let mut edges = before;
@@ -1176,18 +1292,22 @@ impl Roadmap {
 }
 
 /// Seeded rejection sampling with a minimum spacing, outside obstacles.
-fn sample(
-    sampling: &Sampling,
-    obstacles: &Obstacles,
-    buckets: &mut Buckets,
-    positions: &mut Vec<Vec2>,
-) {
+fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>) {
     let mut rng = Pcg64::seed_from_u64(sampling.seed);
     let spacing = sampling.min_spacing;
-    // A fine grid for the spacing test; the caller's buckets are for edge lengths.
-    let mut spacing_grid = Buckets::new(if spacing > 0.0 { spacing } else { 1.0 });
+    // One point per cell where the region allows; holds outside the region, and any that
+    // share a cell, go to a coarse list grid, as does everything for very fine spacings.
+    let mut fine = SpacingGrid::new(sampling.min, sampling.max, spacing);
+    let mut coarse: Option<Buckets> = None;
+    let to_coarse = |coarse: &mut Option<Buckets>, i: usize, p: Vec2| {
+        coarse
+            .get_or_insert_with(|| Buckets::new(spacing.max(1e-3), &[sampling.min, sampling.max]))
+            .insert(MilestoneId(i as u32), p);
+    };
     for (i, &p) in positions.iter().enumerate() {
-        spacing_grid.insert(MilestoneId(i as u32), p);
+        if !fine.as_mut().is_some_and(|g| g.try_insert(i, p)) {
+            to_coarse(&mut coarse, i, p);
+        }
     }
     let mut near = Vec::new();
     let target = positions.len() + sampling.count;
@@ -1198,23 +1318,32 @@ fn sample(
             rng.random_range(sampling.min.x..sampling.max.x),
             rng.random_range(sampling.min.y..sampling.max.y),
         );
-        if obstacles.containing(p).is_some() {
-            continue;
-        }
         if spacing > 0.0 {
-            spacing_grid.near(p, spacing, &mut near);
-            if near
-                .iter()
-                .any(|id| positions[id.index()].distance(p) < spacing)
+            if fine
+                .as_ref()
+                .is_some_and(|g| !g.clear(p, spacing, positions))
             {
                 continue;
+            }
+            if let Some(c) = &coarse {
+                c.near(p, spacing, &mut near);
+                if near
+                    .iter()
+                    .any(|id| positions[id.index()].distance(p) < spacing)
+                {
+                    continue;
+                }
             }
         } else if positions.last() == Some(&p) {
             continue;
         }
-        let id = MilestoneId(positions.len() as u32);
-        spacing_grid.insert(id, p);
-        buckets.insert(id, p);
+        if obstacles.containing(p).is_some() {
+            continue;
+        }
+        let i = positions.len();
+        if !fine.as_mut().is_some_and(|g| g.try_insert(i, p)) {
+            to_coarse(&mut coarse, i, p);
+        }
         positions.push(p);
     }
 }
@@ -1279,7 +1408,15 @@ mod serde_impl {
             let n = stored.milestones.len();
             let mut triangulation = DelaunayTriangulation::<Vertex>::new();
             let mut slots: Vec<Option<Slot>> = vec![None; n];
-            let mut buckets = Buckets::new(stored.params.max_edge);
+            let mut buckets = Buckets::new(
+                stored.params.max_edge,
+                &stored
+                    .milestones
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .collect::<Vec<_>>(),
+            );
             for (i, p) in stored.milestones.iter().enumerate() {
                 let Some(p) = *p else { continue };
                 let id = MilestoneId(i as u32);
