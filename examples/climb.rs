@@ -11,10 +11,16 @@ use glam::Vec2;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 use stick_solo::ik::{Chain, SolveParams, Solver};
-use stick_solo::planner::{DStarLite, MilestoneId, Obstacle, Roadmap, RoadmapParams, Sampling, Wall};
+use stick_solo::planner::{
+    DStarLite, MilestoneId, Obstacle, Roadmap, RoadmapParams, Sampling, Wall,
+};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let seed: u64 = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(1);
+    let seed: u64 = std::env::args()
+        .nth(1)
+        .map(|s| s.parse())
+        .transpose()?
+        .unwrap_or(1);
     let lengths = [5.0, 10.0, 5.0, 10.0];
     let wall = Wall {
         holds: vec![Vec2::new(0.0, -90.0), Vec2::new(10.0, 90.0)],
@@ -49,7 +55,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("no route from the start hold to the finish hold");
         std::process::exit(1);
     };
-    println!("planned: {} moves, length {:.1}", first.milestones.len() - 1, first.cost);
+    println!(
+        "planned: {} moves, length {:.1}",
+        first.milestones.len() - 1,
+        first.cost
+    );
 
     let mut replanner = DStarLite::new(&roadmap, start, finish)?;
     let mut rng = Pcg64::seed_from_u64(seed);
@@ -58,13 +68,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let solve = SolveParams::default();
     let (mut at, mut moves, mut slips, mut iterations, mut climbed) = (start, 0, 0, 0, 0.0);
     while at != finish {
-        let path = replanner.path(&roadmap).ok_or("the wall has no way up any more")?;
+        let path = replanner
+            .path(&roadmap)
+            .ok_or("the wall has no way up any more")?;
         let next = path.milestones[1];
         let target = position(next)?;
         let report = Solver::JacobianTranspose.solve(&mut arm, target, &solve)?;
         iterations += report.iterations;
         if !report.reached {
-            return Err(format!("could not reach hold {next} (residual {:.3})", report.distance).into());
+            return Err(format!(
+                "could not reach hold {next} (residual {:.3})",
+                report.distance
+            )
+            .into());
         }
         // One hold in six is slippery (never the finish): the climber slips back and
         // replans around it.

@@ -25,12 +25,17 @@ fn every_solver_climbs_a_planned_route() {
         ..Default::default()
     };
     let roadmap = Roadmap::build(&wall, params).unwrap();
-    let route = roadmap.astar(MilestoneId(0), MilestoneId(1)).unwrap().expect("a route");
+    let route = roadmap
+        .astar(MilestoneId(0), MilestoneId(1))
+        .unwrap()
+        .expect("a route");
     for solver in Solver::ALL.into_iter().filter(|s| s.fits(lengths.len())) {
         let mut arm = Chain::straight(roadmap.position(MilestoneId(0)).unwrap(), &lengths).unwrap();
         for hold in &route.milestones[1..] {
             let target = roadmap.position(*hold).unwrap();
-            let report = solver.solve(&mut arm, target, &SolveParams::default()).unwrap();
+            let report = solver
+                .solve(&mut arm, target, &SolveParams::default())
+                .unwrap();
             assert!(report.reached, "{solver} missed {hold}: {report:?}");
             arm.set_base(target).unwrap();
         }

@@ -1,4 +1,5 @@
-//! The stick-solo sandbox: an eframe/egui app whose UI lives in this library so tests can
-//! drive it, with a thin `main.rs` and a headless command line.
-//!
-//! Not yet written.
+//! The stick-solo sandbox. For now its command line: headless climbs (`sandbox run`) and
+//! wall checks (`sandbox validate`); the egui inspector will live in this library too, so
+//! tests can drive it without a window.
+
+pub mod cli;

@@ -41,7 +41,9 @@ fn cases(links: usize, count: usize, seed: u64) -> Vec<Case> {
 
 fn bench_solve(c: &mut Criterion) {
     let mut group = c.benchmark_group("ik_solve");
-    group.warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(2));
+    group
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
     for links in [2, 3, 4, 10] {
         let set = cases(links, 256, 7 + links as u64);
         for solver in Solver::ALL.into_iter().filter(|s| s.fits(links)) {
@@ -67,7 +69,9 @@ fn bench_solve(c: &mut Criterion) {
 fn bench_iteration(c: &mut Criterion) {
     const ITERATIONS: u32 = 10;
     let mut group = c.benchmark_group("ik_iteration");
-    group.warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(2));
+    group
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
     let params = SolveParams {
         max_iterations: ITERATIONS,
         tolerance: f32::MIN_POSITIVE,

@@ -211,7 +211,9 @@ impl DStarLite {
         Some(Path { milestones, cost })
     }
 
-    /// The climber moved to milestone `to` (usually the next one on the path).
+    /// The climber moved to milestone `to`: usually the next one on the path, which costs
+    /// nothing, but any milestone will do (a fall after a slip); the search then extends
+    /// to cover it.
     ///
     /// # Errors
     /// [`PlannerError::UnknownMilestone`].
@@ -219,7 +221,10 @@ impl DStarLite {
         if !roadmap.contains(to) {
             return Err(PlannerError::UnknownMilestone(to));
         }
+        self.grow(roadmap.id_bound());
         self.start = to;
+        // Along the path `to` is already consistent and this returns at once.
+        self.repair(roadmap, &[], &[]);
         Ok(())
     }
 

@@ -148,6 +148,16 @@ fn dstar_lite_matches_astar_after_moves_blocks_and_edits() {
                         planner.apply(&roadmap, &changes).unwrap();
                     }
                 }
+                // A fall: jump to a random milestone nearby, off the path.
+                3 if step % 15 == 3 => {
+                    let here = roadmap.position(at).unwrap();
+                    if let Some(m) = roadmap.nearest(here - Vec2::new(0.0, 12.0))
+                        && !blocked.contains(&m)
+                    {
+                        at = m;
+                        planner.move_to(&roadmap, at).unwrap();
+                    }
+                }
                 // Climb one move.
                 _ => {
                     at = p.milestones[1];

@@ -1,0 +1,319 @@
+//! The command line.
+//!
+//! ```text
+//! sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
+//! sandbox validate WALL
+//! ```
+//!
+//! Exit status: 0 when every climber reached the finish, 1 when some did not, 2 for bad
+//! input (the message on stderr).
+
+use std::fmt::Write as _;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+use agents::{Scenario, World};
+
+const USAGE: &str = "usage:
+  sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
+  sandbox validate WALL";
+
+/// Options of `sandbox run`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    /// The scenario file.
+    pub wall: PathBuf,
+    /// The seed (default: 1).
+    pub seed: u64,
+    /// Simulated time limit in seconds (default: 600).
+    pub max_seconds: f32,
+    /// Print one JSON object on stdout instead of the table.
+    pub json: bool,
+    /// Write every tick's joint positions here.
+    pub trace: Option<PathBuf>,
+}
+
+/// A parsed command.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Command {
+    /// Simulate a climb.
+    Run(RunOptions),
+    /// Check a file.
+    Validate(PathBuf),
+}
+
+/// Parses the arguments (without the program name).
+///
+/// # Errors
+/// A message saying what is wrong, with the usage.
+///
+/// ```
+/// use sandbox::cli::{parse, Command};
+/// let cmd = parse(&["run".into(), "w.ron".into(), "--seed".into(), "3".into()]).unwrap();
+/// assert!(matches!(cmd, Command::Run(o) if o.seed == 3));
+/// assert!(parse(&["run".into()]).is_err());
+/// ```
+pub fn parse(args: &[String]) -> Result<Command, String> {
+    let mut it = args.iter();
+    let cmd = it
+        .next()
+        .ok_or_else(|| format!("no command given\n{USAGE}"))?;
+    match cmd.as_str() {
+        "validate" => {
+            let wall = it
+                .next()
+                .ok_or_else(|| format!("`validate` needs a WALL file\n{USAGE}"))?;
+            if let Some(extra) = it.next() {
+                return Err(format!("unexpected argument `{extra}`\n{USAGE}"));
+            }
+            Ok(Command::Validate(PathBuf::from(wall)))
+        }
+        "run" => {
+            let mut options = RunOptions {
+                wall: PathBuf::new(),
+                seed: 1,
+                max_seconds: 600.0,
+                json: false,
+                trace: None,
+            };
+            let mut wall = None;
+            while let Some(arg) = it.next() {
+                let mut value = |name: &str| {
+                    it.next()
+                        .ok_or_else(|| format!("`{name}` needs a value\n{USAGE}"))
+                };
+                match arg.as_str() {
+                    "--seed" => {
+                        options.seed = value("--seed")?
+                            .parse()
+                            .map_err(|_| "`--seed` takes a whole number".to_owned())?;
+                    }
+                    "--max-seconds" => {
+                        let t: f32 = value("--max-seconds")?
+                            .parse()
+                            .map_err(|_| "`--max-seconds` takes a number".to_owned())?;
+                        if !(t.is_finite() && t > 0.0) {
+                            return Err(format!(
+                                "`--max-seconds` must be a positive number, not {t}"
+                            ));
+                        }
+                        options.max_seconds = t;
+                    }
+                    "--json" => options.json = true,
+                    "--trace" => options.trace = Some(PathBuf::from(value("--trace")?)),
+                    flag if flag.starts_with("--") => {
+                        return Err(format!("unknown option `{flag}`\n{USAGE}"));
+                    }
+                    file if wall.is_none() => wall = Some(PathBuf::from(file)),
+                    extra => return Err(format!("unexpected argument `{extra}`\n{USAGE}")),
+                }
+            }
+            options.wall = wall.ok_or_else(|| format!("`run` needs a WALL file\n{USAGE}"))?;
+            Ok(Command::Run(options))
+        }
+        "-h" | "--help" | "help" => Err(USAGE.to_owned()),
+        other => Err(format!("unknown command `{other}`\n{USAGE}")),
+    }
+}
+
+/// The result of a headless run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The world at the end.
+    pub world: World,
+    /// The trace, if asked for.
+    pub trace: Option<String>,
+}
+
+/// Simulates a scenario to the finish or the time limit. `progress` is called with the
+/// simulated time now and then.
+///
+/// # Errors
+/// The scenario's load or build error.
+pub fn simulate(
+    options: &RunOptions,
+    mut progress: impl FnMut(f32),
+) -> Result<RunOutcome, agents::AgentError> {
+    let scenario = Scenario::load(&options.wall)?;
+    let mut world = World::new(scenario, options.seed)?;
+    let mut trace = options.trace.as_ref().map(|_| String::new());
+    if let Some(t) = trace.as_mut() {
+        world.write_trace(t);
+    }
+    while !world.is_over() && world.time() < options.max_seconds {
+        world.tick();
+        if let Some(t) = trace.as_mut() {
+            world.write_trace(t);
+        }
+        if world.ticks() % 60 == 0 {
+            progress(world.time());
+        }
+    }
+    Ok(RunOutcome { world, trace })
+}
+
+/// The JSON summary of a run.
+#[must_use]
+pub fn summary_json(world: &World) -> serde_json::Value {
+    use serde_json::json;
+    let agents: Vec<serde_json::Value> = world
+        .agents()
+        .iter()
+        .map(|a| {
+            let s = a.stats();
+            json!({
+                "name": a.name(),
+                "body": a.spec().body.kind_name(),
+                "solver": a.solver().id(),
+                "reached_finish": a.finished(),
+                "finish_seconds": s.finish_seconds,
+                "moves": s.moves,
+                "slips": s.slips,
+                "replans": s.replans,
+                "rests": s.rests,
+                "stalls": s.stalls,
+                "min_energy": s.min_energy,
+                "path_length": s.path_length,
+                "energy": a.energy(),
+            })
+        })
+        .collect();
+    json!({
+        "scenario": world.scenario().name,
+        "seed": world.seed(),
+        "sim_seconds": world.time(),
+        "finished": world.agents().iter().all(agents::Agent::finished),
+        "winner": world.winner().map(|i| world.agents()[i].name().to_owned()),
+        "standings": world.standings().iter().map(|&i| world.agents()[i].name().to_owned()).collect::<Vec<_>>(),
+        "agents": agents,
+    })
+}
+
+/// A readable table of a run.
+#[must_use]
+pub fn summary_text(world: &World) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} (seed {}), {:.1} simulated seconds",
+        world.scenario().name,
+        world.seed(),
+        world.time()
+    );
+    let _ = writeln!(
+        out,
+        "{:<12} {:<10} {:<19} {:>8} {:>6} {:>5} {:>7} {:>5} {:>6} {:>8} {:>8}",
+        "agent",
+        "body",
+        "solver",
+        "finish",
+        "moves",
+        "slips",
+        "replans",
+        "rests",
+        "stalls",
+        "min_en",
+        "path"
+    );
+    for a in world.agents() {
+        let s = a.stats();
+        let finish = s
+            .finish_seconds
+            .map_or_else(|| "-".to_owned(), |t| format!("{t:.1}s"));
+        let _ = writeln!(
+            out,
+            "{:<12} {:<10} {:<19} {:>8} {:>6} {:>5} {:>7} {:>5} {:>6} {:>8.1} {:>8.1}",
+            a.name(),
+            a.spec().body.kind_name(),
+            a.solver().id(),
+            finish,
+            s.moves,
+            s.slips,
+            s.replans,
+            s.rests,
+            s.stalls,
+            s.min_energy,
+            s.path_length
+        );
+    }
+    if world.agents().len() > 1 {
+        match world.winner() {
+            Some(w) => {
+                let _ = writeln!(out, "winner: {}", world.agents()[w].name());
+            }
+            None => {
+                let _ = writeln!(out, "no winner: nobody finished");
+            }
+        }
+    }
+    out
+}
+
+/// Runs the command line; returns the exit status.
+#[must_use]
+pub fn main(args: &[String]) -> i32 {
+    let command = match parse(args) {
+        Ok(c) => c,
+        Err(message) => {
+            eprintln!("{message}");
+            return 2;
+        }
+    };
+    match command {
+        Command::Validate(path) => match Scenario::load(&path).and_then(|s| World::new(s, 1)) {
+            Ok(world) => {
+                println!(
+                    "{}: ok ({} holds, {} milestones, {} obstacles, {} agents)",
+                    path.display(),
+                    world.scenario().holds.len(),
+                    world.roadmap().milestone_count(),
+                    world.roadmap().obstacles().len(),
+                    world.agents().len()
+                );
+                0
+            }
+            Err(e) => {
+                eprintln!("{}: {e}", path.display());
+                2
+            }
+        },
+        Command::Run(options) => {
+            let tty = std::io::stderr().is_terminal();
+            let limit = options.max_seconds;
+            let outcome = simulate(&options, |t| {
+                if tty {
+                    let done = ((t / limit) * 30.0) as usize;
+                    eprint!("\r[{:<30}] {t:.0}/{limit:.0} s", "#".repeat(done.min(30)));
+                }
+            });
+            if tty {
+                eprintln!();
+            }
+            let outcome = match outcome {
+                Ok(o) => o,
+                Err(e) => {
+                    let message = e.to_string();
+                    if message.starts_with(&options.wall.display().to_string()) {
+                        eprintln!("{message}");
+                    } else {
+                        eprintln!("{}: {message}", options.wall.display());
+                    }
+                    return 2;
+                }
+            };
+            if let (Some(path), Some(trace)) = (&options.trace, &outcome.trace)
+                && let Err(e) = std::fs::write(path, trace)
+            {
+                eprintln!("{}: {e}", path.display());
+                return 2;
+            }
+            if options.json {
+                println!("{}", summary_json(&outcome.world));
+            } else {
+                print!("{}", summary_text(&outcome.world));
+            }
+            let _ = std::io::stdout().flush();
+            i32::from(!outcome.world.agents().iter().all(agents::Agent::finished))
+        }
+    }
+}

@@ -1,0 +1,622 @@
+//! Scenario files: a wall, its roadmap parameters, wind and climbers, in RON.
+//!
+//! The format is versioned (`version: 1`) and described field by field in
+//! `docs/wall-format.md`. Loading checks syntax (errors carry the file, line and column)
+//! and meaning (errors name the hold, obstacle or agent at fault).
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+use crate::AgentError;
+
+/// The scenario format version this crate reads and writes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A point, written `(x, y)`.
+pub type Point = (f32, f32);
+
+pub(crate) fn v(p: Point) -> Vec2 {
+    Vec2::new(p.0, p.1)
+}
+
+/// What a hold is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum HoldKind {
+    /// An ordinary hold.
+    #[default]
+    Normal,
+    /// A hold that makes a climber slip; climbers do not know until they grab it.
+    Slippery,
+    /// The finish: the climb ends when a hand (or the free end) reaches it.
+    Finish,
+}
+
+/// One hold.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoldSpec {
+    /// Where it is.
+    pub pos: Point,
+    /// What it is (default: `Normal`).
+    #[serde(default)]
+    pub kind: HoldKind,
+}
+
+/// One obstacle, with its margin (the climbers' extent).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ObstacleSpec {
+    /// A segment from `a` to `b`.
+    Segment {
+        /// One end.
+        a: Point,
+        /// The other end.
+        b: Point,
+        /// Margin around it (default: `0`).
+        #[serde(default)]
+        margin: f32,
+    },
+    /// A disc.
+    Circle {
+        /// Centre.
+        center: Point,
+        /// Radius.
+        radius: f32,
+        /// Margin around it (default: `0`).
+        #[serde(default)]
+        margin: f32,
+    },
+}
+
+/// How the roadmap is made.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RoadmapSpec {
+    /// Milestones sampled besides the holds (default: `0`).
+    pub samples: usize,
+    /// Least distance between sampled milestones (default: `3`).
+    pub min_spacing: f32,
+    /// Shortest edge (default: `2`).
+    pub min_edge: f32,
+    /// Longest edge (default: `15`).
+    pub max_edge: f32,
+    /// Connect every pair within `max_edge`, not only Delaunay neighbours (default: `false`).
+    pub extra_edges: bool,
+    /// Seed of the sampling (default: `1`).
+    pub seed: u64,
+}
+
+impl Default for RoadmapSpec {
+    fn default() -> Self {
+        Self {
+            samples: 0,
+            min_spacing: 3.0,
+            min_edge: 2.0,
+            max_edge: 15.0,
+            extra_edges: false,
+            seed: 1,
+        }
+    }
+}
+
+/// Wind: a steady force plus seeded gusts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WindSpec {
+    /// Steady strength, from 0 (calm) to about 1 (a gale) (default: `0`).
+    pub strength: f32,
+    /// Direction the wind blows towards, in radians from +X (default: `0`).
+    pub direction: f32,
+    /// Strength of the gusts on top, same scale (default: `0`).
+    pub gusts: f32,
+}
+
+impl Default for WindSpec {
+    fn default() -> Self {
+        Self {
+            strength: 0.0,
+            direction: 0.0,
+            gusts: 0.0,
+        }
+    }
+}
+
+/// A climber's body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum BodySpec {
+    /// A serial chain that cartwheels from hold to hold, switching pivot each move.
+    /// One link is the report's simplest climber; two links with the closed-form solver
+    /// its figure 6.
+    Cartwheel {
+        /// Link lengths, pivot end first.
+        links: Vec<f32>,
+    },
+    /// A serial chain whose head leads and whose tail follows onto the head's hold.
+    Worm {
+        /// Link lengths, tail first.
+        links: Vec<f32>,
+    },
+    /// Two arms on a common neck.
+    TwoArm {
+        /// Link lengths of each arm, shoulder first.
+        arm: Vec<f32>,
+        /// How far below the latest hand the neck hangs.
+        neck_offset: f32,
+    },
+    /// Arms on a neck, legs on a tail, the body between them.
+    FourLimb {
+        /// Link lengths of each arm, shoulder first.
+        arm: Vec<f32>,
+        /// Link lengths of each leg, hip first.
+        leg: Vec<f32>,
+        /// Neck-to-tail length.
+        body: f32,
+        /// How far below the latest hand the neck hangs.
+        neck_offset: f32,
+        /// Where a foot goes relative to the tail: `(sideways, down)`, mirrored for the
+        /// other foot.
+        leg_offset: Point,
+    },
+}
+
+impl BodySpec {
+    /// A short name: `cartwheel`, `worm`, `two_arm`, `four_limb`.
+    #[must_use]
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Self::Cartwheel { .. } => "cartwheel",
+            Self::Worm { .. } => "worm",
+            Self::TwoArm { .. } => "two_arm",
+            Self::FourLimb { .. } => "four_limb",
+        }
+    }
+
+    /// The longest a single move can be: the reach of the limb that makes it.
+    #[must_use]
+    pub fn reach(&self) -> f32 {
+        match self {
+            Self::Cartwheel { links } | Self::Worm { links } => links.iter().sum(),
+            Self::TwoArm { arm, .. } | Self::FourLimb { arm, .. } => arm.iter().sum(),
+        }
+    }
+}
+
+/// Tuned constants of a climber; every field has a default that climbs well.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tuning {
+    /// Limb speed at full energy, in rad/s (default: `3.0`).
+    pub limb_speed: f32,
+    /// Neck and tail speed at full energy, in units/s (default: `25.0`).
+    pub body_speed: f32,
+    /// Fraction of full speed left when energy is at the rest threshold (default: `0.35`).
+    pub tired_speed: f32,
+    /// Fraction of the current energy each limb move costs (default: `0.05`, the report's).
+    pub move_cost: f32,
+    /// Energy at which the climber stops to rest (default: `5`).
+    pub rest_threshold: f32,
+    /// Energy recovered per second of rest (default: `30`).
+    pub recovery: f32,
+    /// Whether moves cost energy at all (default: `true`).
+    pub energy_enabled: bool,
+    /// How far a slip drops the climber before it regrips (default: `12`).
+    pub slip_drop: f32,
+    /// Fall speed during a slip, units/s (default: `60`).
+    pub fall_speed: f32,
+    /// How far wind at strength 1 pushes the neck and tail sideways (default: `3`).
+    pub sway: f32,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Self {
+            limb_speed: 3.0,
+            body_speed: 25.0,
+            tired_speed: 0.35,
+            move_cost: 0.05,
+            rest_threshold: 5.0,
+            recovery: 30.0,
+            energy_enabled: true,
+            slip_drop: 12.0,
+            fall_speed: 60.0,
+            sway: 3.0,
+        }
+    }
+}
+
+fn default_energy() -> f32 {
+    100.0
+}
+
+fn default_solver() -> String {
+    "jacobian_transpose".to_owned()
+}
+
+/// One climber.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentSpec {
+    /// Its name, unique in the scenario.
+    pub name: String,
+    /// Its body.
+    pub body: BodySpec,
+    /// IK solver id: `closed_form`, `jacobian_transpose`, `pseudo_inverse`, `dls`, `ccd`,
+    /// `fabrik` (default: `jacobian_transpose`).
+    #[serde(default = "default_solver")]
+    pub solver: String,
+    /// The hold it starts on (must be one of the holds).
+    pub start: Point,
+    /// Starting (and full) energy (default: `100`).
+    #[serde(default = "default_energy")]
+    pub energy: f32,
+    /// Colour at full energy, RGB in 0..1 (default: chosen from the agent's index).
+    #[serde(default)]
+    pub color: Option<[f32; 3]>,
+    /// Tuned constants.
+    #[serde(default)]
+    pub tuning: Tuning,
+}
+
+/// The wall's extent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Lower-left corner.
+    pub min: Point,
+    /// Upper-right corner.
+    pub max: Point,
+}
+
+/// A whole scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Format version: must be [`FORMAT_VERSION`].
+    pub version: u32,
+    /// A short name.
+    pub name: String,
+    /// What it shows (default: empty).
+    #[serde(default)]
+    pub description: String,
+    /// The wall's extent; sampled milestones fall inside it.
+    pub bounds: Bounds,
+    /// Hand-placed holds; exactly one is the finish.
+    pub holds: Vec<HoldSpec>,
+    /// Obstacles (default: none).
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    /// Roadmap parameters.
+    #[serde(default)]
+    pub roadmap: RoadmapSpec,
+    /// Chance that a sampled milestone is slippery, drawn with the seed (default: `0`).
+    #[serde(default)]
+    pub slip_probability: f32,
+    /// Wind (default: calm).
+    #[serde(default)]
+    pub wind: WindSpec,
+    /// The climbers; more than one makes a race.
+    pub agents: Vec<AgentSpec>,
+}
+
+impl Scenario {
+    /// Parses RON text. `origin` names the source in errors (a file name, `"<input>"`).
+    ///
+    /// # Errors
+    /// [`AgentError::Parse`] with the line and column, or a semantic error from
+    /// [`Scenario::validate`].
+    ///
+    /// ```
+    /// let text = r#"(
+    ///     version: 1,
+    ///     name: "tiny",
+    ///     bounds: (min: (-10, -10), max: (10, 10)),
+    ///     holds: [(pos: (0, -8)), (pos: (0, 0)), (pos: (0, 8), kind: Finish)],
+    ///     agents: [(name: "stick", body: Cartwheel(links: [10]), start: (0, -8))],
+    /// )"#;
+    /// let scenario = agents::Scenario::from_ron(text, "tiny.ron").unwrap();
+    /// assert_eq!(scenario.agents[0].energy, 100.0);
+    /// let err = agents::Scenario::from_ron("(version: 1, nme: \"x\")", "bad.ron").unwrap_err();
+    /// assert!(err.to_string().starts_with("bad.ron:1:"));
+    /// ```
+    pub fn from_ron(text: &str, origin: &str) -> Result<Self, AgentError> {
+        let scenario: Self = ron::from_str(text).map_err(|e| AgentError::Parse {
+            file: PathBuf::from(origin),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Reads and parses a scenario file.
+    ///
+    /// # Errors
+    /// [`AgentError::Io`], and as [`Scenario::from_ron`].
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, AgentError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| AgentError::Io {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Self::from_ron(&text, &path.display().to_string())
+    }
+
+    /// The scenario as pretty RON.
+    ///
+    /// # Errors
+    /// [`AgentError::Io`] if serialization fails (it does not for valid scenarios).
+    pub fn to_ron(&self) -> Result<String, AgentError> {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::new().struct_names(false)).map_err(
+            |e| AgentError::Io {
+                file: PathBuf::from("<scenario>"),
+                message: e.to_string(),
+            },
+        )
+    }
+
+    /// Writes the scenario atomically: to a temporary file beside `path`, then renamed over
+    /// it, so a crash never leaves half a file.
+    ///
+    /// # Errors
+    /// [`AgentError::Io`].
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), AgentError> {
+        let path = path.as_ref();
+        let io = |e: std::io::Error| AgentError::Io {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let text = self.to_ron()?;
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
+        let tmp = PathBuf::from(tmp);
+        std::fs::write(&tmp, text).map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    }
+
+    /// Checks what the syntax cannot: versions, finite numbers, one finish hold, known
+    /// solvers that fit the body, agents starting on holds and outside obstacles.
+    ///
+    /// # Errors
+    /// The first problem found, naming the item.
+    pub fn validate(&self) -> Result<(), AgentError> {
+        use AgentError::Invalid;
+        if self.version != FORMAT_VERSION {
+            return Err(Invalid(format!(
+                "unsupported version {}; this build reads version {FORMAT_VERSION}",
+                self.version
+            )));
+        }
+        let finite = |p: Point| p.0.is_finite() && p.1.is_finite();
+        if !finite(self.bounds.min)
+            || !finite(self.bounds.max)
+            || self.bounds.min.0 >= self.bounds.max.0
+            || self.bounds.min.1 >= self.bounds.max.1
+        {
+            return Err(Invalid(
+                "bounds: `min` must be finite and below and left of `max`".into(),
+            ));
+        }
+        for (i, h) in self.holds.iter().enumerate() {
+            if !finite(h.pos) {
+                return Err(Invalid(format!(
+                    "hold {i}: position {:?} is not finite",
+                    h.pos
+                )));
+            }
+        }
+        match self
+            .holds
+            .iter()
+            .filter(|h| h.kind == HoldKind::Finish)
+            .count()
+        {
+            0 => {
+                return Err(Invalid(
+                    "no finish hold: mark one hold `kind: Finish`".into(),
+                ));
+            }
+            1 => {}
+            n => return Err(Invalid(format!("{n} finish holds; a wall has exactly one"))),
+        }
+        if !(0.0..=1.0).contains(&self.slip_probability) {
+            return Err(Invalid(format!(
+                "slip_probability {} must be between 0 and 1",
+                self.slip_probability
+            )));
+        }
+        let w = self.wind;
+        if !(w.strength.is_finite()
+            && w.direction.is_finite()
+            && w.gusts.is_finite()
+            && w.strength >= 0.0
+            && w.gusts >= 0.0)
+        {
+            return Err(Invalid(
+                "wind: strength and gusts must be finite and >= 0, direction finite".into(),
+            ));
+        }
+        if self.agents.is_empty() {
+            return Err(Invalid("no agents: add at least one climber".into()));
+        }
+        let obstacles = self.planner_obstacles()?;
+        for (i, a) in self.agents.iter().enumerate() {
+            if self.agents[..i].iter().any(|b| b.name == a.name) {
+                return Err(Invalid(format!(
+                    "agent '{}': the name is used twice",
+                    a.name
+                )));
+            }
+            let solver: ik::Solver = a
+                .solver
+                .parse()
+                .map_err(|e: ik::UnknownSolver| Invalid(format!("agent '{}': {e}", a.name)))?;
+            check_body(&a.name, &a.body, solver)?;
+            if !(a.energy.is_finite() && a.energy > 0.0) {
+                return Err(Invalid(format!(
+                    "agent '{}': energy {} must be finite and > 0",
+                    a.name, a.energy
+                )));
+            }
+            check_tuning(&a.name, &a.tuning)?;
+            if !finite(a.start) {
+                return Err(Invalid(format!(
+                    "agent '{}': start {:?} is not finite",
+                    a.name, a.start
+                )));
+            }
+            if let Some(k) = obstacles.iter().position(|o| o.contains(v(a.start))) {
+                return Err(Invalid(format!(
+                    "agent '{}': starts at {:?}, inside obstacle {k}",
+                    a.name, a.start
+                )));
+            }
+            if !self
+                .holds
+                .iter()
+                .any(|h| v(h.pos).distance(v(a.start)) <= 1e-3)
+            {
+                return Err(Invalid(format!(
+                    "agent '{}': start {:?} is not one of the holds",
+                    a.name, a.start
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The obstacles as the planner's.
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] naming the obstacle.
+    pub fn planner_obstacles(&self) -> Result<Vec<planner::Obstacle>, AgentError> {
+        self.obstacles
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                match *o {
+                    ObstacleSpec::Segment { a, b, margin } => {
+                        planner::Obstacle::segment(v(a), v(b), margin)
+                    }
+                    ObstacleSpec::Circle {
+                        center,
+                        radius,
+                        margin,
+                    } => planner::Obstacle::circle(v(center), radius, margin),
+                }
+                .map_err(|e| AgentError::Invalid(format!("obstacle {i}: {e}")))
+            })
+            .collect()
+    }
+}
+
+fn check_links(name: &str, what: &str, links: &[f32]) -> Result<(), AgentError> {
+    if links.is_empty() {
+        return Err(AgentError::Invalid(format!(
+            "agent '{name}': {what} has no links"
+        )));
+    }
+    if let Some((i, l)) = links
+        .iter()
+        .enumerate()
+        .find(|(_, l)| !(l.is_finite() && **l > 0.0))
+    {
+        return Err(AgentError::Invalid(format!(
+            "agent '{name}': {what} link {i} has length {l}; lengths must be finite and > 0"
+        )));
+    }
+    Ok(())
+}
+
+fn check_body(name: &str, body: &BodySpec, solver: ik::Solver) -> Result<(), AgentError> {
+    let positive = |what: &str, x: f32| {
+        if x.is_finite() && x > 0.0 {
+            Ok(())
+        } else {
+            Err(AgentError::Invalid(format!(
+                "agent '{name}': {what} {x} must be finite and > 0"
+            )))
+        }
+    };
+    let limb = match body {
+        BodySpec::Cartwheel { links } | BodySpec::Worm { links } => {
+            check_links(name, "the body", links)?;
+            links.len()
+        }
+        BodySpec::TwoArm { arm, neck_offset } => {
+            check_links(name, "the arm", arm)?;
+            positive("neck_offset", *neck_offset)?;
+            arm.len()
+        }
+        BodySpec::FourLimb {
+            arm,
+            leg,
+            body,
+            neck_offset,
+            leg_offset,
+        } => {
+            check_links(name, "the arm", arm)?;
+            check_links(name, "the leg", leg)?;
+            positive("body", *body)?;
+            positive("neck_offset", *neck_offset)?;
+            if !(leg_offset.0.is_finite() && leg_offset.1.is_finite()) {
+                return Err(AgentError::Invalid(format!(
+                    "agent '{name}': leg_offset is not finite"
+                )));
+            }
+            if solver == ik::Solver::ClosedForm && leg.len() != 2 {
+                return Err(AgentError::Invalid(format!(
+                    "agent '{name}': solver closed_form needs 2-link limbs; the leg has {}",
+                    leg.len()
+                )));
+            }
+            arm.len()
+        }
+    };
+    if !solver.fits(limb) {
+        return Err(AgentError::Invalid(format!(
+            "agent '{name}': solver {} needs 2-link limbs; this body's limb has {limb}",
+            solver.id()
+        )));
+    }
+    Ok(())
+}
+
+fn check_tuning(name: &str, t: &Tuning) -> Result<(), AgentError> {
+    let fields = [
+        ("limb_speed", t.limb_speed),
+        ("body_speed", t.body_speed),
+        ("tired_speed", t.tired_speed),
+        ("recovery", t.recovery),
+        ("fall_speed", t.fall_speed),
+    ];
+    for (field, x) in fields {
+        if !(x.is_finite() && x > 0.0) {
+            return Err(AgentError::Invalid(format!(
+                "agent '{name}': tuning.{field} {x} must be finite and > 0"
+            )));
+        }
+    }
+    for (field, x) in [
+        ("move_cost", t.move_cost),
+        ("rest_threshold", t.rest_threshold),
+        ("slip_drop", t.slip_drop),
+        ("sway", t.sway),
+    ] {
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(AgentError::Invalid(format!(
+                "agent '{name}': tuning.{field} {x} must be finite and >= 0"
+            )));
+        }
+    }
+    if t.move_cost >= 1.0 {
+        return Err(AgentError::Invalid(format!(
+            "agent '{name}': tuning.move_cost {} must be below 1",
+            t.move_cost
+        )));
+    }
+    Ok(())
+}
