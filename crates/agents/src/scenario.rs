@@ -299,6 +299,14 @@ pub struct Scenario {
     pub wind: WindSpec,
     /// The climbers; more than one makes a race.
     pub agents: Vec<AgentSpec>,
+    /// Whether a hold takes one climber's hands at a time (default: `true`); `false` lets
+    /// climbers pass through each other, as in separate lanes.
+    #[serde(default = "default_true")]
+    pub exclusive_holds: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 impl Scenario {

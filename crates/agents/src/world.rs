@@ -629,7 +629,7 @@ impl World {
 
     /// Reads the route and starts the next move of the body's cycle.
     fn decide(&mut self, i: usize, wind: Vec2) {
-        let Some(path) = self.agents[i].planner.path(&self.roadmap) else {
+        let Some(next) = self.agents[i].planner.next_milestone(&self.roadmap) else {
             // No route: forgive the holds given up on for stalls or crowding (never the
             // slippery ones) and try again, a few times.
             let a = &mut self.agents[i];
@@ -646,7 +646,7 @@ impl World {
             self.emit(i, EventKind::Stuck);
             return;
         };
-        let next = path.milestones.get(1).copied();
+        let next = Some(next).filter(|&n| n != self.agents[i].at);
         let a = &self.agents[i];
         let body = a.spec.body.clone();
         match body {
@@ -734,7 +734,10 @@ impl World {
         // A hold another climber's hand is on: wait a little, then look elsewhere.
         if let Grip::Hold(h) = grip {
             // Everyone may touch the finish.
-            if h != self.finish && self.occupancy[h.index()].is_some_and(|o| o != i) {
+            if self.scenario.exclusive_holds
+                && h != self.finish
+                && self.occupancy[h.index()].is_some_and(|o| o != i)
+            {
                 self.agents[i].wait += TICK;
                 if self.agents[i].wait > WAIT_LIMIT {
                     self.agents[i].wait = 0.0;

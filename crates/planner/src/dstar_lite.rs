@@ -173,6 +173,37 @@ impl DStarLite {
         self.blocked.get(id.index()).copied().unwrap_or(false)
     }
 
+    /// The next milestone on the shortest path (the goal itself when already there), or
+    /// `None` when no path is left: what a climber needs each move, in O(degree).
+    #[must_use]
+    pub fn next_milestone(&self, roadmap: &Roadmap) -> Option<MilestoneId> {
+        if !self.g[self.start.index()].is_finite() {
+            return None;
+        }
+        if self.start == self.goal {
+            return Some(self.goal);
+        }
+        self.best_step(roadmap, self.start).map(|(_, next)| next)
+    }
+
+    /// The cheapest move from `at` by `c(at, s') + g(s')`: its cost and target.
+    fn best_step(&self, roadmap: &Roadmap, at: MilestoneId) -> Option<(f64, MilestoneId)> {
+        // `at` itself is never blocked here: walks start at the climber and only step onto
+        // milestones with a finite cost.
+        let (mut best, mut step, mut next) = (f64::INFINITY, 0.0, at);
+        for e in roadmap.neighbors(at) {
+            if self.blocked[e.to.index()] {
+                continue;
+            }
+            let c = f64::from(e.cost);
+            let total = c + self.g[e.to.index()];
+            if total < best {
+                (best, step, next) = (total, c, e.to);
+            }
+        }
+        best.is_finite().then_some((step, next))
+    }
+
     /// The shortest path from the current milestone to the goal, read off the search, or
     /// `None` when there is none.
     #[must_use]
@@ -187,23 +218,7 @@ impl DStarLite {
             if milestones.len() > roadmap.id_bound() {
                 return None;
             }
-            // `at` itself is never blocked here: the walk starts at the climber and only
-            // steps onto milestones with a finite cost.
-            let (mut best, mut step, mut next) = (f64::INFINITY, 0.0, at);
-            for e in roadmap.neighbors(at) {
-                if self.blocked[e.to.index()] {
-                    continue;
-                }
-                let c = f64::from(e.cost);
-                let total = c + self.g[e.to.index()];
-                if total < best {
-                    (best, step, next) = (total, c, e.to);
-                }
-            }
-            if !best.is_finite() {
-                return None;
-            }
-            let c = step;
+            let (c, next) = self.best_step(roadmap, at)?;
             cost += c;
             milestones.push(next);
             at = next;

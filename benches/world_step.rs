@@ -1,0 +1,102 @@
+//! One fixed simulation tick of many four-limb climbers on one wall.
+//!
+//! `world_step/four_limb/<agents>`: `World::tick` with 1,000 and 10,000 climbers (the
+//! report's four-limb body: arms and legs of 10 + 10, body 10), each with its own D* Lite
+//! route over a shared 3,000-milestone roadmap, started together from a grid of holds and
+//! measured mid-climb (after 5 simulated seconds). Holds are not exclusive here, so every
+//! climber keeps moving: the worst case.
+//!
+//! `world_step/four_limb_crowded/<agents>`: the same with one climber's hands per hold, so
+//! most climbers queue for holds.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use stick_solo::agents::{
+    AgentSpec, BodySpec, Bounds, HoldKind, HoldSpec, RoadmapSpec, Scenario, Tuning, WindSpec, World,
+};
+
+fn scenario(agents: usize, exclusive_holds: bool) -> Scenario {
+    let cols = 100;
+    let rows = agents.div_ceil(cols);
+    let mut holds: Vec<HoldSpec> = Vec::new();
+    for i in 0..agents {
+        let (c, r) = ((i % cols) as f32, (i / cols) as f32);
+        holds.push(HoldSpec {
+            pos: (-99.0 + c * 1.98, -99.0 + r * (20.0 / rows as f32)),
+            kind: HoldKind::Normal,
+        });
+    }
+    holds.push(HoldSpec {
+        pos: (0.0, 95.0),
+        kind: HoldKind::Finish,
+    });
+    let body = BodySpec::FourLimb {
+        arm: vec![10.0, 10.0],
+        leg: vec![10.0, 10.0],
+        body: 10.0,
+        neck_offset: 8.0,
+        leg_offset: (5.0, 5.0),
+    };
+    Scenario {
+        version: 1,
+        name: format!("{agents} climbers"),
+        description: String::new(),
+        bounds: Bounds {
+            min: (-100.0, -100.0),
+            max: (100.0, 100.0),
+        },
+        agents: holds[..agents]
+            .iter()
+            .enumerate()
+            .map(|(i, h)| AgentSpec {
+                name: format!("c{i}"),
+                body: body.clone(),
+                solver: "jacobian_transpose".into(),
+                start: h.pos,
+                energy: 100.0,
+                color: None,
+                tuning: Tuning::default(),
+            })
+            .collect(),
+        holds,
+        obstacles: Vec::new(),
+        roadmap: RoadmapSpec {
+            samples: 3000,
+            min_spacing: 1.5,
+            min_edge: 1.0,
+            max_edge: 7.0,
+            extra_edges: false,
+            seed: 1,
+        },
+        slip_probability: 0.02,
+        wind: WindSpec::default(),
+        exclusive_holds,
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("world_step");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(5));
+    for (layout, exclusive) in [("four_limb", false), ("four_limb_crowded", true)] {
+        for n in [1_000, 10_000] {
+            let mut world = World::new(scenario(n, exclusive), 1).expect("valid scenario");
+            for _ in 0..300 {
+                world.tick();
+            }
+            group.bench_function(BenchmarkId::new(layout, n), |b| {
+                b.iter(|| {
+                    world.tick();
+                    black_box(world.ticks())
+                });
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,332 @@
+//! Determinism, slips, energy, wind, races and bad scenario files.
+
+// The helpers below unwrap like the tests they serve: a failure is a test failure.
+#![allow(clippy::unwrap_used)]
+
+use agents::{AgentError, EventKind, Phase, Scenario, World};
+
+fn wall(file: &str) -> Scenario {
+    Scenario::load(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../assets/walls")
+            .join(file),
+    )
+    .unwrap()
+}
+
+fn run(mut world: World, limit: f32) -> (World, Vec<agents::Event>, String) {
+    let mut events = Vec::new();
+    let mut trace = String::new();
+    while !world.is_over() && world.time() < limit {
+        world.tick();
+        world.write_trace(&mut trace);
+        events.extend(world.drain_events());
+    }
+    (world, events, trace)
+}
+
+#[test]
+fn same_scenario_and_seed_give_the_same_trace() {
+    for file in ["four-limb.ron", "slippery.ron", "windy.ron", "race.ron"] {
+        let (_, _, a) = run(World::new(wall(file), 7).unwrap(), 60.0);
+        let (_, _, b) = run(World::new(wall(file), 7).unwrap(), 60.0);
+        assert!(!a.is_empty());
+        assert!(a == b, "{file}: two runs differ");
+    }
+}
+
+#[test]
+fn different_seeds_give_different_slips() {
+    let slips = |seed| {
+        let (_, events, _) = run(World::new(wall("slippery.ron"), seed).unwrap(), 200.0);
+        events
+            .iter()
+            .filter_map(|e| match e.kind {
+                EventKind::Slip { hold, .. } => Some(hold),
+                _ => None,
+            })
+            .collect::<Vec<_>>()
+    };
+    let all: Vec<Vec<planner::MilestoneId>> = (1..=4).map(slips).collect();
+    assert!(all.iter().any(|s| !s.is_empty()));
+    assert!(all.windows(2).any(|w| w[0] != w[1]), "{all:?}");
+}
+
+#[test]
+fn frame_rate_does_not_change_the_motion() {
+    let snapshot = |dt: f32| {
+        let mut world = World::new(wall("four-limb.ron"), 3).unwrap();
+        let mut seen = std::collections::BTreeMap::new();
+        while world.time() < 20.0 {
+            world.step(dt);
+            let mut t = String::new();
+            world.write_trace(&mut t);
+            seen.insert(world.ticks(), t);
+        }
+        seen
+    };
+    let slow = snapshot(1.0 / 24.0);
+    let fast = snapshot(1.0 / 144.0);
+    let mut common = 0;
+    for (tick, state) in &slow {
+        if let Some(other) = fast.get(tick) {
+            assert_eq!(state, other, "tick {tick}");
+            common += 1;
+        }
+    }
+    assert!(common > 100);
+}
+
+#[test]
+fn a_climber_that_slipped_never_grabs_that_hold_again_and_still_finishes() {
+    let mut slipped_any = false;
+    for seed in 1..=6 {
+        let (world, events, _) = run(World::new(wall("slippery.ron"), seed).unwrap(), 500.0);
+        for (i, a) in world.agents().iter().enumerate() {
+            assert!(a.finished(), "seed {seed}: {} did not finish", a.name());
+            let mut bad = Vec::new();
+            for e in events.iter().filter(|e| e.agent == i) {
+                match e.kind {
+                    EventKind::Slip { hold, .. } => {
+                        slipped_any = true;
+                        bad.push(hold);
+                    }
+                    EventKind::Grab { hold, .. } if bad.contains(&hold) => {
+                        panic!(
+                            "seed {seed}: {} grabbed {hold} again after slipping on it",
+                            a.name()
+                        );
+                    }
+                    _ => {}
+                }
+            }
+            assert!(bad.iter().all(|h| world.is_slippery(*h)));
+            assert_eq!(a.stats().slips as usize, bad.len());
+        }
+    }
+    assert!(slipped_any);
+}
+
+#[test]
+fn energy_drains_forces_rests_and_can_be_set_or_switched_off() {
+    let (world, events, _) = run(World::new(wall("four-limb.ron"), 1).unwrap(), 500.0);
+    let a = &world.agents()[0];
+    assert!(a.stats().rests >= 1);
+    assert!(a.stats().min_energy <= a.spec().tuning.rest_threshold + 1e-3);
+    let first_rest = events
+        .iter()
+        .position(|e| e.kind == EventKind::RestStart)
+        .unwrap();
+    let moves_before = events[..first_rest]
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Release { .. }))
+        .count();
+    // 5% of the current energy per move: 100 * 0.95^n <= 5 after 59 moves.
+    assert_eq!(moves_before, 59);
+    assert!(events.iter().any(|e| e.kind == EventKind::RestEnd));
+
+    let mut tireless = wall("four-limb.ron");
+    tireless.agents[0].tuning.energy_enabled = false;
+    let (world, _, _) = run(World::new(tireless, 1).unwrap(), 500.0);
+    assert_eq!(world.agents()[0].stats().rests, 0);
+    assert!((world.agents()[0].energy() - 100.0).abs() < 1e-6);
+
+    let mut world = World::new(wall("four-limb.ron"), 1).unwrap();
+    world.set_energy(0, 4.0).unwrap();
+    let before = world.agents()[0].color();
+    for _ in 0..120 {
+        world.tick();
+    }
+    assert_eq!(
+        world.agents()[0].phase(),
+        &Phase::Rest,
+        "set below the threshold: rests at its next move"
+    );
+    // The colour follows energy: at 4 of 100 it is nearly the tired red.
+    let full = agents::energy_color([0.2, 0.5, 0.95], 1.0);
+    assert!((full[0] - 0.2).abs() < 1e-6 && before[0] > 0.8 && before[2] < 0.2, "{before:?}");
+    assert!(world.set_energy(0, f32::NAN).is_err());
+    assert_eq!(
+        world.set_energy(5, 1.0).unwrap_err(),
+        AgentError::UnknownAgent(5)
+    );
+}
+
+#[test]
+fn moves_against_the_wind_are_slower() {
+    let finish_time = |direction: f32| {
+        let mut s = wall("sideways.ron");
+        s.wind.strength = 0.8;
+        s.wind.direction = direction;
+        s.agents[0].tuning.energy_enabled = false;
+        let (world, _, _) = run(World::new(s, 1).unwrap(), 500.0);
+        world.agents()[0].stats().finish_seconds.unwrap()
+    };
+    let with = finish_time(0.0);
+    let against = finish_time(std::f32::consts::PI);
+    assert!(
+        against > with * 1.1,
+        "with the wind {with:.1}s, against {against:.1}s"
+    );
+}
+
+#[test]
+fn a_race_has_standings_and_a_winner() {
+    let (world, events, _) = run(World::new(wall("race.ron"), 1).unwrap(), 500.0);
+    let standings = world.standings();
+    assert_eq!(standings.len(), 2);
+    let winner = world.winner().unwrap();
+    assert_eq!(standings[0], winner);
+    let times: Vec<f32> = standings
+        .iter()
+        .map(|&i| world.agents()[i].stats().finish_seconds.unwrap())
+        .collect();
+    assert!(times[0] <= times[1]);
+    let finishes: Vec<usize> = events
+        .iter()
+        .filter(|e| e.kind == EventKind::Finish)
+        .map(|e| e.agent)
+        .collect();
+    assert_eq!(finishes[0], winner);
+}
+
+#[test]
+fn the_two_link_configuration_space_is_exposed() {
+    let mut world = World::new(wall("closed-form-2link.ron"), 1).unwrap();
+    let mut saw_goal = false;
+    for _ in 0..600 {
+        world.tick();
+        let (now, goal) = world.agents()[0].configuration().unwrap();
+        assert!(now.iter().all(|x| x.is_finite()));
+        saw_goal |= goal.is_some();
+    }
+    assert!(saw_goal);
+    assert!(
+        World::new(wall("four-limb.ron"), 1).unwrap().agents()[0]
+            .configuration()
+            .is_none()
+    );
+}
+
+#[test]
+fn scenarios_round_trip_through_ron() {
+    let s = wall("race.ron");
+    let text = s.to_ron().unwrap();
+    assert_eq!(Scenario::from_ron(&text, "again.ron").unwrap(), s);
+    let dir = std::env::temp_dir().join(format!("stick-solo-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("saved.ron");
+    s.save(&path).unwrap();
+    assert_eq!(Scenario::load(&path).unwrap(), s);
+    assert!(!dir.join("saved.ron.tmp").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+const GOOD: &str = r#"(
+    version: 1,
+    name: "t",
+    bounds: (min: (-50, -50), max: (50, 50)),
+    holds: [(pos: (0, -40)), (pos: (0, -30)), (pos: (0, -20), kind: Finish)],
+    obstacles: [Circle(center: (30, 30), radius: 5, margin: 1)],
+    roadmap: (max_edge: 12),
+    agents: [(name: "a", body: Cartwheel(links: [6, 6]), start: (0, -40))],
+)"#;
+
+#[test]
+fn bad_files_give_their_own_clear_messages() {
+    assert!(Scenario::from_ron(GOOD, "good.ron").is_ok());
+    let cases: Vec<(String, &str)> = vec![
+        (
+            GOOD.replace("version: 1", "version: 9"),
+            "unsupported version 9",
+        ),
+        (
+            GOOD.replace("(pos: (0, -20), kind: Finish)", "(pos: (0, -20))"),
+            "no finish hold",
+        ),
+        (
+            GOOD.replace("(pos: (0, -30))", "(pos: (0, -30), kind: Finish)"),
+            "2 finish holds",
+        ),
+        (
+            GOOD.replace("start: (0, -40)", "start: (5, 5)"),
+            "agent 'a': start (5.0, 5.0) is not one of the holds",
+        ),
+        (
+            GOOD.replace("body: Cartwheel", "solver: \"newton\", body: Cartwheel"),
+            "agent 'a': unknown solver `newton`",
+        ),
+        (
+            GOOD.replace("links: [6, 6]", "links: [6, 0]"),
+            "agent 'a': the body link 1 has length 0",
+        ),
+        (
+            GOOD.replace("links: [6, 6]", "links: []"),
+            "agent 'a': the body has no links",
+        ),
+        (
+            GOOD.replace(
+                "body: Cartwheel(links: [6, 6])",
+                "body: Cartwheel(links: [3, 3, 3]), solver: \"closed_form\"",
+            ),
+            "agent 'a': solver closed_form needs 2-link limbs",
+        ),
+        (
+            GOOD.replace("radius: 5", "radius: -5"),
+            "obstacle 0: circle radius -5",
+        ),
+        (
+            GOOD.replace("margin: 1", "margin: -1"),
+            "obstacle 0: obstacle margin -1",
+        ),
+        (
+            GOOD.replace("center: (30, 30), radius: 5", "center: (0, -40), radius: 2"),
+            "agent 'a': starts at (0.0, -40.0), inside obstacle 0",
+        ),
+        (
+            GOOD.replace(
+                "agents: [(name",
+                "agents: [(name: \"a\", body: Worm(links: [2]), start: (0, -40)), (name",
+            ),
+            "agent 'a': the name is used twice",
+        ),
+        (
+            GOOD.replace(
+                "(pos: (0, -20), kind: Finish)",
+                "(pos: (0, 40), kind: Finish)",
+            ),
+            "",
+        ),
+        (
+            GOOD.replace("name: \"t\",", "name: \"t\", colour: 3,"),
+            "good.ron:3:",
+        ),
+        (
+            GOOD.replace("holds: [", "holds: [(pos: (0, x)),"),
+            "good.ron:5:",
+        ),
+        (GOOD.replace("max: (50, 50)", "max: (-60, 50)"), "bounds"),
+        (
+            GOOD.replace(
+                "agents: [(name: \"a\", body: Cartwheel(links: [6, 6]), start: (0, -40))]",
+                "agents: []",
+            ),
+            "no agents",
+        ),
+    ];
+    for (text, expected) in cases {
+        let err = Scenario::from_ron(&text, "good.ron").and_then(|s| World::new(s, 1).map(|_| ()));
+        let message = err.expect_err(&format!("accepted: {text}")).to_string();
+        let expected = if expected.is_empty() {
+            "agent 'a': no route from its start hold"
+        } else {
+            expected
+        };
+        assert!(
+            message.contains(expected),
+            "expected `{expected}` in `{message}`"
+        );
+    }
+    let missing = Scenario::load("/nonexistent/wall.ron").unwrap_err();
+    assert!(missing.to_string().starts_with("/nonexistent/wall.ron: "));
+}
