@@ -10,7 +10,7 @@
 //! most climbers queue for holds.
 
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use stick_solo::agents::{
@@ -87,10 +87,17 @@ fn bench(c: &mut Criterion) {
             for _ in 0..300 {
                 world.tick();
             }
+            // Every sample starts from the same mid-climb state, so the climbers do not
+            // all finish during the measurement and leave nothing to time.
             group.bench_function(BenchmarkId::new(layout, n), |b| {
-                b.iter(|| {
-                    world.tick();
-                    black_box(world.ticks())
+                b.iter_custom(|iters| {
+                    let mut w = world.clone();
+                    let start = Instant::now();
+                    for _ in 0..iters {
+                        w.tick();
+                    }
+                    black_box(w.ticks());
+                    start.elapsed()
                 });
             });
         }

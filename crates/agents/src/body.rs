@@ -118,6 +118,17 @@ impl Body {
         })
     }
 
+    /// Where the head is drawn: above the neck, away from the tail (for two-arm and
+    /// four-limb bodies); `None` for serial bodies.
+    #[must_use]
+    pub fn head(&self) -> Option<Vec2> {
+        if self.limbs.len() < 2 {
+            return None;
+        }
+        let up = (self.neck - self.tail).try_normalize().unwrap_or(Vec2::Y);
+        Some(self.neck + up * 3.0)
+    }
+
     /// Moves the whole body rigidly.
     ///
     /// # Errors

@@ -470,6 +470,21 @@ impl Scenario {
                 )));
             }
             check_tuning(&a.name, &a.tuning)?;
+            // The longest move must be within reach of the limb that makes it (from the
+            // pivot for serial bodies, from the neck for the others).
+            let needed = self.roadmap.max_edge
+                + match a.body {
+                    BodySpec::TwoArm { neck_offset, .. } | BodySpec::FourLimb { neck_offset, .. } => neck_offset,
+                    _ => 0.0,
+                };
+            if needed > a.body.reach() + 1e-3 {
+                return Err(Invalid(format!(
+                    "agent '{}': a move can need {needed} (roadmap max_edge{}) but the limb reaches only {}; lower max_edge or lengthen the links",
+                    a.name,
+                    if needed > self.roadmap.max_edge { " plus neck_offset" } else { "" },
+                    a.body.reach()
+                )));
+            }
             if !finite(a.start) {
                 return Err(Invalid(format!(
                     "agent '{}': start {:?} is not finite",

@@ -286,7 +286,7 @@ fn bad_files_give_their_own_clear_messages() {
         (
             GOOD.replace(
                 "agents: [(name",
-                "agents: [(name: \"a\", body: Worm(links: [2]), start: (0, -40)), (name",
+                "agents: [(name: \"a\", body: Worm(links: [6, 6]), start: (0, -40)), (name",
             ),
             "agent 'a': the name is used twice",
         ),
@@ -306,6 +306,7 @@ fn bad_files_give_their_own_clear_messages() {
             "good.ron:5:",
         ),
         (GOOD.replace("max: (50, 50)", "max: (-60, 50)"), "bounds"),
+        (GOOD.replace("links: [6, 6]", "links: [3, 3]"), "agent 'a': a move can need 12 (roadmap max_edge) but the limb reaches only 6"),
         (
             GOOD.replace(
                 "agents: [(name: \"a\", body: Cartwheel(links: [6, 6]), start: (0, -40))]",
@@ -329,4 +330,34 @@ fn bad_files_give_their_own_clear_messages() {
     }
     let missing = Scenario::load("/nonexistent/wall.ron").unwrap_err();
     assert!(missing.to_string().starts_with("/nonexistent/wall.ron: "));
+}
+
+#[test]
+fn long_serial_bodies_climb_as_cartwheels_and_worms() {
+    for (body, links, length) in [("Cartwheel", 20, "1.5"), ("Worm", 20, "1.5"), ("Cartwheel", 2, "6")] {
+        let lengths = vec![length; links].join(", ");
+        let text = format!(
+            r#"(
+                version: 1,
+                name: "long",
+                bounds: (min: (-60, -60), max: (60, 60)),
+                holds: [(pos: (0, -50)), (pos: (5, 50), kind: Finish)],
+                roadmap: (samples: 600, min_spacing: 3, min_edge: 2, max_edge: 9, seed: 4),
+                agents: [(name: "n", body: {body}(links: [{lengths}]), solver: "fabrik", start: (0, -50))],
+            )"#
+        );
+        let (world, _, _) = run(World::new(Scenario::from_ron(&text, "long.ron").unwrap(), 1).unwrap(), 500.0);
+        let a = &world.agents()[0];
+        assert!(a.finished(), "{body} of {links}: {:?} {:?}", a.phase(), a.stats());
+        assert_eq!(a.body().limbs[0].chain.len(), links);
+    }
+}
+
+#[test]
+fn human_like_bodies_have_a_head_above_the_neck() {
+    let world = World::new(wall("four-limb.ron"), 1).unwrap();
+    let body = world.agents()[0].body();
+    let head = body.head().unwrap();
+    assert!(head.y > body.neck.y && body.neck.y > body.tail.y);
+    assert!(World::new(wall("worm.ron"), 1).unwrap().agents()[0].body().head().is_none());
 }
