@@ -322,7 +322,8 @@ impl Scenario {
     ///     name: "tiny",
     ///     bounds: (min: (-10, -10), max: (10, 10)),
     ///     holds: [(pos: (0, -8)), (pos: (0, 0)), (pos: (0, 8), kind: Finish)],
-    ///     agents: [(name: "stick", body: Cartwheel(links: [10]), start: (0, -8))],
+    ///     roadmap: (max_edge: 9),
+    ///     agents: [(name: "stick", body: Cartwheel(links: [5, 5]), start: (0, -8))],
     /// )"#;
     /// let scenario = agents::Scenario::from_ron(text, "tiny.ron").unwrap();
     /// assert_eq!(scenario.agents[0].energy, 100.0);
@@ -474,14 +475,29 @@ impl Scenario {
             // pivot for serial bodies, from the neck for the others).
             let needed = self.roadmap.max_edge
                 + match a.body {
-                    BodySpec::TwoArm { neck_offset, .. } | BodySpec::FourLimb { neck_offset, .. } => neck_offset,
+                    BodySpec::TwoArm { neck_offset, .. }
+                    | BodySpec::FourLimb { neck_offset, .. } => neck_offset,
                     _ => 0.0,
                 };
+            if let BodySpec::Cartwheel { links } | BodySpec::Worm { links } = &a.body {
+                let inner =
+                    ik::Chain::straight(glam::Vec2::ZERO, links).map_or(0.0, |c| c.inner_reach());
+                if self.roadmap.min_edge + 1e-3 < inner {
+                    return Err(Invalid(format!(
+                        "agent '{}': its free end cannot come nearer than {inner} to its pivot, but roadmap min_edge is {}; raise min_edge",
+                        a.name, self.roadmap.min_edge
+                    )));
+                }
+            }
             if needed > a.body.reach() + 1e-3 {
                 return Err(Invalid(format!(
                     "agent '{}': a move can need {needed} (roadmap max_edge{}) but the limb reaches only {}; lower max_edge or lengthen the links",
                     a.name,
-                    if needed > self.roadmap.max_edge { " plus neck_offset" } else { "" },
+                    if needed > self.roadmap.max_edge {
+                        " plus neck_offset"
+                    } else {
+                        ""
+                    },
                     a.body.reach()
                 )));
             }

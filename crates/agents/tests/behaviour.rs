@@ -144,7 +144,10 @@ fn energy_drains_forces_rests_and_can_be_set_or_switched_off() {
     );
     // The colour follows energy: at 4 of 100 it is nearly the tired red.
     let full = agents::energy_color([0.2, 0.5, 0.95], 1.0);
-    assert!((full[0] - 0.2).abs() < 1e-6 && before[0] > 0.8 && before[2] < 0.2, "{before:?}");
+    assert!(
+        (full[0] - 0.2).abs() < 1e-6 && before[0] > 0.8 && before[2] < 0.2,
+        "{before:?}"
+    );
     assert!(world.set_energy(0, f32::NAN).is_err());
     assert_eq!(
         world.set_energy(5, 1.0).unwrap_err(),
@@ -306,7 +309,14 @@ fn bad_files_give_their_own_clear_messages() {
             "good.ron:5:",
         ),
         (GOOD.replace("max: (50, 50)", "max: (-60, 50)"), "bounds"),
-        (GOOD.replace("links: [6, 6]", "links: [3, 3]"), "agent 'a': a move can need 12 (roadmap max_edge) but the limb reaches only 6"),
+        (
+            GOOD.replace("links: [6, 6]", "links: [12]"),
+            "agent 'a': its free end cannot come nearer than 12 to its pivot",
+        ),
+        (
+            GOOD.replace("links: [6, 6]", "links: [3, 3]"),
+            "agent 'a': a move can need 12 (roadmap max_edge) but the limb reaches only 6",
+        ),
         (
             GOOD.replace(
                 "agents: [(name: \"a\", body: Cartwheel(links: [6, 6]), start: (0, -40))]",
@@ -334,7 +344,11 @@ fn bad_files_give_their_own_clear_messages() {
 
 #[test]
 fn long_serial_bodies_climb_as_cartwheels_and_worms() {
-    for (body, links, length) in [("Cartwheel", 20, "1.5"), ("Worm", 20, "1.5"), ("Cartwheel", 2, "6")] {
+    for (body, links, length) in [
+        ("Cartwheel", 20, "1.5"),
+        ("Worm", 20, "1.5"),
+        ("Cartwheel", 2, "6"),
+    ] {
         let lengths = vec![length; links].join(", ");
         let text = format!(
             r#"(
@@ -346,9 +360,17 @@ fn long_serial_bodies_climb_as_cartwheels_and_worms() {
                 agents: [(name: "n", body: {body}(links: [{lengths}]), solver: "fabrik", start: (0, -50))],
             )"#
         );
-        let (world, _, _) = run(World::new(Scenario::from_ron(&text, "long.ron").unwrap(), 1).unwrap(), 500.0);
+        let (world, _, _) = run(
+            World::new(Scenario::from_ron(&text, "long.ron").unwrap(), 1).unwrap(),
+            500.0,
+        );
         let a = &world.agents()[0];
-        assert!(a.finished(), "{body} of {links}: {:?} {:?}", a.phase(), a.stats());
+        assert!(
+            a.finished(),
+            "{body} of {links}: {:?} {:?}",
+            a.phase(),
+            a.stats()
+        );
         assert_eq!(a.body().limbs[0].chain.len(), links);
     }
 }
@@ -359,5 +381,10 @@ fn human_like_bodies_have_a_head_above_the_neck() {
     let body = world.agents()[0].body();
     let head = body.head().unwrap();
     assert!(head.y > body.neck.y && body.neck.y > body.tail.y);
-    assert!(World::new(wall("worm.ron"), 1).unwrap().agents()[0].body().head().is_none());
+    assert!(
+        World::new(wall("worm.ron"), 1).unwrap().agents()[0]
+            .body()
+            .head()
+            .is_none()
+    );
 }
