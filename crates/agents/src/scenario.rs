@@ -14,6 +14,9 @@ use crate::AgentError;
 /// The scenario format version this crate reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
 
+/// The most milestones a scenario may ask the roadmap to sample.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
 /// A point, written `(x, y)`.
 pub type Point = (f32, f32);
 
@@ -430,6 +433,12 @@ impl Scenario {
             }
             1 => {}
             n => return Err(Invalid(format!("{n} finish holds; a wall has exactly one"))),
+        }
+        if self.roadmap.samples > MAX_SAMPLES {
+            return Err(Invalid(format!(
+                "roadmap: {} samples is more than the {MAX_SAMPLES} this build allows",
+                self.roadmap.samples
+            )));
         }
         if !(0.0..=1.0).contains(&self.slip_probability) {
             return Err(Invalid(format!(

@@ -310,6 +310,39 @@ fn bad_files_give_their_own_clear_messages() {
         ),
         (GOOD.replace("max: (50, 50)", "max: (-60, 50)"), "bounds"),
         (
+            GOOD.replace("(pos: (0, -30))", "(pos: (NaN, -30))"),
+            "hold 1: position (NaN, -30.0) is not finite",
+        ),
+        (
+            GOOD.replace(
+                "roadmap: (max_edge: 12)",
+                "roadmap: (max_edge: 12, samples: 99999999999)",
+            ),
+            "more than the 1000000",
+        ),
+        (
+            GOOD.replace(
+                "roadmap: (max_edge: 12)",
+                "roadmap: (max_edge: 12, min_edge: 20)",
+            ),
+            "edge length range [20, 12] is empty",
+        ),
+        (
+            GOOD.replace("start: (0, -40))", "start: (0, -40), energy: inf)"),
+            "agent 'a': energy inf must be finite",
+        ),
+        (
+            GOOD.replace(
+                "start: (0, -40))",
+                "start: (0, -40), tuning: (limb_speed: 0))",
+            ),
+            "agent 'a': tuning.limb_speed 0",
+        ),
+        (
+            GOOD.replace("version: 1,", "version: 1, slip_probability: 2,"),
+            "slip_probability 2 must be between 0 and 1",
+        ),
+        (
             GOOD.replace("links: [6, 6]", "links: [12]"),
             "agent 'a': its free end cannot come nearer than 12 to its pivot",
         ),
