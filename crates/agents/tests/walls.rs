@@ -117,4 +117,5 @@ wall_tests! {
     sideways => "sideways.ron",
     diagonal => "diagonal.ron",
     default_wall => "default.ron",
+    traverse_left => "traverse-left.ron",
 }

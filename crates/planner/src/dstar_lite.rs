@@ -30,8 +30,6 @@
 // edge costs, and a tolerance would stop repairs early.
 #![expect(clippy::float_cmp, reason = "D* Lite compares g and rhs exactly")]
 
-use std::collections::BinaryHeap;
-
 use glam::Vec2;
 
 use crate::{Changes, MilestoneId, Path, PlannerError, Roadmap};
@@ -45,29 +43,122 @@ impl Key {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct QueueEntry {
-    key: Key,
-    node: u32,
+/// A binary min-heap of nodes by key that knows where each node sits, so a key can be
+/// changed or a node removed in O(log n): the queue holds exactly the inconsistent nodes,
+/// with no stale entries.
+#[derive(Debug, Clone, Default)]
+struct IndexedHeap {
+    heap: Vec<(Key, u32)>,
+    /// Where each node is in `heap`, or `u32::MAX` when it is not queued.
+    slot: Vec<u32>,
 }
 
-impl Eq for QueueEntry {}
-
-impl Ord for QueueEntry {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        // Min-heap on the key.
-        other
-            .key
-            .0
-            .total_cmp(&self.key.0)
-            .then_with(|| other.key.1.total_cmp(&self.key.1))
-            .then_with(|| other.node.cmp(&self.node))
+fn before(a: (Key, u32), b: (Key, u32)) -> bool {
+    match a.0.0.total_cmp(&b.0.0).then(a.0.1.total_cmp(&b.0.1)) {
+        std::cmp::Ordering::Less => true,
+        std::cmp::Ordering::Greater => false,
+        std::cmp::Ordering::Equal => a.1 < b.1,
     }
 }
 
-impl PartialOrd for QueueEntry {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
+impl IndexedHeap {
+    fn new(n: usize) -> Self {
+        Self {
+            heap: Vec::new(),
+            slot: vec![u32::MAX; n],
+        }
+    }
+
+    fn grow(&mut self, n: usize) {
+        if self.slot.len() < n {
+            self.slot.resize(n, u32::MAX);
+        }
+    }
+
+    fn top(&self) -> Option<(Key, u32)> {
+        self.heap.first().copied()
+    }
+
+    fn place(&mut self, i: usize, entry: (Key, u32)) {
+        self.heap[i] = entry;
+        self.slot[entry.1 as usize] = i as u32;
+    }
+
+    fn sift_up(&mut self, mut i: usize) {
+        let entry = self.heap[i];
+        while i > 0 {
+            let parent = (i - 1) / 2;
+            if !before(entry, self.heap[parent]) {
+                break;
+            }
+            let p = self.heap[parent];
+            self.place(i, p);
+            i = parent;
+        }
+        self.place(i, entry);
+    }
+
+    fn sift_down(&mut self, mut i: usize) {
+        let entry = self.heap[i];
+        let n = self.heap.len();
+        loop {
+            let left = 2 * i + 1;
+            if left >= n {
+                break;
+            }
+            let right = left + 1;
+            let child = if right < n && before(self.heap[right], self.heap[left]) {
+                right
+            } else {
+                left
+            };
+            if !before(self.heap[child], entry) {
+                break;
+            }
+            let c = self.heap[child];
+            self.place(i, c);
+            i = child;
+        }
+        self.place(i, entry);
+    }
+
+    /// Inserts `node` with `key`, or changes its key.
+    fn set(&mut self, node: u32, key: Key) {
+        let at = self.slot[node as usize];
+        if at == u32::MAX {
+            self.heap.push((key, node));
+            let last = self.heap.len() - 1;
+            self.sift_up(last);
+        } else {
+            let i = at as usize;
+            let old = self.heap[i];
+            self.heap[i] = (key, node);
+            if before((key, node), old) {
+                self.sift_up(i);
+            } else {
+                self.sift_down(i);
+            }
+        }
+    }
+
+    /// Takes `node` out, if it is queued.
+    fn remove(&mut self, node: u32) {
+        let at = self.slot[node as usize];
+        if at == u32::MAX {
+            return;
+        }
+        self.slot[node as usize] = u32::MAX;
+        let i = at as usize;
+        let last = self.heap.pop().unwrap_or((Key(0.0, 0.0), node));
+        if i < self.heap.len() {
+            self.heap[i] = last;
+            self.slot[last.1 as usize] = i as u32;
+            if i > 0 && before(last, self.heap[(i - 1) / 2]) {
+                self.sift_up(i);
+            } else {
+                self.sift_down(i);
+            }
+        }
     }
 }
 
@@ -81,9 +172,8 @@ pub struct DStarLite {
     scale: f64,
     g: Vec<f64>,
     rhs: Vec<f64>,
-    /// The key each node has in the queue, if it is in it (entries with other keys are stale).
-    queued: Vec<Option<Key>>,
-    queue: BinaryHeap<QueueEntry>,
+    /// The inconsistent nodes, by key.
+    queue: IndexedHeap,
     blocked: Vec<bool>,
     /// Milestone positions, for the heuristic (a removed milestone keeps its last one).
     positions: Vec<Vec2>,
@@ -115,8 +205,7 @@ impl DStarLite {
             scale: 0.0,
             g: vec![f64::INFINITY; n],
             rhs: vec![f64::INFINITY; n],
-            queued: vec![None; n],
-            queue: BinaryHeap::new(),
+            queue: IndexedHeap::new(n),
             blocked: vec![false; n],
             positions: Vec::new(),
             expansions: 0,
@@ -130,7 +219,7 @@ impl DStarLite {
         let n = roadmap.id_bound();
         self.g = vec![f64::INFINITY; n];
         self.rhs = vec![f64::INFINITY; n];
-        self.queued = vec![None; n];
+        self.queue = IndexedHeap::new(n);
         self.blocked.resize(n, false);
         self.positions = (0..n)
             .map(|i| {
@@ -139,7 +228,6 @@ impl DStarLite {
                     .unwrap_or(Vec2::ZERO)
             })
             .collect();
-        self.queue.clear();
         self.km = 0.0;
         self.last = self.start;
         self.scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
@@ -312,7 +400,7 @@ impl DStarLite {
         if self.g.len() < n {
             self.g.resize(n, f64::INFINITY);
             self.rhs.resize(n, f64::INFINITY);
-            self.queued.resize(n, None);
+            self.queue.grow(n);
             self.blocked.resize(n, false);
             self.positions.resize(n, Vec2::ZERO);
         }
@@ -361,19 +449,12 @@ impl DStarLite {
     }
 
     fn push(&mut self, s: MilestoneId, key: Key) {
-        self.queued[s.index()] = Some(key);
-        self.queue.push(QueueEntry { key, node: s.0 });
+        self.queue.set(s.0, key);
     }
 
-    /// The smallest live key, discarding stale entries.
-    fn top(&mut self) -> Option<(Key, MilestoneId)> {
-        while let Some(&QueueEntry { key, node }) = self.queue.peek() {
-            if self.queued[node as usize] == Some(key) {
-                return Some((key, MilestoneId(node)));
-            }
-            self.queue.pop();
-        }
-        None
+    /// The smallest key in the queue.
+    fn top(&self) -> Option<(Key, MilestoneId)> {
+        self.queue.top().map(|(k, n)| (k, MilestoneId(n)))
     }
 
     /// `rhs(u) = min over successors s' of c(u, s') + g(s')`, then requeue `u`.
@@ -394,10 +475,11 @@ impl DStarLite {
 
     /// Puts `u` in the queue with its current key if it is inconsistent, else takes it out.
     fn enqueue(&mut self, roadmap: &Roadmap, u: MilestoneId) {
-        self.queued[u.index()] = None;
         if self.g[u.index()] != self.rhs[u.index()] && roadmap.contains(u) {
             let key = self.key(u);
             self.push(u, key);
+        } else {
+            self.queue.remove(u.0);
         }
     }
 
@@ -418,8 +500,7 @@ impl DStarLite {
                 self.push(u, k_new);
                 continue;
             }
-            self.queue.pop();
-            self.queued[u.index()] = None;
+            self.queue.remove(u.0);
             let ui = u.index();
             if self.g[ui] > self.rhs[ui] {
                 self.g[ui] = self.rhs[ui];
