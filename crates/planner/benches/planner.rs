@@ -7,7 +7,9 @@
 //!   Sampling is excluded here, which only flatters the baseline;
 //! - `search/astar_corner_to_corner/<n>`;
 //! - `search/dstar_repair/<n>` vs `search/astar_replan/<n>`: after the milestone three moves
-//!   ahead on the path is blocked, repair with D* Lite vs A* from scratch;
+//!   ahead on the path is blocked, repair with D* Lite and take the next hop (what a
+//!   climber does) vs A* from scratch; `search/dstar_repair_full_path/<n>` reads the whole
+//!   repaired path as well;
 //! - `climb/dstar_lite/<n>` vs `climb/astar/<n>`: a whole climb corner to corner, one move
 //!   at a time, with the next hold slippery every fifth move: all the replanning, D* Lite
 //!   against A* from scratch after each slip.
@@ -119,16 +121,32 @@ fn bench_search(c: &mut Criterion) {
         );
         let planned = DStarLite::new(&roadmap, start, goal).expect("known ids");
         let blocked = path.milestones[3];
+        // What a climber does after a slip: repair, then take the next hop.
         group.bench_with_input(BenchmarkId::new("dstar_repair", n), &roadmap, |b, r| {
             b.iter_batched_ref(
                 || planned.clone(),
                 |p| {
                     p.block(r, blocked).expect("known id");
-                    black_box(p.path(r))
+                    black_box(p.next_milestone(r))
                 },
                 BatchSize::LargeInput,
             );
         });
+        // The same, reading the whole repaired path.
+        group.bench_with_input(
+            BenchmarkId::new("dstar_repair_full_path", n),
+            &roadmap,
+            |b, r| {
+                b.iter_batched_ref(
+                    || planned.clone(),
+                    |p| {
+                        p.block(r, blocked).expect("known id");
+                        black_box(p.path(r))
+                    },
+                    BatchSize::LargeInput,
+                );
+            },
+        );
         group.bench_with_input(BenchmarkId::new("astar_replan", n), &roadmap, |b, r| {
             b.iter(|| {
                 black_box(

@@ -162,6 +162,30 @@ impl IndexedHeap {
     }
 }
 
+/// One milestone's search state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Node {
+    /// Cost to the goal as last expanded.
+    g: f64,
+    /// One-step lookahead cost to the goal.
+    rhs: f64,
+    /// Position, for the heuristic (a removed milestone keeps its last one).
+    pos: Vec2,
+    /// Whether this climber found it unusable.
+    blocked: bool,
+}
+
+impl Default for Node {
+    fn default() -> Self {
+        Self {
+            g: f64::INFINITY,
+            rhs: f64::INFINITY,
+            pos: Vec2::ZERO,
+            blocked: false,
+        }
+    }
+}
+
 /// An incremental shortest-path planner over a [`Roadmap`], for one climber.
 #[derive(Debug, Clone)]
 pub struct DStarLite {
@@ -170,13 +194,10 @@ pub struct DStarLite {
     last: MilestoneId,
     km: f64,
     scale: f64,
-    g: Vec<f64>,
-    rhs: Vec<f64>,
     /// The inconsistent nodes, by key.
     queue: IndexedHeap,
-    blocked: Vec<bool>,
-    /// Milestone positions, for the heuristic (a removed milestone keeps its last one).
-    positions: Vec<Vec2>,
+    /// Per-milestone state, packed so that one cache line serves two milestones.
+    nodes: Vec<Node>,
     /// Vertex expansions, for benchmarks and tests.
     expansions: u64,
 }
@@ -203,11 +224,8 @@ impl DStarLite {
             last: start,
             km: 0.0,
             scale: 0.0,
-            g: vec![f64::INFINITY; n],
-            rhs: vec![f64::INFINITY; n],
             queue: IndexedHeap::new(n),
-            blocked: vec![false; n],
-            positions: Vec::new(),
+            nodes: vec![Node::default(); n],
             expansions: 0,
         };
         planner.reset(roadmap);
@@ -217,21 +235,22 @@ impl DStarLite {
     /// Forgets the search (keeping what is blocked) and plans from scratch.
     fn reset(&mut self, roadmap: &Roadmap) {
         let n = roadmap.id_bound();
-        self.g = vec![f64::INFINITY; n];
-        self.rhs = vec![f64::INFINITY; n];
         self.queue = IndexedHeap::new(n);
-        self.blocked.resize(n, false);
-        self.positions = (0..n)
-            .map(|i| {
-                roadmap
+        self.nodes.resize(n, Node::default());
+        for (i, node) in self.nodes.iter_mut().enumerate() {
+            // Keep what is blocked; forget the search.
+            *node = Node {
+                pos: roadmap
                     .position(MilestoneId(i as u32))
-                    .unwrap_or(Vec2::ZERO)
-            })
-            .collect();
+                    .unwrap_or(Vec2::ZERO),
+                blocked: node.blocked,
+                ..Node::default()
+            };
+        }
         self.km = 0.0;
         self.last = self.start;
         self.scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
-        self.rhs[self.goal.index()] = 0.0;
+        self.nodes[self.goal.index()].rhs = 0.0;
         let key = self.key(self.goal);
         self.push(self.goal, key);
         self.compute(roadmap);
@@ -258,14 +277,14 @@ impl DStarLite {
     /// Whether this planner treats a milestone as blocked.
     #[must_use]
     pub fn is_blocked(&self, id: MilestoneId) -> bool {
-        self.blocked.get(id.index()).copied().unwrap_or(false)
+        self.nodes.get(id.index()).is_some_and(|n| n.blocked)
     }
 
     /// The next milestone on the shortest path (the goal itself when already there), or
     /// `None` when no path is left: what a climber needs each move, in O(degree).
     #[must_use]
     pub fn next_milestone(&self, roadmap: &Roadmap) -> Option<MilestoneId> {
-        if !self.g[self.start.index()].is_finite() {
+        if !self.nodes[self.start.index()].g.is_finite() {
             return None;
         }
         if self.start == self.goal {
@@ -280,11 +299,11 @@ impl DStarLite {
         // milestones with a finite cost.
         let (mut best, mut step, mut next) = (f64::INFINITY, 0.0, at);
         for e in roadmap.neighbors(at) {
-            if self.blocked[e.to.index()] {
+            if self.nodes[e.to.index()].blocked {
                 continue;
             }
             let c = f64::from(e.cost);
-            let total = c + self.g[e.to.index()];
+            let total = c + self.nodes[e.to.index()].g;
             if total < best {
                 (best, step, next) = (total, c, e.to);
             }
@@ -296,7 +315,7 @@ impl DStarLite {
     /// `None` when there is none.
     #[must_use]
     pub fn path(&self, roadmap: &Roadmap) -> Option<Path> {
-        if !self.g[self.start.index()].is_finite() {
+        if !self.nodes[self.start.index()].g.is_finite() {
             return None;
         }
         let mut milestones = vec![self.start];
@@ -358,10 +377,10 @@ impl DStarLite {
             return Err(PlannerError::UnknownMilestone(id));
         }
         self.grow(roadmap.id_bound());
-        if self.blocked[id.index()] == blocked {
+        if self.nodes[id.index()].blocked == blocked {
             return Ok(());
         }
-        self.blocked[id.index()] = blocked;
+        self.nodes[id.index()].blocked = blocked;
         let edges: Vec<(MilestoneId, MilestoneId)> =
             roadmap.neighbors(id).iter().map(|e| (id, e.to)).collect();
         self.repair(roadmap, &edges, &[id]);
@@ -389,7 +408,7 @@ impl DStarLite {
         }
         for &m in &changes.milestones {
             if let Some(p) = roadmap.position(m) {
-                self.positions[m.index()] = p;
+                self.nodes[m.index()].pos = p;
             }
         }
         self.repair(roadmap, &changes.edges, &changes.milestones);
@@ -397,12 +416,9 @@ impl DStarLite {
     }
 
     fn grow(&mut self, n: usize) {
-        if self.g.len() < n {
-            self.g.resize(n, f64::INFINITY);
-            self.rhs.resize(n, f64::INFINITY);
+        if self.nodes.len() < n {
+            self.nodes.resize(n, Node::default());
             self.queue.grow(n);
-            self.blocked.resize(n, false);
-            self.positions.resize(n, Vec2::ZERO);
         }
     }
 
@@ -428,7 +444,7 @@ impl DStarLite {
     }
 
     fn g_of(&self, id: MilestoneId) -> f64 {
-        self.g.get(id.index()).copied().unwrap_or(f64::INFINITY)
+        self.nodes.get(id.index()).map_or(f64::INFINITY, |n| n.g)
     }
 
     fn cost(&self, a: MilestoneId, b: MilestoneId, cost: f64) -> f64 {
@@ -440,11 +456,16 @@ impl DStarLite {
     }
 
     fn heuristic(&self, a: MilestoneId, b: MilestoneId) -> f64 {
-        self.scale * f64::from(self.positions[a.index()].distance(self.positions[b.index()]))
+        self.scale
+            * f64::from(
+                self.nodes[a.index()]
+                    .pos
+                    .distance(self.nodes[b.index()].pos),
+            )
     }
 
     fn key(&self, s: MilestoneId) -> Key {
-        let m = self.g[s.index()].min(self.rhs[s.index()]);
+        let m = self.nodes[s.index()].g.min(self.nodes[s.index()].rhs);
         Key(m + self.heuristic(self.start, s) + self.km, m)
     }
 
@@ -460,7 +481,7 @@ impl DStarLite {
     /// `rhs(u) = min over successors s' of c(u, s') + g(s')`, then requeue `u`.
     fn update_vertex(&mut self, roadmap: &Roadmap, u: MilestoneId) {
         if u != self.goal {
-            self.rhs[u.index()] = self.best_successor(roadmap, u);
+            self.nodes[u.index()].rhs = self.best_successor(roadmap, u);
         }
         self.enqueue(roadmap, u);
     }
@@ -475,7 +496,7 @@ impl DStarLite {
 
     /// Puts `u` in the queue with its current key if it is inconsistent, else takes it out.
     fn enqueue(&mut self, roadmap: &Roadmap, u: MilestoneId) {
-        if self.g[u.index()] != self.rhs[u.index()] && roadmap.contains(u) {
+        if self.nodes[u.index()].g != self.nodes[u.index()].rhs && roadmap.contains(u) {
             let key = self.key(u);
             self.push(u, key);
         } else {
@@ -491,7 +512,7 @@ impl DStarLite {
             let start_key = self.key(self.start);
             let Some((k_old, u)) = self.top() else { break };
             let s = self.start.index();
-            if !(k_old.less(start_key) || self.rhs[s] != self.g[s]) {
+            if !(k_old.less(start_key) || self.nodes[s].rhs != self.nodes[s].g) {
                 break;
             }
             self.expansions += 1;
@@ -502,33 +523,33 @@ impl DStarLite {
             }
             self.queue.remove(u.0);
             let ui = u.index();
-            if self.g[ui] > self.rhs[ui] {
-                self.g[ui] = self.rhs[ui];
-                let gu = self.g[ui];
+            if self.nodes[ui].g > self.nodes[ui].rhs {
+                self.nodes[ui].g = self.nodes[ui].rhs;
+                let gu = self.nodes[ui].g;
                 for e in roadmap.neighbors(u) {
                     let p = e.to;
                     if p != self.goal {
                         let via = self.cost(p, u, f64::from(e.cost)) + gu;
-                        if via < self.rhs[p.index()] {
-                            self.rhs[p.index()] = via;
+                        if via < self.nodes[p.index()].rhs {
+                            self.nodes[p.index()].rhs = via;
                         }
                     }
                     self.enqueue(roadmap, p);
                 }
             } else {
-                let g_old = self.g[ui];
-                self.g[ui] = f64::INFINITY;
+                let g_old = self.nodes[ui].g;
+                self.nodes[ui].g = f64::INFINITY;
                 for e in roadmap.neighbors(u) {
                     let p = e.to;
                     if p != self.goal
-                        && self.rhs[p.index()] == self.cost(p, u, f64::from(e.cost)) + g_old
+                        && self.nodes[p.index()].rhs == self.cost(p, u, f64::from(e.cost)) + g_old
                     {
-                        self.rhs[p.index()] = self.best_successor(roadmap, p);
+                        self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
                     }
                     self.enqueue(roadmap, p);
                 }
                 if u != self.goal {
-                    self.rhs[ui] = self.best_successor(roadmap, u);
+                    self.nodes[ui].rhs = self.best_successor(roadmap, u);
                 }
                 self.enqueue(roadmap, u);
             }
