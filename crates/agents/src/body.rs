@@ -59,16 +59,7 @@ impl Body {
             },
             BodySpec::TwoArm { arm, neck_offset } => {
                 let neck = at - Vec2::new(0.0, *neck_offset);
-                let mut limbs = Vec::new();
-                for side in [-1.0, 1.0] {
-                    let mut chain = hanging(neck, arm, std::f32::consts::FRAC_PI_2 - 0.3 * side)?;
-                    let _ =
-                        ik::Solver::Fabrik.solve(&mut chain, at, &ik::SolveParams::default())?;
-                    limbs.push(Limb {
-                        chain,
-                        grip: Some(Grip::Hold(hold)),
-                    });
-                }
+                let limbs = arms(neck, arm, hold, at)?;
                 Self {
                     limbs,
                     neck,
@@ -84,16 +75,7 @@ impl Body {
             } => {
                 let neck = at - Vec2::new(0.0, *neck_offset);
                 let tail = neck - Vec2::new(0.0, *body);
-                let mut limbs = Vec::new();
-                for side in [-1.0, 1.0] {
-                    let mut chain = hanging(neck, arm, std::f32::consts::FRAC_PI_2 - 0.3 * side)?;
-                    let _ =
-                        ik::Solver::Fabrik.solve(&mut chain, at, &ik::SolveParams::default())?;
-                    limbs.push(Limb {
-                        chain,
-                        grip: Some(Grip::Hold(hold)),
-                    });
-                }
+                let mut limbs = arms(neck, arm, hold, at)?;
                 for side in [-1.0, 1.0] {
                     let foot = tail + Vec2::new(side * leg_offset.0, -leg_offset.1);
                     let mut chain = hanging(tail, leg, down + 0.3 * side)?;
@@ -142,6 +124,22 @@ impl Body {
         self.tail += d;
         Ok(())
     }
+}
+
+/// Two arms from `neck`, both hands on `hold` at `at`, bent out to either side.
+fn arms(neck: Vec2, arm: &[f32], hold: planner::MilestoneId, at: Vec2) -> Result<Vec<Limb>, IkError> {
+    let mut limbs = Vec::new();
+    for side in [-1.0, 1.0] {
+        let mut angles = vec![0.0; arm.len()];
+        angles[0] = std::f32::consts::FRAC_PI_2 - 0.3 * side;
+        let mut chain = Chain::new(neck, arm, &angles)?;
+        let _ = ik::Solver::Fabrik.solve(&mut chain, at, &ik::SolveParams::default())?;
+        limbs.push(Limb {
+            chain,
+            grip: Some(Grip::Hold(hold)),
+        });
+    }
+    Ok(limbs)
 }
 
 /// The same chain seen from its free end: the end becomes the base, links in reverse
