@@ -43,15 +43,17 @@ impl Key {
     }
 }
 
-/// A binary min-heap of nodes by key that knows where each node sits, so a key can be
+/// A 4-ary min-heap of nodes by key that knows where each node sits, so a key can be
 /// changed or a node removed in O(log n): the queue holds exactly the inconsistent nodes,
-/// with no stale entries.
+/// with no stale entries. Four children per node make it half as deep as a binary heap.
 #[derive(Debug, Clone, Default)]
 struct IndexedHeap {
     heap: Vec<(Key, u32)>,
     /// Where each node is in `heap`, or `u32::MAX` when it is not queued.
     slot: Vec<u32>,
 }
+
+const ARITY: usize = 4;
 
 fn before(a: (Key, u32), b: (Key, u32)) -> bool {
     match a.0.0.total_cmp(&b.0.0).then(a.0.1.total_cmp(&b.0.1)) {
@@ -87,7 +89,7 @@ impl IndexedHeap {
     fn sift_up(&mut self, mut i: usize) {
         let entry = self.heap[i];
         while i > 0 {
-            let parent = (i - 1) / 2;
+            let parent = (i - 1) / ARITY;
             if !before(entry, self.heap[parent]) {
                 break;
             }
@@ -102,16 +104,16 @@ impl IndexedHeap {
         let entry = self.heap[i];
         let n = self.heap.len();
         loop {
-            let left = 2 * i + 1;
-            if left >= n {
+            let first = ARITY * i + 1;
+            if first >= n {
                 break;
             }
-            let right = left + 1;
-            let child = if right < n && before(self.heap[right], self.heap[left]) {
-                right
-            } else {
-                left
-            };
+            let mut child = first;
+            for c in first + 1..(first + ARITY).min(n) {
+                if before(self.heap[c], self.heap[child]) {
+                    child = c;
+                }
+            }
             if !before(self.heap[child], entry) {
                 break;
             }
@@ -153,7 +155,7 @@ impl IndexedHeap {
         if i < self.heap.len() {
             self.heap[i] = last;
             self.slot[last.1 as usize] = i as u32;
-            if i > 0 && before(last, self.heap[(i - 1) / 2]) {
+            if i > 0 && before(last, self.heap[(i - 1) / ARITY]) {
                 self.sift_up(i);
             } else {
                 self.sift_down(i);
