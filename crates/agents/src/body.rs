@@ -127,7 +127,12 @@ impl Body {
 }
 
 /// Two arms from `neck`, both hands on `hold` at `at`, bent out to either side.
-fn arms(neck: Vec2, arm: &[f32], hold: planner::MilestoneId, at: Vec2) -> Result<Vec<Limb>, IkError> {
+fn arms(
+    neck: Vec2,
+    arm: &[f32],
+    hold: planner::MilestoneId,
+    at: Vec2,
+) -> Result<Vec<Limb>, IkError> {
     let mut limbs = Vec::new();
     for side in [-1.0, 1.0] {
         let mut angles = vec![0.0; arm.len()];

@@ -355,9 +355,15 @@ impl Chain {
         self.base + end_local(&self.lengths, &self.angles)
     }
 
-    /// Mutable access to the angles for solvers; they keep them valid.
-    pub(crate) fn angles_mut(&mut self) -> &mut [f32] {
-        &mut self.angles
+    /// The fixed parts and the angles at once, for solvers (which keep the angles valid).
+    pub(crate) fn split_mut(&mut self) -> (crate::solvers::Links<'_>, &mut [f32]) {
+        (
+            crate::solvers::Links {
+                lengths: &self.lengths,
+                limits: &self.limits,
+            },
+            &mut self.angles,
+        )
     }
 
     /// Moves the chain towards the pose `goal` by at most `max_speed * dt` radians on the

@@ -147,15 +147,10 @@ impl Solver {
         params.validate()?;
         let base = chain.base();
         let local = target - base;
-        let lengths = chain.lengths().to_vec();
-        let limits = chain.limits().to_vec();
-        let links = Links {
-            lengths: &lengths,
-            limits: &limits,
-        };
+        let (links, angles) = chain.split_mut();
         let mut report = match self {
-            Self::ClosedForm => closed_form::solve(links, chain.angles_mut(), local, params)?,
-            _ => drive(self, links, chain.angles_mut(), local, params),
+            Self::ClosedForm => closed_form::solve(links, angles, local, params)?,
+            _ => drive(self, links, angles, local, params),
         };
         report.end += base;
         Ok(report)
