@@ -747,7 +747,7 @@ impl World {
             }
         }
         self.agents[i].wait = 0.0;
-        let obstacles: Vec<Obstacle> = self.roadmap.obstacles().to_vec();
+        let obstacles = self.roadmap.obstacles();
         let a = &mut self.agents[i];
         let current = a.body.limbs[limb].chain.clone();
         let mut found = None;
@@ -775,7 +775,7 @@ impl World {
             if !report.reached {
                 continue;
             }
-            if sweep_clear(&obstacles, &current, trial.angles()) {
+            if sweep_clear(obstacles, &current, trial.angles()) {
                 found = Some(trial.angles().to_vec());
                 break;
             }
@@ -896,7 +896,7 @@ impl World {
                 && h != finish
                 && !matches!(self.agents[i].spec.body, BodySpec::FourLimb { .. } if limb >= 2)
             {
-                self.slip(i, limb, h, target);
+                self.slip(i, h, target);
                 return;
             }
             self.occupancy[h.index()] = Some(i);
@@ -1023,9 +1023,8 @@ impl World {
     }
 
     /// A slip: the climber learns the hold is bad, drops, and will regrip lower.
-    fn slip(&mut self, i: usize, limb: usize, hold: MilestoneId, at: Vec2) {
+    fn slip(&mut self, i: usize, hold: MilestoneId, at: Vec2) {
         self.emit(i, EventKind::Slip { hold, at });
-        let _ = limb;
         let obstacles: Vec<Obstacle> = self.roadmap.obstacles().to_vec();
         let a = &mut self.agents[i];
         a.stats.slips += 1;
