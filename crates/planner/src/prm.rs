@@ -251,6 +251,10 @@ pub struct Roadmap {
     triangulation: DelaunayTriangulation<Vertex>,
     slots: Vec<Option<Slot>>,
     adjacency: Vec<Vec<Edge>>,
+    /// `adjacency` flattened for searches: milestone `i`'s edges are
+    /// `csr_edges[csr_offsets[i]..csr_offsets[i + 1]]`.
+    csr_offsets: Vec<u32>,
+    csr_edges: Vec<Edge>,
     component: Vec<u32>,
     buckets: Buckets,
     cost_fn: CostFn,
@@ -502,6 +506,8 @@ impl Roadmap {
             triangulation,
             slots,
             adjacency: vec![Vec::new(); positions.len()],
+            csr_offsets: Vec::new(),
+            csr_edges: Vec::new(),
             component: Vec::new(),
             buckets,
             cost_fn: length_cost,
@@ -606,6 +612,17 @@ impl Roadmap {
         self.adjacency[b.index()].retain(|e| e.to != a);
     }
 
+    fn rebuild_csr(&mut self) {
+        self.csr_offsets.clear();
+        self.csr_edges.clear();
+        self.csr_offsets.reserve(self.adjacency.len() + 1);
+        self.csr_offsets.push(0);
+        for adj in &self.adjacency {
+            self.csr_edges.extend_from_slice(adj);
+            self.csr_offsets.push(self.csr_edges.len() as u32);
+        }
+    }
+
     fn refresh_cost_ratio(&mut self) {
         let mut ratio = 1.0_f32;
         for (i, adj) in self.adjacency.iter().enumerate() {
@@ -642,7 +659,10 @@ impl Roadmap {
         self.slots.get(id.index()).copied().flatten()
     }
 
+    /// Rebuilds what is derived from the edges after an edit: the flat edge array the
+    /// searches read, and the connected components.
     fn update_components(&mut self) {
+        self.rebuild_csr();
         self.component = vec![u32::MAX; self.slots.len()];
         let mut next = 0;
         let mut stack = Vec::new();
@@ -737,21 +757,34 @@ impl Roadmap {
     }
 
     /// The edges leaving a milestone (empty for an unknown id).
+    ///
+    /// # Performance
+    /// O(1): the edges of all milestones lie in one array (rebuilt after each edit), so
+    /// searches walk contiguous memory.
     #[must_use]
     pub fn neighbors(&self, id: MilestoneId) -> &[Edge] {
+        let i = id.index();
+        match (self.csr_offsets.get(i), self.csr_offsets.get(i + 1)) {
+            (Some(&from), Some(&to)) => &self.csr_edges[from as usize..to as usize],
+            _ => &[],
+        }
+    }
+
+    /// The edges of a milestone as edits see them (current during an edit).
+    fn adj(&self, id: MilestoneId) -> &[Edge] {
         self.adjacency.get(id.index()).map_or(&[], Vec::as_slice)
     }
 
     /// Whether an edge joins `a` and `b`.
     #[must_use]
     pub fn has_edge(&self, a: MilestoneId, b: MilestoneId) -> bool {
-        self.neighbors(a).iter().any(|e| e.to == b)
+        self.adj(a).iter().any(|e| e.to == b)
     }
 
     /// The cost of the edge `a`-`b`, if there is one.
     #[must_use]
     pub fn edge_cost(&self, a: MilestoneId, b: MilestoneId) -> Option<f32> {
-        self.neighbors(a).iter().find(|e| e.to == b).map(|e| e.cost)
+        self.adj(a).iter().find(|e| e.to == b).map(|e| e.cost)
     }
 
     /// Every edge once, as `(a, b, cost)` with `a < b`.
@@ -882,6 +915,7 @@ impl Roadmap {
         }
         self.adjacency = new_adjacency;
         self.refresh_cost_ratio();
+        self.rebuild_csr();
         Ok(Changes {
             edges: self.edges().map(|(a, b, _)| (a, b)).collect(),
             milestones: Vec::new(),
@@ -916,6 +950,7 @@ impl Roadmap {
             }
         }
         self.refresh_cost_ratio();
+        self.rebuild_csr();
         Ok(Changes {
             edges: vec![(a, b)],
             milestones: Vec::new(),
@@ -1273,6 +1308,12 @@ impl Roadmap {
                 }
             }
         }
+        for i in 0..self.slots.len() {
+            let id = MilestoneId(i as u32);
+            if self.neighbors(id) != self.adj(id) {
+                return Some(format!("milestone {id}: the search's edge array is stale"));
+            }
+        }
         let mut expected = self.clone();
         if let Err(e) = expected.connect_all() {
             return Some(e.to_string());
@@ -1475,6 +1516,8 @@ mod serde_impl {
                 triangulation,
                 slots,
                 adjacency,
+                csr_offsets: Vec::new(),
+                csr_edges: Vec::new(),
                 component: Vec::new(),
                 buckets,
                 cost_fn: length_cost,
