@@ -487,10 +487,6 @@ impl Roadmap {
                 point: Vec2::NAN,
             }
         })?;
-        let mut buckets = Buckets::new(params.max_edge, &positions);
-        for (i, &p) in positions.iter().enumerate() {
-            buckets.insert(MilestoneId(i as u32), p);
-        }
         let mut slots: Vec<Option<Slot>> = vec![None; positions.len()];
         for v in triangulation.vertices() {
             let id = v.data().id;
@@ -500,22 +496,37 @@ impl Roadmap {
                 inside_obstacle: false,
             });
         }
+        let adjacency = vec![Vec::new(); positions.len()];
+        let mut roadmap = Self::from_parts(params, obstacles, triangulation, slots, adjacency);
+        roadmap.connect_all()?;
+        roadmap.update_components();
+        Ok(roadmap)
+    }
+
+    /// A roadmap from its stored parts; the radius index is built here, the edge array and
+    /// components by [`Roadmap::update_components`], the cost ratio by the caller.
+    fn from_parts(
+        params: RoadmapParams,
+        obstacles: Obstacles,
+        triangulation: DelaunayTriangulation<Vertex>,
+        slots: Vec<Option<Slot>>,
+        adjacency: Vec<Vec<Edge>>,
+    ) -> Self {
         let mut roadmap = Self {
             params,
             obstacles,
             triangulation,
             slots,
-            adjacency: vec![Vec::new(); positions.len()],
+            adjacency,
             csr_offsets: Vec::new(),
             csr_edges: Vec::new(),
             component: Vec::new(),
-            buckets,
+            buckets: Buckets::default(),
             cost_fn: length_cost,
             min_cost_ratio: 1.0,
         };
-        roadmap.connect_all()?;
-        roadmap.update_components();
-        Ok(roadmap)
+        roadmap.rebuild_buckets();
+        roadmap
     }
 
     /// Recomputes every edge from the triangulation (and the extra candidates).
@@ -1402,9 +1413,7 @@ mod serde_impl {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
     use spade::{DelaunayTriangulation, Triangulation};
 
-    use super::{
-        Buckets, Edge, MilestoneId, Roadmap, RoadmapParams, Slot, Vertex, length_cost, point,
-    };
+    use super::{Edge, MilestoneId, Roadmap, RoadmapParams, Slot, Vertex, point};
     use crate::{Obstacle, Obstacles};
 
     #[derive(Serialize, Deserialize)]
@@ -1449,15 +1458,6 @@ mod serde_impl {
             let n = stored.milestones.len();
             let mut triangulation = DelaunayTriangulation::<Vertex>::new();
             let mut slots: Vec<Option<Slot>> = vec![None; n];
-            let mut buckets = Buckets::new(
-                stored.params.max_edge,
-                &stored
-                    .milestones
-                    .iter()
-                    .flatten()
-                    .copied()
-                    .collect::<Vec<_>>(),
-            );
             for (i, p) in stored.milestones.iter().enumerate() {
                 let Some(p) = *p else { continue };
                 let id = MilestoneId(i as u32);
@@ -1478,7 +1478,6 @@ mod serde_impl {
                     handle,
                     inside_obstacle: false,
                 });
-                buckets.insert(id, p);
             }
             // Read the handles back from the finished triangulation.
             for v in triangulation.vertices() {
@@ -1510,19 +1509,8 @@ mod serde_impl {
                 adjacency[a.index()].push(Edge { to: b, cost });
                 adjacency[b.index()].push(Edge { to: a, cost });
             }
-            let mut roadmap = Roadmap {
-                params: stored.params,
-                obstacles,
-                triangulation,
-                slots,
-                adjacency,
-                csr_offsets: Vec::new(),
-                csr_edges: Vec::new(),
-                component: Vec::new(),
-                buckets,
-                cost_fn: length_cost,
-                min_cost_ratio: 1.0,
-            };
+            let mut roadmap =
+                Roadmap::from_parts(stored.params, obstacles, triangulation, slots, adjacency);
             roadmap.refresh_cost_ratio();
             roadmap.update_components();
             Ok(roadmap)
