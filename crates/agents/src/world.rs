@@ -234,6 +234,18 @@ const PALETTE: [[f32; 3]; 6] = [
     [0.9, 0.85, 0.2],
 ];
 
+/// The next step of a climber's cycle, read off its body without copying it.
+enum Step {
+    /// A limb to the next milestone.
+    Limb(usize),
+    /// A worm's tail follows, given the worm's reach.
+    WormTail(f32),
+    /// The neck (and tail) to below the latest hand, given the neck offset.
+    Shift(f32),
+    /// A foot to the tail plus this offset.
+    Leg((f32, f32)),
+}
+
 /// The world: a wall, its roadmap and its climbers.
 #[derive(Debug, Clone)]
 pub struct World {
@@ -603,8 +615,7 @@ impl World {
     }
 
     fn tick_agent(&mut self, i: usize, wind: Vec2) {
-        let phase = self.agents[i].phase.clone();
-        match phase {
+        match self.agents[i].phase {
             Phase::Done | Phase::Stuck => {}
             Phase::Idle => self.decide(i, wind),
             Phase::Rest => {
@@ -617,11 +628,11 @@ impl World {
             }
             Phase::Limb {
                 limb,
-                goal,
                 grip,
                 target,
                 blocked,
-            } => self.move_limb(i, limb, &goal, grip, target, blocked, wind),
+                ..
+            } => self.move_limb(i, limb, grip, target, blocked, wind),
             Phase::Shift { neck } => self.shift(i, neck),
             Phase::Fall { remaining, regrip } => self.fall(i, remaining, regrip),
         }
@@ -648,69 +659,50 @@ impl World {
         };
         let next = Some(next).filter(|&n| n != self.agents[i].at);
         let a = &self.agents[i];
-        let body = a.spec.body.clone();
-        match body {
-            BodySpec::Cartwheel { .. } => {
+        let step = match (&a.spec.body, a.cycle) {
+            (BodySpec::Worm { links }, 1) => Step::WormTail(links.iter().sum()),
+            (BodySpec::Cartwheel { .. } | BodySpec::Worm { .. }, _) => Step::Limb(0),
+            (BodySpec::TwoArm { neck_offset, .. } | BodySpec::FourLimb { neck_offset, .. }, 1) => {
+                Step::Shift(*neck_offset)
+            }
+            (BodySpec::FourLimb { leg_offset, .. }, 2) => Step::Leg(*leg_offset),
+            _ => Step::Limb(a.next_arm),
+        };
+        match step {
+            Step::Limb(limb) => {
                 if let Some(next) = next {
-                    self.start_limb_move(i, 0, Grip::Hold(next), self.position(next));
+                    self.start_limb_move(i, limb, Grip::Hold(next), self.position(next));
                 }
             }
-            BodySpec::Worm { links } => {
-                if a.cycle == 1 {
-                    // The tail follows: to a point behind the head, along the way it came.
-                    let chain = &a.body.limbs[0].chain;
-                    let head = chain.base();
-                    let tail = chain.end_effector();
-                    let gap = 0.35 * links.iter().sum::<f32>();
-                    let mut spot = head + (tail - head).normalize_or_zero() * gap;
-                    if self.roadmap.obstacles().iter().any(|o| o.contains(spot)) {
-                        spot = head;
-                    }
-                    self.start_limb_move(i, 0, Grip::Point(spot), spot);
-                } else if let Some(next) = next {
-                    self.start_limb_move(i, 0, Grip::Hold(next), self.position(next));
+            Step::WormTail(reach) => {
+                // The tail follows: to a point behind the head, along the way it came.
+                let chain = &a.body.limbs[0].chain;
+                let head = chain.base();
+                let tail = chain.end_effector();
+                let mut spot = head + (tail - head).normalize_or_zero() * (0.35 * reach);
+                if self.roadmap.obstacles().iter().any(|o| o.contains(spot)) {
+                    spot = head;
                 }
+                self.start_limb_move(i, 0, Grip::Point(spot), spot);
             }
-            BodySpec::TwoArm { neck_offset, .. } => {
-                if a.cycle == 1 {
-                    let hold = self.position(a.at);
-                    let neck = hold - Vec2::new(0.0, neck_offset) + wind * a.spec.tuning.sway;
-                    self.agents[i].phase = Phase::Shift { neck };
-                } else if let Some(next) = next {
-                    let arm = a.next_arm;
-                    self.start_limb_move(i, arm, Grip::Hold(next), self.position(next));
-                }
+            Step::Shift(neck_offset) => {
+                let hold = self.position(a.at);
+                let neck = hold - Vec2::new(0.0, neck_offset) + wind * a.spec.tuning.sway;
+                self.agents[i].phase = Phase::Shift { neck };
             }
-            BodySpec::FourLimb {
-                neck_offset,
-                leg_offset,
-                ..
-            } => match a.cycle {
-                1 => {
-                    let hold = self.position(a.at);
-                    let neck = hold - Vec2::new(0.0, neck_offset) + wind * a.spec.tuning.sway;
-                    self.agents[i].phase = Phase::Shift { neck };
-                }
-                2 => {
-                    // The leg opposite the arm that just moved.
-                    let moved_arm = 1 - a.next_arm;
-                    let leg = if moved_arm == 0 { 3 } else { 2 };
-                    let side = if leg == 2 { -1.0 } else { 1.0 };
-                    let spot = a.body.tail + Vec2::new(side * leg_offset.0, -leg_offset.1);
-                    let grip = self.foothold(i, spot, leg_offset.0.abs().max(2.0) * 0.5);
-                    let target = match grip {
-                        Grip::Hold(h) => self.position(h),
-                        Grip::Point(p) => p,
-                    };
-                    self.start_limb_move(i, leg, grip, target);
-                }
-                _ => {
-                    if let Some(next) = next {
-                        let arm = a.next_arm;
-                        self.start_limb_move(i, arm, Grip::Hold(next), self.position(next));
-                    }
-                }
-            },
+            Step::Leg(leg_offset) => {
+                // The leg opposite the arm that just moved.
+                let moved_arm = 1 - a.next_arm;
+                let leg = if moved_arm == 0 { 3 } else { 2 };
+                let side = if leg == 2 { -1.0 } else { 1.0 };
+                let spot = a.body.tail + Vec2::new(side * leg_offset.0, -leg_offset.1);
+                let grip = self.foothold(i, spot, leg_offset.0.abs().max(2.0) * 0.5);
+                let target = match grip {
+                    Grip::Hold(h) => self.position(h),
+                    Grip::Point(p) => p,
+                };
+                self.start_limb_move(i, leg, grip, target);
+            }
         }
     }
 
@@ -832,21 +824,20 @@ impl World {
         self.agents[i].phase = Phase::Idle;
     }
 
-    #[expect(
-        clippy::too_many_arguments,
-        reason = "the fields of Phase::Limb, unpacked"
-    )]
+    /// One tick of a limb move; the goal pose is read from the agent's `Phase::Limb`.
     fn move_limb(
         &mut self,
         i: usize,
         limb: usize,
-        goal: &[f32],
         grip: Grip,
         target: Vec2,
         blocked: f32,
         wind: Vec2,
     ) {
         let a = &mut self.agents[i];
+        let Phase::Limb { goal, .. } = &a.phase else {
+            return;
+        };
         let chain = &a.body.limbs[limb].chain;
         let heading = (target - chain.end_effector()).normalize_or_zero();
         let push = (1.0 + 0.5 * wind.dot(heading)).clamp(0.3, 1.7);
