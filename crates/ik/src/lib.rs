@@ -16,6 +16,11 @@
 //! restarts, final distance and whether it reached the target ([`SolveReport`]); an
 //! unreachable target leaves the chain stretched towards it, never NaN.
 //!
+//! # Many chains at once
+//! [`batch::ChainBatch`] solves thousands of chains of one link count together, one chain
+//! per SIMD lane, with the same results as the scalar solvers; with the default `rayon`
+//! feature, [`batch::ChainBatch::solve_parallel`] spreads the blocks over threads.
+//!
 //! # Animation
 //! [`Chain::step_towards`] moves a chain towards a pose with an angular speed cap,
 //! independent of frame rate; [`Solver::step`] does one such step towards a target;
@@ -33,6 +38,7 @@
 //! # Ok::<(), ik::IkError>(())
 //! ```
 
+pub mod batch;
 mod chain;
 mod error;
 pub mod solvers;

@@ -486,7 +486,7 @@ fn restart_pose(links: Links<'_>, angles: &mut [f32], target: Vec2, attempt: u32
 }
 
 /// SplitMix64 (Steele, Lea and Flood 2014) mapped to `[0, 1)`.
-fn split_mix(state: &mut u64) -> f32 {
+pub(crate) fn split_mix(state: &mut u64) -> f32 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

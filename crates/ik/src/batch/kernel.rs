@@ -1,0 +1,932 @@
+//! The block solvers: the scalar solvers' algorithms, written once over lanes.
+//!
+//! Each function mirrors its scalar counterpart in [`crate::solvers`] line by line, with
+//! angles replaced by unit complex numbers and branches by masks; the comments name the
+//! scalar step each part mirrors.
+
+use super::Layout;
+use super::lanes::F;
+use crate::{SolveParams, Solver};
+
+/// Solves every block of `slab` (whole blocks only), picking the widest instruction set
+/// the CPU has; every path gives the same bits.
+pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            #[allow(unsafe_code)]
+            unsafe {
+                avx512::solve_slab(slab, layout, solver, params);
+            }
+            return;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            #[allow(unsafe_code)]
+            unsafe {
+                avx2::solve_slab(slab, layout, solver, params);
+            }
+            return;
+        }
+    }
+    portable::solve_slab(slab, layout, solver, params);
+}
+
+/// The kernels, instantiated once per instruction set: every function that is not inlined
+/// carries the module's target feature, so the whole solve compiles for it.
+macro_rules! kernels {
+    ($module:ident $(, $feature:literal)?) => {
+        pub(super) mod $module {
+        use crate::batch::Layout;
+        use crate::batch::lanes::{C, F, M, WIDTH, atan2, cos_sin};
+        use crate::solvers::{Links, drive};
+        use crate::{JointLimit, SolveParams, Solver};
+
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        pub(super) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
+            for block in slab.chunks_exact_mut(layout.stride()) {
+                // Small link counts get their own copy with the count known at compile time, so
+                // the loops over joints unroll and the pose stays in registers.
+                match layout.n {
+                    1 => solve_block::<1>(1, block, solver, params),
+                    2 => solve_block::<2>(2, block, solver, params),
+                    3 => solve_block::<3>(3, block, solver, params),
+                    4 => solve_block::<4>(4, block, solver, params),
+                    5 => solve_block::<5>(5, block, solver, params),
+                    6 => solve_block::<6>(6, block, solver, params),
+                    n => solve_block::<32>(n, block, solver, params),
+                }
+            }
+        }
+
+        /// The per-lane parameters of the iterative driver.
+        struct Driver {
+            aim: C,
+            /// The scalar driver's `floor`: the least distance to `aim` without joint limits.
+            floor: F,
+            tolerance: F,
+            reach: F,
+        }
+
+        /// A block's fixed data, read from the slab.
+        struct Block<'a, const CAP: usize> {
+            n: usize,
+            lay: Layout,
+            s: &'a [F],
+            limited: bool,
+        }
+
+        impl<const CAP: usize> Block<'_, CAP> {
+            #[inline(always)]
+            fn length(&self, j: usize) -> F {
+                self.s[self.lay.length(j)]
+            }
+
+            /// The scalar `constrain`: a limited joint's rotation moved to the nearer end of its arc
+            /// when outside it; a free joint's left as it is.
+            #[inline(always)]
+            fn clamp(&self, j: usize, r: C) -> C {
+                if !self.limited {
+                    return r;
+                }
+                let lay = self.lay;
+                let mode = self.s[lay.mode(j)];
+                let lo = C::new(self.s[lay.lo_re(j)], self.s[lay.lo_im(j)]);
+                let hi = C::new(self.s[lay.hi_re(j)], self.s[lay.hi_im(j)]);
+                let free = mode.eq(F::ZERO);
+                let wide = mode.eq(F::splat(2.0));
+                let after_lo = lo.cross(r).ge(F::ZERO);
+                let before_hi = r.cross(hi).ge(F::ZERO);
+                let inside = free
+                    .or(after_lo.and(before_hi))
+                    .or(wide.and(after_lo.or(before_hi)));
+                // Outside: the nearer end (the scalar clamp splits the excluded arc in its middle).
+                let to_hi = r.dot(hi).ge(r.dot(lo));
+                C::select(inside, r, C::select(to_hi, hi, lo))
+            }
+
+            /// Whether the rotation lies in the joint's arc, within `1e-5` (the scalar `contains`).
+            #[inline(always)]
+            fn contains(&self, j: usize, r: C) -> M {
+                if !self.limited {
+                    return M::TRUE;
+                }
+                let lay = self.lay;
+                let mode = self.s[lay.mode(j)];
+                let lo = C::new(self.s[lay.lo_re(j)], self.s[lay.lo_im(j)]);
+                let hi = C::new(self.s[lay.hi_re(j)], self.s[lay.hi_im(j)]);
+                let eps = F::splat(-1e-5);
+                let after_lo = lo.cross(r).ge(eps);
+                let before_hi = r.cross(hi).ge(eps);
+                mode.eq(F::ZERO)
+                    .or(after_lo.and(before_hi))
+                    .or(mode.eq(F::splat(2.0)).and(after_lo.or(before_hi)))
+            }
+
+            /// The free end (forward kinematics with rotations: no trigonometry).
+            #[inline(always)]
+            fn end(&self, r: &[C; CAP]) -> C {
+                let mut u = C::new(F::ONE, F::ZERO);
+                let mut p = C::new(F::ZERO, F::ZERO);
+                for (j, &rj) in r.iter().enumerate().take(self.n) {
+                    u = u.mul(rj);
+                    p = p.add(u.scale(self.length(j)));
+                }
+                p
+            }
+
+            /// Joint positions `p[0..n]` (the base is the origin), each link's absolute direction,
+            /// and the free end.
+            #[inline(always)]
+            fn fk(&self, r: &[C; CAP], p: &mut [C; CAP], u: &mut [C; CAP]) -> C {
+                let mut dir = C::new(F::ONE, F::ZERO);
+                let mut pos = C::new(F::ZERO, F::ZERO);
+                for j in 0..self.n {
+                    p[j] = pos;
+                    dir = dir.mul(r[j]);
+                    u[j] = dir;
+                    pos = pos.add(dir.scale(self.length(j)));
+                }
+                pos
+            }
+
+            /// The scalar `jacobian`: columns `ẑ × (end - pᵢ)`, zeroed for joints on a limit that
+            /// the error pushes outwards, and the error `aim - end`.
+            #[inline(always)]
+            fn jacobian(&self, r: &[C; CAP], aim: C, cols: &mut [C; CAP]) -> (C, C) {
+                let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+                let mut u = p;
+                let end = self.fk(r, &mut p, &mut u);
+                let e = aim.sub(end);
+                let lay = self.lay;
+                for j in 0..self.n {
+                    let col = end.sub(p[j]).perp();
+                    cols[j] = if self.limited {
+                        let g = col.dot(e);
+                        let lo = C::new(self.s[lay.lo_re(j)], self.s[lay.lo_im(j)]);
+                        let hi = C::new(self.s[lay.hi_re(j)], self.s[lay.hi_im(j)]);
+                        let near = F::splat(1e-6);
+                        // |sin(max - a)| <= 1e-6 with cos(max - a) > 0: a >= max - 1e-6 (a is in the arc).
+                        let at_max = r[j].cross(hi).abs().le(near).and(r[j].dot(hi).gt(F::ZERO));
+                        let at_min = lo.cross(r[j]).abs().le(near).and(lo.dot(r[j]).gt(F::ZERO));
+                        let limited = self.s[lay.mode(j)].gt(F::ZERO);
+                        let blocked = limited.and(
+                            g.gt(F::ZERO)
+                                .and(at_max)
+                                .or(g.lt(F::ZERO).and(at_min)),
+                        );
+                        C::select(blocked, C::new(F::ZERO, F::ZERO), col)
+                    } else {
+                        col
+                    };
+                }
+                (e, end)
+            }
+
+            /// The scalar `apply_step`: turns every joint by `step[j]` (scaled so none turns more
+            /// than `max_step`), halving the step until the free end comes closer to `aim` than
+            /// `error`, at most 8 times. Lanes not in `pending` are left alone. Returns the lanes
+            /// that moved, the new pose and its free end (the old `end` where nothing moved).
+                $(#[target_feature(enable = $feature)])?
+            #[inline(never)]
+            fn apply_step(
+                &self,
+                r: &[C; CAP],
+                end: C,
+                step: &[F; CAP],
+                aim: C,
+                error: F,
+                max_step: F,
+                mut pending: M,
+            ) -> (M, [C; CAP], C) {
+                let mut largest = F::ZERO;
+                for s in step.iter().take(self.n) {
+                    largest = largest.max(s.abs());
+                }
+                let mut scale = largest
+                    .gt(max_step)
+                    .select(max_step.div(largest), F::ONE);
+                let error_sq = error * error;
+                let mut out = *r;
+                let mut out_end = end;
+                let mut moved = M::FALSE;
+                for _ in 0..8 {
+                    if !pending.any() {
+                        break;
+                    }
+                    let mut trial = *r;
+                    for j in 0..self.n {
+                        let turn = cos_sin(step[j] * scale);
+                        trial[j] = self.clamp(j, r[j].mul(turn).renormalize());
+                    }
+                    let trial_end = self.end(&trial);
+                    let better = pending.and(trial_end.sub(aim).norm_sq().lt(error_sq));
+                    for j in 0..self.n {
+                        out[j] = C::select(better, trial[j], out[j]);
+                    }
+                    out_end = C::select(better, trial_end, out_end);
+                    moved = moved.or(better);
+                    pending = pending.and(better.not());
+                    scale = scale * F::splat(0.5);
+                }
+                (moved, out, out_end)
+            }
+        }
+
+        /// What each solver carries from one iteration to the next (the scalar `Scratch` history).
+        struct History<const CAP: usize> {
+            /// Jacobian transpose: the previous gradient and the conjugate direction.
+            gradient: [F; CAP],
+            direction: [F; CAP],
+            /// Whether `gradient` (JT) or `anchor` (CCD) holds anything yet.
+            has: M,
+            /// The scalar `history_steps`.
+            steps: F,
+            /// CCD: the pose two sweeps ago.
+            anchor: [C; CAP],
+        }
+
+        impl<const CAP: usize> History<CAP> {
+            fn new() -> Self {
+                Self {
+                    gradient: [F::ZERO; CAP],
+                    direction: [F::ZERO; CAP],
+                    has: M::FALSE,
+                    steps: F::ZERO,
+                    anchor: [C::new(F::ONE, F::ZERO); CAP],
+                }
+            }
+
+            /// Forgets the lanes in `m` (a restart).
+            fn clear(&mut self, m: M) {
+                self.has = self.has.and(m.not());
+                self.steps = m.select(F::ZERO, self.steps);
+            }
+        }
+
+        $(#[target_feature(enable = $feature)])?
+        #[inline]
+        fn solve_block<const CAP: usize>(n: usize, s: &mut [F], solver: Solver, params: &SolveParams) {
+            let lay = Layout { n };
+            let limited = (0..n).any(|j| s[lay.mode(j)].0.iter().any(|&m| m != 0.0));
+            let mut r = [C::new(F::ONE, F::ZERO); CAP];
+            for (j, rj) in r.iter_mut().enumerate().take(n) {
+                *rj = C::new(s[lay.rot_re(j)], s[lay.rot_im(j)]);
+            }
+            let base = C::new(s[lay.base_x()], s[lay.base_y()]);
+            let target = C::new(s[lay.target_x()], s[lay.target_y()]).sub(base);
+            let block = Block::<CAP> {
+                n,
+                lay,
+                s: &*s,
+                limited,
+            };
+            let mut counters = Counters::default();
+            if solver == Solver::ClosedForm {
+                closed_form(&block, &mut r, target, params, &mut counters);
+            } else {
+                drive_block(&block, solver, &mut r, target, params, &mut counters);
+            }
+            // Results back into the slab.
+            let end = block.end(&r);
+            let distance = end.sub(target).norm_sq().sqrt();
+            let mut reach = F::ZERO;
+            for j in 0..n {
+                reach += block.length(j);
+            }
+            let reached = distance.le(F::splat(params.tolerance) * reach);
+            for (j, rj) in r.iter().enumerate().take(n) {
+                s[lay.rot_re(j)] = rj.re;
+                s[lay.rot_im(j)] = rj.im;
+            }
+            s[lay.distance()] = distance;
+            s[lay.reached()] = reached.to_f();
+            for (field, values) in [
+                (lay.iterations(), counters.iterations),
+                (lay.restarts(), counters.restarts),
+                (lay.stalls(), counters.stalls),
+            ] {
+                s[field] = F(values.map(f32::from_bits));
+            }
+        }
+
+        #[derive(Default)]
+        struct Counters {
+            iterations: [u32; WIDTH],
+            restarts: [u32; WIDTH],
+            stalls: [u32; WIDTH],
+        }
+
+        /// The scalar `drive`: iterations, convergence, stall detection, restarts and the best pose.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn drive_block<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            solver: Solver,
+            r: &mut [C; CAP],
+            target: C,
+            params: &SolveParams,
+            counters: &mut Counters,
+        ) {
+            let n = b.n;
+            let mut reach = F::ZERO;
+            let mut longest = F::ZERO;
+            for j in 0..n {
+                reach += b.length(j);
+                longest = longest.max(b.length(j));
+            }
+            let tolerance = F::splat(params.tolerance) * reach;
+            let inner = (F::splat(2.0) * longest - reach).max(F::ZERO);
+            let dist = target.norm_sq().sqrt();
+            let jacobian_based = matches!(
+                solver,
+                Solver::JacobianTranspose | Solver::PseudoInverse | Solver::DampedLeastSquares
+            );
+            let inside = dist.le(reach).and(dist.ge(inner));
+            let project = if jacobian_based {
+                inside.not().and(dist.eq(F::ZERO).not())
+            } else {
+                M::FALSE
+            };
+            let aim = C::select(
+                project,
+                target.scale(reach.min(dist.max(inner)).div(dist)),
+                target,
+            );
+            let floor = project.select(
+                F::ZERO,
+                (dist - reach).max(inner - dist).max(F::ZERO),
+            );
+            let d = Driver {
+                aim,
+                floor,
+                tolerance,
+                reach,
+            };
+            let excess = |end: C| end.sub(d.aim).norm_sq().sqrt() - d.floor;
+
+            let mut best = *r;
+            let mut best_excess = excess(b.end(r));
+            let mut current = best_excess;
+            let mut window_start = current;
+            let mut in_attempt = [0_u32; WIDTH];
+            let mut finished = M::FALSE;
+            let mut stalled = M::FALSE;
+            let mut history = History::<CAP>::new();
+            let window = params.stall_window;
+            loop {
+                // Attempts that end here: converged, out of iterations, or stalled.
+                let mut exhausted = [0_u32; WIDTH];
+                for (e, &i) in exhausted.iter_mut().zip(&in_attempt) {
+                    *e = if i >= params.max_iterations { u32::MAX } else { 0 };
+                }
+                let ends = finished
+                    .not()
+                    .and(current.le(d.tolerance).or(M(exhausted)).or(stalled));
+                if ends.any() {
+                    let mut restart = M::FALSE;
+                    for lane in 0..WIDTH {
+                        if !ends.get(lane) {
+                            continue;
+                        }
+                        if best_excess.0[lane] <= d.tolerance.0[lane] {
+                            finished.0[lane] = u32::MAX;
+                            continue;
+                        }
+                        if stalled.get(lane) {
+                            counters.stalls[lane] += 1;
+                        }
+                        if counters.restarts[lane] >= params.max_restarts {
+                            finished.0[lane] = u32::MAX;
+                        } else {
+                            restart.0[lane] = u32::MAX;
+                        }
+                    }
+                    if restart.any() {
+                        restart_pose(b, r, d.aim, restart, &counters.restarts);
+                        history.clear(restart);
+                        let fresh = excess(b.end(r));
+                        current = restart.select(fresh, current);
+                        window_start = restart.select(fresh, window_start);
+                        for lane in 0..WIDTH {
+                            if restart.get(lane) {
+                                counters.restarts[lane] += 1;
+                                in_attempt[lane] = 0;
+                            }
+                        }
+                    }
+                }
+                if !finished.not().any() {
+                    break;
+                }
+                let active = finished.not();
+                let end = match solver {
+                    Solver::Fabrik => fabrik(b, r, d.aim, active),
+                    Solver::Ccd => ccd(b, r, d.aim, active, &mut history),
+                    Solver::JacobianTranspose => jacobian_transpose(b, r, &d, params, active, &mut history),
+                    // The closed form never gets here.
+                    Solver::DampedLeastSquares | Solver::PseudoInverse | Solver::ClosedForm => {
+                        dls(b, r, &d, params, solver, active)
+                    }
+                };
+                let now = excess(end);
+                current = active.select(now, current);
+                let improved = active.and(current.lt(best_excess));
+                best_excess = improved.select(current, best_excess);
+                for j in 0..n {
+                    best[j] = C::select(improved, r[j], best[j]);
+                }
+                let mut check = [0_u32; WIDTH];
+                for lane in 0..WIDTH {
+                    if active.get(lane) {
+                        counters.iterations[lane] += 1;
+                        in_attempt[lane] += 1;
+                        if in_attempt[lane] % window == 0 {
+                            check[lane] = u32::MAX;
+                        }
+                    }
+                }
+                // Less than 1% progress over a window is a stall.
+                let check = M(check);
+                stalled = check.and(current.gt(F::splat(0.99) * window_start));
+                window_start = check.and(stalled.not()).select(current, window_start);
+            }
+            *r = best;
+        }
+
+        /// The scalar `restart_pose` for the lanes in `m`: the first restart mirrors the pose across
+        /// the line from the base to the target; later ones sample every joint (SplitMix64 seeded
+        /// by the attempt number).
+        fn restart_pose<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            m: M,
+            attempts: &[u32; WIDTH],
+        ) {
+            let lay = b.lay;
+            // Mirrored: θ₀ → 2·axis - θ₀, θᵢ → -θᵢ.
+            let len = aim.norm_sq().sqrt();
+            let has_axis = len.gt(F::ZERO);
+            let axis = C::select(
+                has_axis,
+                C::new(aim.re.div(len), aim.im.div(len)),
+                C::new(F::ONE, F::ZERO),
+            );
+            let axis2 = axis.mul(axis);
+            // Sampled angles, lane by lane.
+            let mut sampled = [F::ZERO; CAP];
+            for lane in 0..WIDTH {
+                if !m.get(lane) || attempts[lane] == 0 {
+                    continue;
+                }
+                let mut state = 0x9E37_79B9_7F4A_7C15_u64.wrapping_mul(u64::from(attempts[lane]) + 1);
+                for (j, sj) in sampled.iter_mut().enumerate().take(b.n) {
+                    let u = crate::solvers::split_mix(&mut state);
+                    sj.0[lane] = if b.s[lay.mode(j)].0[lane] == 0.0 {
+                        std::f32::consts::PI * (2.0 * u - 1.0)
+                    } else {
+                        let (min, max) = (b.s[lay.min(j)].0[lane], b.s[lay.max(j)].0[lane]);
+                        min + (max - min) * u
+                    };
+                }
+            }
+            let mut first = [0_u32; WIDTH];
+            for (f, &a) in first.iter_mut().zip(attempts) {
+                *f = if a == 0 { u32::MAX } else { 0 };
+            }
+            let first = M(first);
+            for j in 0..b.n {
+                let mirrored = if j == 0 {
+                    axis2.mul_conj(r[0])
+                } else {
+                    r[j].conj()
+                };
+                let mirrored = b.clamp(j, mirrored);
+                let fresh = C::select(first, mirrored, cos_sin(sampled[j]));
+                r[j] = C::select(m, fresh, r[j]);
+            }
+        }
+
+        /// FABRIK: one backward and forward pass (see `solvers::fabrik`). Returns the free end.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, active: M) -> C {
+            let n = b.n;
+            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+            let mut u = p;
+            let end = b.fk(r, &mut p, &mut u);
+            // Backward: from the target to the base. `q[j]` is the dragged position of joint j.
+            let mut q = p;
+            let mut next = aim;
+            for j in (0..n).rev() {
+                let dv = q[j].sub(next);
+                let len_sq = dv.norm_sq();
+                let ok = len_sq.gt(F::splat(f32::MIN_POSITIVE));
+                let inv = ok.select(F::ONE.div(len_sq.sqrt()), F::ZERO);
+                // Coincident points keep the link's current direction.
+                let dir = C::select(ok, dv.scale(inv), C::new(-u[j].re, -u[j].im));
+                q[j] = next.add(dir.scale(b.length(j)));
+                next = q[j];
+            }
+            // Forward: from the base outwards, in rotations.
+            let mut pos = C::new(F::ZERO, F::ZERO);
+            let mut dir = C::new(F::ONE, F::ZERO);
+            let mut new = *r;
+            for j in 0..n {
+                let towards = if j + 1 < n { q[j + 1] } else { aim };
+                let dv = towards.sub(pos);
+                let len_sq = dv.norm_sq();
+                let ok = len_sq.gt(F::splat(f32::MIN_POSITIVE));
+                let inv = ok.select(F::ONE.div(len_sq.sqrt()), F::ZERO);
+                let unit = dv.scale(inv);
+                let relative = C::select(ok, unit.mul_conj(dir), r[j]);
+                let clamped = b.clamp(j, relative);
+                // Unclamped, the link points along `unit` exactly; no rounding builds up.
+                let same = clamped.re.eq(relative.re).and(clamped.im.eq(relative.im)).and(ok);
+                dir = C::select(same, unit, dir.mul(clamped));
+                new[j] = clamped;
+                pos = pos.add(dir.scale(b.length(j)));
+            }
+            for j in 0..n {
+                r[j] = C::select(active, new[j], r[j]);
+            }
+            C::select(active, pos, end)
+        }
+
+        /// CCD: one sweep from the free end to the base, and after every second sweep a pattern
+        /// move (see `solvers::ccd`). Returns the free end.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn ccd<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            active: M,
+            h: &mut History<CAP>,
+        ) -> C {
+            let n = b.n;
+            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+            let mut u = p;
+            let mut end = b.fk(r, &mut p, &mut u);
+            let tiny = F::splat(f32::MIN_POSITIVE);
+            let mut new = *r;
+            for j in (0..n).rev() {
+                let pivot = p[j];
+                let to_end = end.sub(pivot);
+                let to_target = aim.sub(pivot);
+                let ok = to_end.norm_sq().gt(tiny).and(to_target.norm_sq().gt(tiny));
+                // The turn that points the free end at the target: (dot, cross) normalised.
+                let w = C::new(to_end.dot(to_target), to_end.cross(to_target));
+                let wl = w.norm_sq().sqrt();
+                let w = C::new(w.re.div(wl), w.im.div(wl));
+                let old = new[j];
+                let turned = b.clamp(j, old.mul(w).renormalize());
+                let turned = C::select(ok, turned, old);
+                new[j] = turned;
+                let turn = turned.mul_conj(old);
+                end = C::select(ok, pivot.add(turn.mul(to_end)), end);
+            }
+            for j in 0..n {
+                r[j] = C::select(active, new[j], r[j]);
+            }
+            // The pattern move's bookkeeping (scalar `history_steps` and `anchor`).
+            let first = active.and(h.has.not());
+            let counted = active.and(h.has);
+            let steps = h.steps + F::ONE;
+            let due = counted.and(steps.ge(F::splat(2.0)));
+            h.steps = first.or(due).select(F::ZERO, counted.select(steps, h.steps));
+            for j in 0..n {
+                h.anchor[j] = C::select(first, r[j], h.anchor[j]);
+            }
+            h.has = h.has.or(first);
+            if due.any() {
+                pattern_move(b, r, aim, due, h);
+                for j in 0..n {
+                    h.anchor[j] = C::select(due, r[j], h.anchor[j]);
+                }
+            }
+            b.end(r)
+        }
+
+        /// Hooke and Jeeves' pattern move for the lanes in `due` (see `solvers::ccd`).
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn pattern_move<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            due: M,
+            h: &History<CAP>,
+        ) {
+            let n = b.n;
+            let lay = b.lay;
+            let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
+            let (e, _) = b.jacobian(r, aim, &mut cols);
+            let before_sq = e.norm_sq();
+            // d = net change over two sweeps: the short way round for a free joint, inside the
+            // arc for a limited one (both angles measured from the arc's middle).
+            let mut delta = [F::ZERO; CAP];
+            let mut jd = C::new(F::ZERO, F::ZERO);
+            for j in 0..n {
+                let free = b.s[lay.mode(j)].eq(F::ZERO);
+                let from = h.anchor[j];
+                let mid = C::select(
+                    free,
+                    from,
+                    C::new(b.s[lay.mid_re(j)], b.s[lay.mid_im(j)]),
+                );
+                let to_angle = atan2(mid.cross(r[j]), mid.dot(r[j]));
+                let from_angle = atan2(mid.cross(from), mid.dot(from));
+                delta[j] = to_angle - from_angle;
+                jd = jd.add(cols[j].scale(delta[j]));
+            }
+            let denom = jd.norm_sq();
+            let ok = due.and(denom.gt(F::splat(f32::MIN_POSITIVE)));
+            if !ok.any() {
+                return;
+            }
+            let mut alpha = e
+                .dot(jd)
+                .div(denom)
+                .max(F::ZERO)
+                .min(F::splat(100.0));
+            let mut pending = ok;
+            let saved = *r;
+            for _ in 0..8 {
+                pending = pending.and(alpha.gt(F::ZERO));
+                if !pending.any() {
+                    break;
+                }
+                let mut trial = saved;
+                for j in 0..n {
+                    trial[j] = b.clamp(j, saved[j].mul(cos_sin(alpha * delta[j])).renormalize());
+                }
+                let better = pending.and(b.end(&trial).sub(aim).norm_sq().lt(before_sq));
+                for j in 0..n {
+                    r[j] = C::select(better, trial[j], r[j]);
+                }
+                pending = pending.and(better.not());
+                alpha = alpha * F::splat(0.5);
+            }
+        }
+
+        /// Jacobian transpose along Polak-Ribière conjugate directions with Buss's step length
+        /// (see `solvers::jacobian_transpose`). Returns the free end.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn jacobian_transpose<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            d: &Driver,
+            params: &SolveParams,
+            active: M,
+            h: &mut History<CAP>,
+        ) -> C {
+            let n = b.n;
+            let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
+            let (e, end) = b.jacobian(r, d.aim, &mut cols);
+            let mut g = [F::ZERO; CAP];
+            for j in 0..n {
+                g[j] = cols[j].dot(e);
+            }
+            let fresh = h
+                .has
+                .not()
+                .or(h.steps.ge(F::splat(n.max(2) as f32)));
+            let (mut num, mut den) = (F::ZERO, F::ZERO);
+            for j in 0..n {
+                num += g[j] * (g[j] - h.gradient[j]);
+                den += h.gradient[j] * h.gradient[j];
+            }
+            let beta = den
+                .gt(F::splat(f32::MIN_POSITIVE))
+                .select(num.div(den).max(F::ZERO), F::ZERO);
+            let beta = fresh.select(F::ZERO, beta);
+            let restart = beta.eq(F::ZERO);
+            let mut direction = [F::ZERO; CAP];
+            let mut jd = C::new(F::ZERO, F::ZERO);
+            for j in 0..n {
+                direction[j] = restart.select(g[j], g[j] + beta * h.direction[j]);
+                jd = jd.add(cols[j].scale(direction[j]));
+            }
+            let steps = restart.select(F::ZERO, h.steps) + F::ONE;
+            let denom = jd.norm_sq();
+            let alpha = denom
+                .gt(F::splat(f32::MIN_POSITIVE))
+                .select(e.dot(jd).div(denom), F::ZERO);
+            let mut step = [F::ZERO; CAP];
+            for j in 0..n {
+                step[j] = alpha * direction[j];
+            }
+            let error = e.norm_sq().sqrt();
+            let (moved, new, new_end) =
+                b.apply_step(r, end, &step, d.aim, error, F::splat(params.max_step), active);
+            // No progress along the conjugate direction: start over along the gradient.
+            let steps = moved.select(steps, F::splat(2.0));
+            for j in 0..n {
+                h.gradient[j] = active.select(g[j], h.gradient[j]);
+                h.direction[j] = active.select(direction[j], h.direction[j]);
+                r[j] = C::select(active, new[j], r[j]);
+            }
+            h.steps = active.select(steps, h.steps);
+            h.has = h.has.or(active);
+            C::select(active, new_end, end)
+        }
+
+        /// Damped least squares (see `solvers::dls`), or the pseudo-inverse when `solver` says so
+        /// (see `solvers::pseudo_inverse`). Returns the free end.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn dls<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            d: &Driver,
+            params: &SolveParams,
+            solver: Solver,
+            active: M,
+        ) -> C {
+            let n = b.n;
+            let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
+            let (e, end) = b.jacobian(r, d.aim, &mut cols);
+            let error = e.norm_sq().sqrt();
+            let max_step = F::splat(params.max_step);
+            let pseudo = solver == Solver::PseudoInverse;
+            // Aim at most a quarter of the reach ahead.
+            let cap = F::splat(0.25) * d.reach;
+            let len_sq = e.norm_sq();
+            let e_aim = C::select(len_sq.gt(cap * cap), e.scale(cap.div(len_sq.sqrt())), e);
+            let lambda_sq = if pseudo {
+                F::ZERO
+            } else {
+                let lambda = F::splat(params.damping) * d.reach;
+                lambda * lambda
+            };
+            // Jᵀ (JJᵀ + λ²I)⁻¹ e, with the 2x2 inverse in closed form.
+            let (mut a, mut bb, mut c) = (lambda_sq, F::ZERO, lambda_sq);
+            for col in cols.iter().take(n) {
+                a += col.re * col.re;
+                bb += col.re * col.im;
+                c += col.im * col.im;
+            }
+            let det = a * c - bb * bb;
+            let trace = a + c;
+            let finite = det.abs().lt(F::splat(f32::INFINITY));
+            let regular = finite.and(det.gt(F::splat(1e-7) * trace * trace));
+            let w = C::new(
+                (c * e_aim.re - bb * e_aim.im).div(det),
+                (a * e_aim.im - bb * e_aim.re).div(det),
+            );
+            let mut step = [F::ZERO; CAP];
+            for j in 0..n {
+                step[j] = cols[j].dot(w);
+            }
+            let (moved, mut new, mut new_end) =
+                b.apply_step(r, end, &step, d.aim, error, max_step, active.and(regular));
+            // The transpose step: the pseudo-inverse always tries it and keeps the better pose;
+            // damped least squares falls back on it when its own step fails.
+            let transpose = if pseudo {
+                active
+            } else {
+                active.and(moved.not())
+            };
+            if transpose.any() {
+                let mut jjte = C::new(F::ZERO, F::ZERO);
+                for j in 0..n {
+                    step[j] = cols[j].dot(e);
+                    jjte = jjte.add(cols[j].scale(step[j]));
+                }
+                let denom = jjte.norm_sq();
+                let alpha = denom
+                    .gt(F::splat(f32::MIN_POSITIVE))
+                    .select(e.dot(jjte).div(denom), F::ZERO);
+                for s in step.iter_mut().take(n) {
+                    *s = alpha * *s;
+                }
+                let (moved2, new2, end2) = b.apply_step(r, end, &step, d.aim, error, max_step, transpose);
+                let take = if pseudo {
+                    // Keep the pseudo-inverse pose when it moved and is no worse.
+                    let pi_sq = new_end.sub(d.aim).norm_sq();
+                    let jt_sq = end2.sub(d.aim).norm_sq();
+                    let keep_pi = moved.and(moved2.not().or(pi_sq.le(jt_sq)));
+                    transpose.and(keep_pi.not())
+                } else {
+                    moved2
+                };
+                for j in 0..n {
+                    new[j] = C::select(take, new2[j], new[j]);
+                }
+                new_end = C::select(take, end2, new_end);
+            }
+            for j in 0..n {
+                r[j] = C::select(active, new[j], r[j]);
+            }
+            C::select(active, new_end, end)
+        }
+
+        /// The closed form for two links (see `solvers::closed_form`): positions from square roots
+        /// only; lanes whose limits exclude both bends are refined by the scalar driver.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn closed_form<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            target: C,
+            params: &SolveParams,
+            counters: &mut Counters,
+        ) {
+            let (l1, l2) = (b.length(0), b.length(1));
+            let reach = l1 + l2;
+            let dist_sq = target.norm_sq();
+            let dist = dist_sq.sqrt();
+            let degenerate = dist.le(F::splat(1e-6) * reach);
+            let cos_inner = (dist_sq + l1 * l1 - l2 * l2)
+                .div(F::splat(2.0) * l1 * dist)
+                .max(F::splat(-1.0))
+                .min(F::ONE);
+            let sin_inner = (F::ONE - cos_inner * cos_inner).max(F::ZERO).sqrt();
+            let heading = C::new(target.re.div(dist), target.im.div(dist));
+            let pose = |positive: bool| -> [C; 2] {
+                // θ₁ = heading ∓ inner: Positive turns clockwise from the heading.
+                let sign = if positive { -sin_inner } else { sin_inner };
+                let r0 = heading.mul(C::new(cos_inner, sign));
+                let to_end = target.sub(r0.scale(l1));
+                let len = to_end.norm_sq().sqrt();
+                let ok = len.gt(F::ZERO);
+                let u1 = C::select(ok, to_end.scale(F::ONE.div(len)), r0);
+                let r1 = u1.mul_conj(r0);
+                // On the base: keep the first link, fold the second back.
+                let folded = C::new(F::splat(-1.0), F::ZERO);
+                [
+                    C::select(degenerate, r[0], r0),
+                    C::select(degenerate, folded, r1),
+                ]
+            };
+            let positive = params.elbow == crate::Elbow::Positive;
+            let preferred = pose(positive);
+            let other = pose(!positive);
+            let fits = |p: &[C; 2]| b.contains(0, p[0]).and(b.contains(1, p[1]));
+            let fits_preferred = fits(&preferred);
+            let fits_other = fits(&other);
+            let take_other = fits_preferred.not().and(fits_other);
+            for j in 0..2 {
+                r[j] = b.clamp(j, C::select(take_other, other[j], preferred[j]));
+            }
+            counters.iterations = [1; WIDTH];
+            let neither = fits_preferred.or(fits_other).not();
+            if !neither.any() {
+                return;
+            }
+            // Neither bend fits: refine from the clamped preferred pose, lane by lane.
+            let lay = b.lay;
+            for lane in 0..WIDTH {
+                if !neither.get(lane) {
+                    continue;
+                }
+                let lengths = [l1.0[lane], l2.0[lane]];
+                let mut limits = [None; 2];
+                let mut angles = [0.0_f32; 2];
+                for j in 0..2 {
+                    let (min, max) = (b.s[lay.min(j)].0[lane], b.s[lay.max(j)].0[lane]);
+                    if b.s[lay.mode(j)].0[lane] != 0.0 {
+                        limits[j] = Some(JointLimit { min, max });
+                    }
+                    let (re, im) = (r[j].re.0[lane], r[j].im.0[lane]);
+                    angles[j] = match limits[j] {
+                        Some(limit) => limit.clamp(im.atan2(re)),
+                        None => im.atan2(re),
+                    };
+                }
+                let links = Links {
+                    lengths: &lengths,
+                    limits: &limits,
+                };
+                let local = glam::Vec2::new(target.re.0[lane], target.im.0[lane]);
+                let report = drive(
+                    Solver::DampedLeastSquares,
+                    links,
+                    &mut angles,
+                    local,
+                    params,
+                );
+                counters.iterations[lane] = report.iterations + 1;
+                counters.restarts[lane] = report.restarts;
+                counters.stalls[lane] = report.stalls;
+                for j in 0..2 {
+                    let (sin, cos) = angles[j].sin_cos();
+                    r[j].re.0[lane] = cos;
+                    r[j].im.0[lane] = sin;
+                }
+            }
+        }
+        }
+    };
+}
+
+kernels!(portable);
+#[cfg(target_arch = "x86_64")]
+kernels!(avx2, "avx2");
+#[cfg(target_arch = "x86_64")]
+kernels!(avx512, "avx512f");

@@ -1,0 +1,412 @@
+//! Lanes: one `f32` per chain of a block, and the few vector functions the kernels need.
+//!
+//! [`F`] is a plain array of [`WIDTH`] floats whose operators are written as loops over the
+//! lanes, so that the compiler turns each into one (AVX-512) or a few (AVX2, SSE2) vector
+//! instructions. Masks are [`M`], all-ones or all-zero bit patterns per lane, so that a
+//! select compiles to a blend. Nothing here fuses a multiply and an add, so every path gives
+//! bit-identical results whatever the instruction set.
+
+use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+/// Chains per block: one per lane. 16 fills an AVX-512 register.
+pub const WIDTH: usize = 16;
+
+/// One float per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub struct F(pub [f32; WIDTH]);
+
+/// One condition per lane (all bits set for true).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(C, align(64))]
+pub struct M(pub [u32; WIDTH]);
+
+macro_rules! lanewise {
+    ($a:expr, |$x:ident| $body:expr) => {{
+        let a = $a;
+        let mut out = [0.0_f32; WIDTH];
+        for (o, &$x) in out.iter_mut().zip(&a.0) {
+            *o = $body;
+        }
+        F(out)
+    }};
+    ($a:expr, $b:expr, |$x:ident, $y:ident| $body:expr) => {{
+        let (a, b) = ($a, $b);
+        let mut out = [0.0_f32; WIDTH];
+        for ((o, &$x), &$y) in out.iter_mut().zip(&a.0).zip(&b.0) {
+            *o = $body;
+        }
+        F(out)
+    }};
+}
+
+macro_rules! compare {
+    ($name:ident, $op:tt) => {
+        #[inline(always)]
+        pub fn $name(self, other: Self) -> M {
+            let mut out = [0_u32; WIDTH];
+            for ((o, &x), &y) in out.iter_mut().zip(&self.0).zip(&other.0) {
+                *o = if x $op y { u32::MAX } else { 0 };
+            }
+            M(out)
+        }
+    };
+}
+
+impl F {
+    pub const ZERO: Self = Self([0.0; WIDTH]);
+    pub const ONE: Self = Self([1.0; WIDTH]);
+
+    #[inline(always)]
+    pub fn splat(x: f32) -> Self {
+        Self([x; WIDTH])
+    }
+
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        lanewise!(self, |x| x.sqrt())
+    }
+
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        lanewise!(self, |x| f32::from_bits(x.to_bits() & 0x7FFF_FFFF))
+    }
+
+    #[inline(always)]
+    pub fn div(self, other: Self) -> Self {
+        lanewise!(self, other, |x, y| x / y)
+    }
+
+    /// The smaller of each pair (the second when either is NaN).
+    #[inline(always)]
+    pub fn min(self, other: Self) -> Self {
+        lanewise!(self, other, |x, y| if x < y { x } else { y })
+    }
+
+    /// The larger of each pair (the second when either is NaN).
+    #[inline(always)]
+    pub fn max(self, other: Self) -> Self {
+        lanewise!(self, other, |x, y| if x > y { x } else { y })
+    }
+
+    compare!(lt, <);
+    compare!(le, <=);
+    compare!(gt, >);
+    compare!(ge, >=);
+    compare!(eq, ==);
+}
+
+impl Add for F {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, other: Self) -> Self {
+        lanewise!(self, other, |x, y| x + y)
+    }
+}
+
+impl AddAssign for F {
+    #[inline(always)]
+    fn add_assign(&mut self, other: Self) {
+        *self = *self + other;
+    }
+}
+
+impl Sub for F {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, other: Self) -> Self {
+        lanewise!(self, other, |x, y| x - y)
+    }
+}
+
+impl Mul for F {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, other: Self) -> Self {
+        lanewise!(self, other, |x, y| x * y)
+    }
+}
+
+impl Neg for F {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        lanewise!(self, |x| -x)
+    }
+}
+
+impl M {
+    pub const FALSE: Self = Self([0; WIDTH]);
+    pub const TRUE: Self = Self([u32::MAX; WIDTH]);
+
+    /// Lane `i` is `a` where the mask is set, else `b`.
+    #[inline(always)]
+    pub fn select(self, a: F, b: F) -> F {
+        let mut out = [0.0_f32; WIDTH];
+        for (((o, &m), &x), &y) in out.iter_mut().zip(&self.0).zip(&a.0).zip(&b.0) {
+            *o = f32::from_bits((x.to_bits() & m) | (y.to_bits() & !m));
+        }
+        F(out)
+    }
+
+    #[inline(always)]
+    pub fn and(self, other: Self) -> Self {
+        let mut out = self.0;
+        for (o, &y) in out.iter_mut().zip(&other.0) {
+            *o &= y;
+        }
+        Self(out)
+    }
+
+    #[inline(always)]
+    pub fn or(self, other: Self) -> Self {
+        let mut out = self.0;
+        for (o, &y) in out.iter_mut().zip(&other.0) {
+            *o |= y;
+        }
+        Self(out)
+    }
+
+    #[inline(always)]
+    pub fn not(self) -> Self {
+        let mut out = self.0;
+        for o in &mut out {
+            *o = !*o;
+        }
+        Self(out)
+    }
+
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().fold(0, |acc, &m| acc | m) != 0
+    }
+
+    #[inline(always)]
+    pub fn get(self, lane: usize) -> bool {
+        self.0[lane] != 0
+    }
+
+    /// 1.0 where set, 0.0 elsewhere.
+    #[inline(always)]
+    pub fn to_f(self) -> F {
+        self.select(F::ONE, F::ZERO)
+    }
+}
+
+/// A complex number (a rotation when of unit length), one per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct C {
+    pub re: F,
+    pub im: F,
+}
+
+impl C {
+    #[inline(always)]
+    pub fn new(re: F, im: F) -> Self {
+        Self { re, im }
+    }
+
+    /// `self · other`: rotation by both.
+    #[inline(always)]
+    pub fn mul(self, o: Self) -> Self {
+        Self {
+            re: self.re * o.re - self.im * o.im,
+            im: self.re * o.im + self.im * o.re,
+        }
+    }
+
+    /// `self · conj(other)`: the rotation from `other` to `self`.
+    #[inline(always)]
+    pub fn mul_conj(self, o: Self) -> Self {
+        Self {
+            re: self.re * o.re + self.im * o.im,
+            im: self.im * o.re - self.re * o.im,
+        }
+    }
+
+    #[inline(always)]
+    pub fn conj(self) -> Self {
+        Self {
+            re: self.re,
+            im: -self.im,
+        }
+    }
+
+    #[inline(always)]
+    pub fn scale(self, s: F) -> Self {
+        Self {
+            re: self.re * s,
+            im: self.im * s,
+        }
+    }
+
+    #[inline(always)]
+    pub fn add(self, o: Self) -> Self {
+        Self {
+            re: self.re + o.re,
+            im: self.im + o.im,
+        }
+    }
+
+    #[inline(always)]
+    pub fn sub(self, o: Self) -> Self {
+        Self {
+            re: self.re - o.re,
+            im: self.im - o.im,
+        }
+    }
+
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> F {
+        self.re * o.re + self.im * o.im
+    }
+
+    /// `self × other` (the z of the 3D cross product).
+    #[inline(always)]
+    pub fn cross(self, o: Self) -> F {
+        self.re * o.im - self.im * o.re
+    }
+
+    /// The vector turned a quarter turn counter-clockwise.
+    #[inline(always)]
+    pub fn perp(self) -> Self {
+        Self {
+            re: -self.im,
+            im: self.re,
+        }
+    }
+
+    #[inline(always)]
+    pub fn norm_sq(self) -> F {
+        self.dot(self)
+    }
+
+    #[inline(always)]
+    pub fn select(m: M, a: Self, b: Self) -> Self {
+        Self {
+            re: m.select(a.re, b.re),
+            im: m.select(a.im, b.im),
+        }
+    }
+
+    /// One Newton step towards unit length, for rotations that picked up rounding.
+    #[inline(always)]
+    pub fn renormalize(self) -> Self {
+        let k = F::splat(1.5) - F::splat(0.5) * self.norm_sq();
+        self.scale(k)
+    }
+}
+
+/// Rounds to the nearest integer (ties to even) for `|x| < 2²²`, without SSE4.1.
+#[inline(always)]
+fn round(x: F) -> F {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23
+    (x + F::splat(MAGIC)) - F::splat(MAGIC)
+}
+
+/// `(cos x, sin x)` for `|x| < 10⁵`, to within a few ulp (Cody-Waite reduction to
+/// `[-π/4, π/4]` and Cephes' minimax polynomials).
+#[inline(always)]
+pub fn cos_sin(x: F) -> C {
+    // π/2 in three parts whose products with small integers are exact.
+    const P1: f32 = 1.570_312_5;
+    const P2: f32 = 4.837_512_969_970_703e-4;
+    const P3: f32 = 7.549_789_948_768_648e-8;
+    let q = round(x * F::splat(std::f32::consts::FRAC_2_PI));
+    let r = ((x - q * F::splat(P1)) - q * F::splat(P2)) - q * F::splat(P3);
+    let z = r * r;
+    let s = r + r
+        * z
+        * (F::splat(-1.666_665_5e-1)
+            + z * (F::splat(8.332_161e-3) + z * F::splat(-1.951_529_6e-4)));
+    let c = F::ONE - F::splat(0.5) * z
+        + z * z
+            * (F::splat(4.166_664_6e-2)
+                + z * (F::splat(-1.388_731_6e-3) + z * F::splat(2.443_315_7e-5)));
+    // Quadrant q: sin = (q odd ? c : s) with its sign flipped for q = 2, 3; cos = (q odd ? s : c)
+    // flipped for q = 1, 2.
+    let mut re = [0.0_f32; WIDTH];
+    let mut im = [0.0_f32; WIDTH];
+    for i in 0..WIDTH {
+        let quadrant = q.0[i] as i32 as u32;
+        let odd = quadrant & 1 != 0;
+        let (sv, cv) = if odd {
+            (c.0[i], s.0[i])
+        } else {
+            (s.0[i], c.0[i])
+        };
+        let sin_sign = (quadrant & 2) << 30;
+        let cos_sign = (quadrant.wrapping_add(1) & 2) << 30;
+        im[i] = f32::from_bits(sv.to_bits() ^ sin_sign);
+        re[i] = f32::from_bits(cv.to_bits() ^ cos_sign);
+    }
+    C::new(F(re), F(im))
+}
+
+/// `atan2(y, x)` in `(-π, π]`, to within about 2e-7 rad; `atan2(0, 0) = 0`.
+#[inline(always)]
+pub fn atan2(y: F, x: F) -> F {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    const TAN_PI_8: f32 = 0.414_213_57;
+    let ax = x.abs();
+    let ay = y.abs();
+    let big = ax.max(ay);
+    let small = ax.min(ay);
+    let safe = big.gt(F::ZERO);
+    let a = safe.select(small.div(big), F::ZERO); // in [0, 1]
+    // Reduce [tan(π/8), 1] to [-tan(π/8), tan(π/8)]: atan a = π/4 + atan((a - 1)/(a + 1)).
+    let upper = a.gt(F::splat(TAN_PI_8));
+    let t = upper.select((a - F::ONE).div(a + F::ONE), a);
+    let z = t * t;
+    let p = t + t
+        * z
+        * (F::splat(-3.333_294_9e-1)
+            + z * (F::splat(1.997_771_1e-1)
+                + z * (F::splat(-1.387_768_6e-1) + z * F::splat(8.053_744_5e-2))));
+    let mut r = upper.select(p + F::splat(FRAC_PI_4), p);
+    r = ay.gt(ax).select(F::splat(FRAC_PI_2) - r, r);
+    r = x.lt(F::ZERO).select(F::splat(PI) - r, r);
+    // The sign of y, with atan2(±0, negative) = π (the scalar convention of (-π, π]).
+    let negative = y.lt(F::ZERO);
+    negative.select(-r, r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cos_sin_matches_libm() {
+        let mut worst = 0.0_f32;
+        for k in -20_000..20_000 {
+            let x = k as f32 * 0.005_123;
+            let cs = cos_sin(F::splat(x));
+            let (s, c) = x.sin_cos();
+            worst = worst
+                .max((cs.re.0[0] - c).abs())
+                .max((cs.im.0[0] - s).abs());
+        }
+        assert!(worst < 4e-7, "worst error {worst}");
+    }
+
+    #[test]
+    fn atan2_matches_libm() {
+        let mut worst = 0.0_f32;
+        for i in 0..400 {
+            for j in 0..400 {
+                let y = (i as f32 - 200.0) * 0.37;
+                let x = (j as f32 - 200.0) * 0.41;
+                let got = atan2(F::splat(y), F::splat(x)).0[0];
+                let want = y.atan2(x);
+                let mut d = (got - want).abs();
+                if d > std::f32::consts::PI {
+                    d = 2.0 * std::f32::consts::PI - d;
+                }
+                worst = worst.max(d);
+            }
+        }
+        assert!(worst < 5e-7, "worst error {worst}");
+        assert_eq!(atan2(F::ZERO, F::ZERO).0[0], 0.0);
+        assert!((atan2(F::ZERO, F::splat(-1.0)).0[0] - std::f32::consts::PI).abs() < 1e-6);
+    }
+}

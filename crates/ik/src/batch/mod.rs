@@ -1,0 +1,481 @@
+//! Many chains solved together: a structure-of-arrays batch, one chain per SIMD lane.
+//!
+//! Solving one chain at a time is a serial chain of square roots, divides and sines; the
+//! report named IK the bottleneck "as the scale reaches thousands". A [`ChainBatch`] holds
+//! chains of one link count in blocks of [`ChainBatch::LANES`] chains: every field of a
+//! block (lengths, pose, limits, base, target, results) is one array with a lane per chain,
+//! and the solvers run a whole block at a time with the block's state in registers, so each
+//! instruction works on 16 chains (one AVX-512 register, two AVX2 ones).
+//!
+//! # The same answers as the scalar solvers
+//! [`ChainBatch::solve`] runs the same algorithm as [`Solver::solve`] on each chain: the same
+//! iterations, the same target projection, stall detection, deterministic restarts and
+//! best-pose tracking, and the same closed form with its elbow choice. Inside, a joint's
+//! pose is kept as a unit complex number (cosine and sine) instead of an angle, so forward
+//! kinematics needs no trigonometry, joint limits are tested with cross products, and sines
+//! are only needed where a solver turns a joint by an angle (Jacobian steps, CCD's pattern
+//! move), where a vector polynomial gives them. The results agree with the scalar solver's to
+//! within rounding (the tests use `1e-3` of the reach after 10 iterations), and are
+//! bit-identical whatever the instruction set or the number of threads: no operation is
+//! fused and every chain's arithmetic is independent of the others.
+//!
+//! The closed form gives positions with no trigonometry at all: angles are only computed
+//! (one `atan2` per joint) when asked for with [`ChainBatch::angles`].
+//!
+//! # Example
+//! ```
+//! use ik::{Chain, SolveParams, Solver};
+//! use ik::batch::ChainBatch;
+//! use glam::Vec2;
+//!
+//! let mut batch = ChainBatch::new(3)?;
+//! for k in 0..100 {
+//!     let chain = Chain::straight(Vec2::new(k as f32, 0.0), &[1.0, 1.0, 1.0])?;
+//!     batch.push(&chain, Vec2::new(k as f32 + 1.0, 1.5))?;
+//! }
+//! batch.solve(Solver::Fabrik, &SolveParams::default())?;
+//! let report = batch.report(42).unwrap();
+//! assert!(report.reached);
+//!
+//! // The same answer as the scalar solver.
+//! let mut chain = Chain::straight(Vec2::new(42.0, 0.0), &[1.0, 1.0, 1.0])?;
+//! Solver::Fabrik.solve(&mut chain, Vec2::new(43.0, 1.5), &SolveParams::default())?;
+//! assert!(batch.end_effector(42).unwrap().distance(chain.end_effector()) < 1e-4);
+//! # Ok::<(), ik::IkError>(())
+//! ```
+
+use glam::Vec2;
+
+use crate::chain::validate_point;
+use crate::{Chain, IkError, JointLimit, SolveParams, SolveReport, Solver};
+
+mod kernel;
+mod lanes;
+
+use lanes::{F, WIDTH};
+
+/// Offsets of a block's fields in its slab, for a chain of `n` links: per-joint fields take
+/// `n` lanes each, per-chain fields one.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Layout {
+    pub n: usize,
+}
+
+impl Layout {
+    pub const fn length(self, j: usize) -> usize {
+        j
+    }
+    pub const fn rot_re(self, j: usize) -> usize {
+        self.n + j
+    }
+    pub const fn rot_im(self, j: usize) -> usize {
+        2 * self.n + j
+    }
+    pub const fn lo_re(self, j: usize) -> usize {
+        3 * self.n + j
+    }
+    pub const fn lo_im(self, j: usize) -> usize {
+        4 * self.n + j
+    }
+    pub const fn hi_re(self, j: usize) -> usize {
+        5 * self.n + j
+    }
+    pub const fn hi_im(self, j: usize) -> usize {
+        6 * self.n + j
+    }
+    pub const fn mid_re(self, j: usize) -> usize {
+        7 * self.n + j
+    }
+    pub const fn mid_im(self, j: usize) -> usize {
+        8 * self.n + j
+    }
+    /// 0: free, 1: limited to an arc of at most π, 2: limited to a wider arc.
+    pub const fn mode(self, j: usize) -> usize {
+        9 * self.n + j
+    }
+    pub const fn min(self, j: usize) -> usize {
+        10 * self.n + j
+    }
+    pub const fn max(self, j: usize) -> usize {
+        11 * self.n + j
+    }
+    pub const fn base_x(self) -> usize {
+        12 * self.n
+    }
+    pub const fn base_y(self) -> usize {
+        12 * self.n + 1
+    }
+    pub const fn target_x(self) -> usize {
+        12 * self.n + 2
+    }
+    pub const fn target_y(self) -> usize {
+        12 * self.n + 3
+    }
+    pub const fn distance(self) -> usize {
+        12 * self.n + 4
+    }
+    /// Counters are stored as the bits of a `u32` in an `f32` lane.
+    pub const fn iterations(self) -> usize {
+        12 * self.n + 5
+    }
+    pub const fn restarts(self) -> usize {
+        12 * self.n + 6
+    }
+    pub const fn stalls(self) -> usize {
+        12 * self.n + 7
+    }
+    pub const fn reached(self) -> usize {
+        12 * self.n + 8
+    }
+    pub const fn stride(self) -> usize {
+        12 * self.n + 9
+    }
+}
+
+/// A batch of chains with the same number of links, each with its own lengths, base, pose,
+/// joint limits and target, solved together (see the [module docs](self)).
+///
+/// Chains are added with [`push`](Self::push) and addressed by the index it returns; after
+/// [`solve`](Self::solve), [`report`](Self::report), [`angles`](Self::angles),
+/// [`end_effector`](Self::end_effector) and [`write_to`](Self::write_to) read the results.
+/// Solving again starts from the solved poses.
+#[derive(Debug, Clone)]
+pub struct ChainBatch {
+    layout: Layout,
+    len: usize,
+    slab: Vec<F>,
+    solved: bool,
+}
+
+impl ChainBatch {
+    /// The most links a batched chain may have.
+    pub const MAX_LINKS: usize = 32;
+
+    /// Chains per block (SIMD lanes).
+    pub const LANES: usize = WIDTH;
+
+    /// An empty batch of `links`-link chains.
+    ///
+    /// # Errors
+    /// [`IkError::EmptyChain`] for `links == 0`, [`IkError::InvalidParameter`] for more than
+    /// [`MAX_LINKS`](Self::MAX_LINKS).
+    ///
+    /// ```
+    /// use ik::batch::ChainBatch;
+    /// assert!(ChainBatch::new(3).is_ok());
+    /// assert!(ChainBatch::new(0).is_err());
+    /// assert!(ChainBatch::new(33).is_err());
+    /// ```
+    pub fn new(links: usize) -> Result<Self, IkError> {
+        if links == 0 {
+            return Err(IkError::EmptyChain);
+        }
+        if links > Self::MAX_LINKS {
+            return Err(IkError::InvalidParameter {
+                name: "links",
+                value: links as f32,
+                expected: "at most 32 links in a batch",
+            });
+        }
+        Ok(Self {
+            layout: Layout { n: links },
+            len: 0,
+            slab: Vec::new(),
+            solved: false,
+        })
+    }
+
+    /// An empty batch with room for `chains` chains.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new).
+    pub fn with_capacity(links: usize, chains: usize) -> Result<Self, IkError> {
+        let mut batch = Self::new(links)?;
+        let stride = batch.layout.stride();
+        batch.slab.reserve(chains.div_ceil(WIDTH) * stride);
+        Ok(batch)
+    }
+
+    /// Links per chain.
+    #[must_use]
+    pub fn links(&self) -> usize {
+        self.layout.n
+    }
+
+    /// Number of chains.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the batch holds no chain.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Removes every chain, keeping the memory.
+    pub fn clear(&mut self) {
+        self.len = 0;
+        self.slab.clear();
+        self.solved = false;
+    }
+
+    /// Adds a copy of `chain` (its lengths, base, pose and limits) with the target its free
+    /// end should reach, and returns its index.
+    ///
+    /// # Errors
+    /// [`IkError::CountMismatch`] when the chain's link count is not the batch's, and
+    /// [`IkError::NonFiniteTarget`].
+    pub fn push(&mut self, chain: &Chain, target: Vec2) -> Result<usize, IkError> {
+        let n = self.layout.n;
+        if chain.len() != n {
+            return Err(IkError::CountMismatch {
+                what: "links",
+                expected: n,
+                found: chain.len(),
+            });
+        }
+        validate_point(target, false)?;
+        let index = self.len;
+        let (block, lane) = (index / WIDTH, index % WIDTH);
+        let stride = self.layout.stride();
+        if lane == 0 {
+            // A new block: every lane starts as a copy of this chain, so the unused lanes
+            // of a last, partly filled block solve something harmless.
+            self.slab.resize((block + 1) * stride, F::ZERO);
+            for l in 0..WIDTH {
+                self.write_lane(block, l, chain, target);
+            }
+        } else {
+            self.write_lane(block, lane, chain, target);
+        }
+        self.len += 1;
+        Ok(index)
+    }
+
+    fn write_lane(&mut self, block: usize, lane: usize, chain: &Chain, target: Vec2) {
+        let lay = self.layout;
+        let s = &mut self.slab[block * lay.stride()..(block + 1) * lay.stride()];
+        for (j, ((&length, &angle), &limit)) in chain
+            .lengths()
+            .iter()
+            .zip(chain.angles())
+            .zip(chain.limits())
+            .enumerate()
+        {
+            s[lay.length(j)].0[lane] = length;
+            let (sin, cos) = angle.sin_cos();
+            s[lay.rot_re(j)].0[lane] = cos;
+            s[lay.rot_im(j)].0[lane] = sin;
+            let (mode, min, max) = match limit {
+                None => (0.0, -std::f32::consts::PI, std::f32::consts::PI),
+                Some(JointLimit { min, max }) => {
+                    let mode = if max - min <= std::f32::consts::PI {
+                        1.0
+                    } else {
+                        2.0
+                    };
+                    (mode, min, max)
+                }
+            };
+            let mid = 0.5 * (min + max);
+            for (re, im, a) in [
+                (lay.lo_re(j), lay.lo_im(j), min),
+                (lay.hi_re(j), lay.hi_im(j), max),
+                (lay.mid_re(j), lay.mid_im(j), mid),
+            ] {
+                let (sin, cos) = a.sin_cos();
+                s[re].0[lane] = cos;
+                s[im].0[lane] = sin;
+            }
+            s[lay.mode(j)].0[lane] = mode;
+            s[lay.min(j)].0[lane] = min;
+            s[lay.max(j)].0[lane] = max;
+        }
+        let base = chain.base();
+        s[lay.base_x()].0[lane] = base.x;
+        s[lay.base_y()].0[lane] = base.y;
+        s[lay.target_x()].0[lane] = target.x;
+        s[lay.target_y()].0[lane] = target.y;
+        for field in [
+            lay.distance(),
+            lay.iterations(),
+            lay.restarts(),
+            lay.stalls(),
+        ] {
+            s[field].0[lane] = 0.0;
+        }
+        s[lay.reached()].0[lane] = 0.0;
+    }
+
+    fn lane(&self, index: usize) -> Option<(&[F], usize)> {
+        (index < self.len).then(|| {
+            let stride = self.layout.stride();
+            let block = index / WIDTH;
+            (
+                &self.slab[block * stride..(block + 1) * stride],
+                index % WIDTH,
+            )
+        })
+    }
+
+    /// Changes the target of chain `index`. Returns `Ok(false)` when there is no such chain.
+    ///
+    /// # Errors
+    /// [`IkError::NonFiniteTarget`].
+    pub fn set_target(&mut self, index: usize, target: Vec2) -> Result<bool, IkError> {
+        validate_point(target, false)?;
+        if index >= self.len {
+            return Ok(false);
+        }
+        let lay = self.layout;
+        let block = index / WIDTH;
+        let s = &mut self.slab[block * lay.stride()..(block + 1) * lay.stride()];
+        s[lay.target_x()].0[index % WIDTH] = target.x;
+        s[lay.target_y()].0[index % WIDTH] = target.y;
+        Ok(true)
+    }
+
+    /// The target of chain `index`.
+    #[must_use]
+    pub fn target(&self, index: usize) -> Option<Vec2> {
+        let lay = self.layout;
+        self.lane(index)
+            .map(|(s, l)| Vec2::new(s[lay.target_x()].0[l], s[lay.target_y()].0[l]))
+    }
+
+    /// Solves every chain with `solver`, one thread, from the chains' current poses (see
+    /// [`Solver::solve`]).
+    ///
+    /// # Errors
+    /// [`IkError::InvalidParameter`] for bad `params`, and
+    /// [`IkError::ClosedFormNeedsTwoLinks`].
+    pub fn solve(&mut self, solver: Solver, params: &SolveParams) -> Result<(), IkError> {
+        self.check(solver, params)?;
+        kernel::solve_slab(&mut self.slab, self.layout, solver, params);
+        self.solved = true;
+        Ok(())
+    }
+
+    /// As [`solve`](Self::solve), with the blocks spread over rayon's thread pool. The
+    /// results are identical to `solve`'s whatever the number of threads.
+    ///
+    /// # Errors
+    /// As [`solve`](Self::solve).
+    #[cfg(feature = "rayon")]
+    pub fn solve_parallel(&mut self, solver: Solver, params: &SolveParams) -> Result<(), IkError> {
+        use rayon::prelude::*;
+        self.check(solver, params)?;
+        let layout = self.layout;
+        // A few blocks per task keeps the scheduling cost small beside the work.
+        let per_task = 4 * layout.stride();
+        self.slab
+            .par_chunks_mut(per_task)
+            .for_each(|chunk| kernel::solve_slab(chunk, layout, solver, params));
+        self.solved = true;
+        Ok(())
+    }
+
+    fn check(&self, solver: Solver, params: &SolveParams) -> Result<(), IkError> {
+        params.validate()?;
+        if solver == Solver::ClosedForm && self.layout.n != 2 {
+            return Err(IkError::ClosedFormNeedsTwoLinks {
+                links: self.layout.n,
+            });
+        }
+        Ok(())
+    }
+
+    /// What the last solve did for chain `index` (`None` for no such chain). Before any
+    /// solve, the report is all zero and not reached.
+    #[must_use]
+    pub fn report(&self, index: usize) -> Option<SolveReport> {
+        let lay = self.layout;
+        let (s, l) = self.lane(index)?;
+        let end = self.end_effector(index)?;
+        Some(SolveReport {
+            iterations: s[lay.iterations()].0[l].to_bits(),
+            restarts: s[lay.restarts()].0[l].to_bits(),
+            stalls: s[lay.stalls()].0[l].to_bits(),
+            distance: if self.solved {
+                s[lay.distance()].0[l]
+            } else {
+                end.distance(self.target(index)?)
+            },
+            reached: s[lay.reached()].0[l] != 0.0,
+            end,
+        })
+    }
+
+    /// The joint angles of chain `index` (relative, as [`Chain::angles`]).
+    #[must_use]
+    pub fn angles(&self, index: usize) -> Option<Vec<f32>> {
+        let mut out = vec![0.0; self.layout.n];
+        self.angles_into(index, &mut out).then_some(out)
+    }
+
+    /// Writes the joint angles of chain `index` into `out` (one per link); `false` when
+    /// there is no such chain or `out` has the wrong length.
+    pub fn angles_into(&self, index: usize, out: &mut [f32]) -> bool {
+        let lay = self.layout;
+        let Some((s, l)) = self.lane(index) else {
+            return false;
+        };
+        if out.len() != lay.n {
+            return false;
+        }
+        for (j, o) in out.iter_mut().enumerate() {
+            let r = Vec2::new(s[lay.rot_re(j)].0[l], s[lay.rot_im(j)].0[l]);
+            *o = if s[lay.mode(j)].0[l] == 0.0 {
+                r.y.atan2(r.x)
+            } else {
+                // Measured from the middle of the limits, so the angle lies in [min, max].
+                let m = Vec2::new(s[lay.mid_re(j)].0[l], s[lay.mid_im(j)].0[l]);
+                let mid = 0.5 * (s[lay.min(j)].0[l] + s[lay.max(j)].0[l]);
+                (mid + m.perp_dot(r).atan2(m.dot(r))).clamp(s[lay.min(j)].0[l], s[lay.max(j)].0[l])
+            };
+        }
+        true
+    }
+
+    /// Sets `chain`'s angles to those of batch chain `index` (the chain it was pushed from,
+    /// typically). Returns `Ok(false)` when there is no such chain.
+    ///
+    /// # Errors
+    /// [`IkError::CountMismatch`] when `chain` has another link count.
+    pub fn write_to(&self, index: usize, chain: &mut Chain) -> Result<bool, IkError> {
+        let mut angles = [0.0_f32; Self::MAX_LINKS];
+        let angles = &mut angles[..self.layout.n];
+        if !self.angles_into(index, angles) {
+            return Ok(false);
+        }
+        chain.set_angles(angles)?;
+        Ok(true)
+    }
+
+    /// Forward kinematics of chain `index`: its base, every joint and the free end, in
+    /// world coordinates. No trigonometry.
+    #[must_use]
+    pub fn joint_positions(&self, index: usize) -> Option<Vec<Vec2>> {
+        let lay = self.layout;
+        let (s, l) = self.lane(index)?;
+        let mut p = Vec2::new(s[lay.base_x()].0[l], s[lay.base_y()].0[l]);
+        let mut u = Vec2::X;
+        let mut out = Vec::with_capacity(lay.n + 1);
+        out.push(p);
+        for j in 0..lay.n {
+            let r = Vec2::new(s[lay.rot_re(j)].0[l], s[lay.rot_im(j)].0[l]);
+            u = u.rotate(r);
+            p += u * s[lay.length(j)].0[l];
+            out.push(p);
+        }
+        Some(out)
+    }
+
+    /// The free end of chain `index`, in world coordinates.
+    #[must_use]
+    pub fn end_effector(&self, index: usize) -> Option<Vec2> {
+        self.joint_positions(index)?.last().copied()
+    }
+}
