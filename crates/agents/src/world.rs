@@ -1,7 +1,8 @@
 //! The simulated world: a wall, its roadmap, and climbers stepping at a fixed rate.
 
 use glam::Vec2;
-use ik::{Chain, SolveParams, Solver};
+use ik::batch::ChainBatch;
+use ik::{Chain, SolveParams, SolveReport, Solver};
 use planner::{DStarLite, MilestoneId, Obstacle, Roadmap, RoadmapParams, Sampling, Wall};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
@@ -262,6 +263,49 @@ pub struct World {
     gusts: Vec<f32>,
     wind_strength: f32,
     wind_direction: f32,
+    tracking: Tracking,
+}
+
+/// This tick's IK for every limb that holds on while its body shifts, solved as batches
+/// (one per solver and link count) before the climbers move.
+#[derive(Debug, Clone, Default)]
+struct Tracking {
+    batches: Vec<(Solver, ChainBatch, bool)>,
+    /// Per agent and limb: the batch and the chain's index in it.
+    slots: Vec<[Option<(usize, usize)>; 4]>,
+}
+
+impl Tracking {
+    /// The solved batch chain of `limb` of agent `i`, if it was batched and solved.
+    fn get(&self, i: usize, limb: usize) -> Option<(&ChainBatch, usize)> {
+        let (b, ci) = (*self.slots.get(i)?.get(limb)?)?;
+        let (_, batch, solved) = self.batches.get(b)?;
+        solved.then_some((batch, ci))
+    }
+}
+
+/// Where a grip holds on, if anywhere.
+fn grip_position(roadmap: &Roadmap, grip: Option<Grip>) -> Option<Vec2> {
+    match grip {
+        Some(Grip::Hold(h)) => roadmap.position(h),
+        Some(Grip::Point(p)) => Some(p),
+        None => None,
+    }
+}
+
+/// A shifting body's neck and tail after this tick, and whether it arrives at `goal`.
+fn shift_pose(a: &Agent, goal: Vec2) -> (Vec2, Vec2, bool) {
+    let speed = a.spec.tuning.body_speed * a.agility();
+    let to_go = goal - a.body.neck;
+    let step = to_go.clamp_length_max(speed * TICK);
+    let arrived = step.length() >= to_go.length() - 1e-6;
+    let neck = a.body.neck + step;
+    let tail = if let BodySpec::FourLimb { body, .. } = a.spec.body {
+        neck - Vec2::new(0.0, body)
+    } else {
+        neck
+    };
+    (neck, tail, arrived)
 }
 
 fn solve_params() -> SolveParams {
@@ -396,6 +440,7 @@ impl World {
             wind_strength: scenario.wind.strength,
             wind_direction: scenario.wind.direction,
             occupancy: vec![None; roadmap.id_bound()],
+            tracking: Tracking::default(),
             scenario,
             seed,
             roadmap,
@@ -549,8 +594,60 @@ impl World {
     pub fn tick(&mut self) {
         self.ticks += 1;
         let wind = self.wind();
+        self.track_shifts();
         for i in 0..self.agents.len() {
             self.tick_agent(i, wind);
+        }
+    }
+
+    /// Solves, as batches, the IK of every holding limb of every shifting body for this
+    /// tick; [`World::shift`] reads the results. A shift only moves its own body, so solving
+    /// all of them before the climbers move gives what solving each in turn would.
+    fn track_shifts(&mut self) {
+        let tracking = &mut self.tracking;
+        for (_, batch, solved) in &mut tracking.batches {
+            batch.clear();
+            *solved = false;
+        }
+        tracking.slots.clear();
+        tracking.slots.resize(self.agents.len(), [None; 4]);
+        for (i, a) in self.agents.iter().enumerate() {
+            let Phase::Shift { neck: goal } = a.phase else {
+                continue;
+            };
+            let (neck, tail, _) = shift_pose(a, goal);
+            for (k, limb) in a.body.limbs.iter().enumerate().take(4) {
+                let Some(target) = grip_position(&self.roadmap, limb.grip) else {
+                    continue;
+                };
+                let base = if k >= 2 { tail } else { neck };
+                let links = limb.chain.len();
+                let found = tracking
+                    .batches
+                    .iter()
+                    .position(|(s, batch, _)| *s == a.solver && batch.links() == links);
+                let b = if let Some(b) = found {
+                    b
+                } else {
+                    let Ok(batch) = ChainBatch::new(links) else {
+                        continue;
+                    };
+                    tracking.batches.push((a.solver, batch, false));
+                    tracking.batches.len() - 1
+                };
+                if let Ok(ci) = tracking.batches[b]
+                    .1
+                    .push_with_base(&limb.chain, base, target)
+                {
+                    tracking.slots[i][k] = Some((b, ci));
+                }
+            }
+        }
+        let params = tracking_params();
+        for (solver, batch, solved) in &mut tracking.batches {
+            if !batch.is_empty() {
+                *solved = batch.solve(*solver, &params).is_ok();
+            }
         }
     }
 
@@ -956,25 +1053,14 @@ impl World {
             .body
             .limbs
             .iter()
-            .map(|l| match l.grip {
-                Some(Grip::Hold(h)) => self.roadmap.position(h),
-                Some(Grip::Point(p)) => Some(p),
-                None => None,
-            })
+            .map(|l| grip_position(&self.roadmap, l.grip))
             .collect();
+        let tracking = &self.tracking;
         let a = &mut self.agents[i];
-        let speed = a.spec.tuning.body_speed * a.agility();
-        let to_go = goal - a.body.neck;
-        let step = to_go.clamp_length_max(speed * TICK);
-        let arrived = step.length() >= to_go.length() - 1e-6;
+        let (neck, tail, arrived) = shift_pose(a, goal);
         let mut next = a.body.clone();
-        let d = step;
-        next.neck += d;
-        if let BodySpec::FourLimb { body, .. } = a.spec.body {
-            next.tail = next.neck - Vec2::new(0.0, body);
-        } else {
-            next.tail = next.neck;
-        }
+        next.neck = neck;
+        next.tail = tail;
         let mut ok = true;
         for (k, limb) in next.limbs.iter_mut().enumerate() {
             let is_leg = k >= 2;
@@ -984,7 +1070,17 @@ impl World {
                 break;
             }
             if let Some(target) = holds[k] {
-                let report = a.solver.solve(&mut limb.chain, target, &tracking_params());
+                // The batch solved this limb at the start of the tick; the scalar solver is
+                // only the fallback for a limb the batch could not take.
+                let batched = tracking.get(i, k).and_then(|(batch, ci)| {
+                    (batch.write_to(ci, &mut limb.chain) == Ok(true))
+                        .then(|| batch.report(ci))
+                        .flatten()
+                });
+                let report: Result<SolveReport, ik::IkError> = match batched {
+                    Some(report) => Ok(report),
+                    None => a.solver.solve(&mut limb.chain, target, &tracking_params()),
+                };
                 let reached = report.as_ref().is_ok_and(|r| r.reached);
                 if let Ok(r) = report {
                     a.stats.stalls += r.stalls;
@@ -1180,4 +1276,75 @@ fn fall_clear(obstacles: &[Obstacle], body: &Body, d: Vec2) -> bool {
         }
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn four_limb() -> World {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/walls/four-limb.ron"
+        );
+        World::new(Scenario::load(path).expect("shipped wall"), 1).expect("valid world")
+    }
+
+    #[test]
+    fn shifting_limbs_are_solved_by_the_batch() {
+        let mut world = four_limb();
+        let mut batched_ticks = 0;
+        for _ in 0..2_000 {
+            world.tick();
+            let solved: usize = world
+                .tracking
+                .batches
+                .iter()
+                .filter(|(_, _, solved)| *solved)
+                .map(|(_, b, _)| b.len())
+                .sum();
+            if solved > 0 {
+                batched_ticks += 1;
+                // Every batched limb points at its grip.
+                for i in 0..world.agents.len() {
+                    for k in 0..4 {
+                        if let Some((batch, ci)) = world.tracking.get(i, k) {
+                            assert!(batch.report(ci).is_some());
+                        }
+                    }
+                }
+            }
+            if world.agents.iter().all(Agent::finished) {
+                break;
+            }
+        }
+        assert!(
+            batched_ticks > 10,
+            "only {batched_ticks} ticks used the batch"
+        );
+    }
+
+    #[test]
+    fn the_batch_gives_the_scalar_pose() {
+        // Run to the first shift, then compare the batch's pose with a scalar solve.
+        let mut world = four_limb();
+        for _ in 0..5_000 {
+            world.tick();
+            let Some((batch, ci)) = world.tracking.get(0, 0) else {
+                continue;
+            };
+            let limb = &world.agents[0].body.limbs[0];
+            let target = batch.target(ci).expect("batched chain");
+            let mut chain = limb.chain.clone();
+            let scalar = world.agents[0]
+                .solver
+                .solve(&mut chain, target, &tracking_params())
+                .expect("valid");
+            let report = batch.report(ci).expect("batched chain");
+            assert_eq!(report.reached, scalar.reached);
+            assert!(report.end.distance(scalar.end) < 1e-3 * chain.reach());
+            return;
+        }
+        panic!("no shift in 5,000 ticks");
+    }
 }

@@ -60,7 +60,7 @@ fn compare(solver: Solver, set: &[Case], params: &SolveParams) -> (f32, usize) {
     let mut differ = 0;
     for (i, case) in set.iter().enumerate() {
         let mut chain = case.chain.clone();
-        let want = solver
+        solver
             .solve(&mut chain, case.target, params)
             .expect("valid input");
         let got = batch.report(i).expect("chain in batch");
@@ -97,7 +97,7 @@ fn assert_close(
 ) {
     assert!(
         differ <= (size * percent).div_ceil(100),
-        "{solver} {what}: {differ} of {size} chains differ from the scalar solver"
+        "{solver} {what}: {differ} of {size} chains differ from the scalar solver (worst {worst})"
     );
 }
 

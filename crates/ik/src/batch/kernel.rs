@@ -4,6 +4,10 @@
 //! angles replaced by unit complex numbers and branches by masks; the comments name the
 //! scalar step each part mirrors.
 
+// Lane helpers must inline into the kernels, which carry the target features; the line
+// search mirrors the scalar `apply_step` argument for argument.
+#![allow(clippy::inline_always, clippy::too_many_arguments)]
+
 use super::Layout;
 use super::lanes::F;
 use crate::{SolveParams, Solver};
@@ -36,8 +40,9 @@ pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params:
 /// The kernels, instantiated once per instruction set: every function that is not inlined
 /// carries the module's target feature, so the whole solve compiles for it.
 macro_rules! kernels {
-    ($module:ident $(, $feature:literal)?) => {
+    ($module:ident, $rsqrt:ident $(, $feature:literal)?) => {
         pub(super) mod $module {
+        use super::$rsqrt as rsqrt;
         use crate::batch::Layout;
         use crate::batch::lanes::{C, F, M, WIDTH, atan2, cos_sin};
         use crate::solvers::{Links, drive};
@@ -371,20 +376,21 @@ macro_rules! kernels {
             let mut best_excess = excess(b.end(r));
             let mut current = best_excess;
             let mut window_start = current;
-            let mut in_attempt = [0_u32; WIDTH];
+            // Counters as floats (exact below 2²⁴), so the bookkeeping stays in vectors.
+            let mut in_attempt = F::ZERO;
+            let mut iterations = F::ZERO;
+            let window = F::splat(params.stall_window as f32);
+            let mut next_check = window;
+            let max_iterations = F::splat(params.max_iterations as f32);
             let mut finished = M::FALSE;
             let mut stalled = M::FALSE;
             let mut history = History::<CAP>::new();
-            let window = params.stall_window;
             loop {
                 // Attempts that end here: converged, out of iterations, or stalled.
-                let mut exhausted = [0_u32; WIDTH];
-                for (e, &i) in exhausted.iter_mut().zip(&in_attempt) {
-                    *e = if i >= params.max_iterations { u32::MAX } else { 0 };
-                }
+                let exhausted = in_attempt.ge(max_iterations);
                 let ends = finished
                     .not()
-                    .and(current.le(d.tolerance).or(M(exhausted)).or(stalled));
+                    .and(current.le(d.tolerance).or(exhausted).or(stalled));
                 if ends.any() {
                     let mut restart = M::FALSE;
                     for lane in 0..WIDTH {
@@ -413,9 +419,10 @@ macro_rules! kernels {
                         for lane in 0..WIDTH {
                             if restart.get(lane) {
                                 counters.restarts[lane] += 1;
-                                in_attempt[lane] = 0;
                             }
                         }
+                        in_attempt = restart.select(F::ZERO, in_attempt);
+                        next_check = restart.select(window, next_check);
                     }
                 }
                 if !finished.not().any() {
@@ -438,22 +445,19 @@ macro_rules! kernels {
                 for j in 0..n {
                     best[j] = C::select(improved, r[j], best[j]);
                 }
-                let mut check = [0_u32; WIDTH];
-                for lane in 0..WIDTH {
-                    if active.get(lane) {
-                        counters.iterations[lane] += 1;
-                        in_attempt[lane] += 1;
-                        if in_attempt[lane] % window == 0 {
-                            check[lane] = u32::MAX;
-                        }
-                    }
-                }
+                let one = active.to_f();
+                iterations += one;
+                in_attempt += one;
                 // Less than 1% progress over a window is a stall.
-                let check = M(check);
+                let check = active.and(in_attempt.ge(next_check));
+                next_check = check.select(next_check + window, next_check);
                 stalled = check.and(current.gt(F::splat(0.99) * window_start));
                 window_start = check.and(stalled.not()).select(current, window_start);
             }
             *r = best;
+            for (c, &i) in counters.iterations.iter_mut().zip(&iterations.0) {
+                *c = i as u32;
+            }
         }
 
         /// The scalar `restart_pose` for the lanes in `m`: the first restart mirrors the pose across
@@ -515,17 +519,17 @@ macro_rules! kernels {
         #[inline(never)]
         fn fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, active: M) -> C {
             let n = b.n;
-            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
-            let mut u = p;
-            let end = b.fk(r, &mut p, &mut u);
-            // Backward: from the target to the base. `q[j]` is the dragged position of joint j.
-            let mut q = p;
+            let mut q = [C::new(F::ZERO, F::ZERO); CAP];
+            let mut u = q;
+            let end = b.fk(r, &mut q, &mut u);
+            // Backward: from the target to the base; `q[j]` becomes the dragged position of
+            // joint j.
             let mut next = aim;
             for j in (0..n).rev() {
                 let dv = q[j].sub(next);
                 let len_sq = dv.norm_sq();
                 let ok = len_sq.gt(F::splat(f32::MIN_POSITIVE));
-                let inv = ok.select(F::ONE.div(len_sq.sqrt()), F::ZERO);
+                let inv = ok.select(rsqrt(len_sq), F::ZERO);
                 // Coincident points keep the link's current direction.
                 let dir = C::select(ok, dv.scale(inv), C::new(-u[j].re, -u[j].im));
                 q[j] = next.add(dir.scale(b.length(j)));
@@ -534,24 +538,20 @@ macro_rules! kernels {
             // Forward: from the base outwards, in rotations.
             let mut pos = C::new(F::ZERO, F::ZERO);
             let mut dir = C::new(F::ONE, F::ZERO);
-            let mut new = *r;
             for j in 0..n {
                 let towards = if j + 1 < n { q[j + 1] } else { aim };
                 let dv = towards.sub(pos);
                 let len_sq = dv.norm_sq();
                 let ok = len_sq.gt(F::splat(f32::MIN_POSITIVE));
-                let inv = ok.select(F::ONE.div(len_sq.sqrt()), F::ZERO);
+                let inv = ok.select(rsqrt(len_sq), F::ZERO);
                 let unit = dv.scale(inv);
                 let relative = C::select(ok, unit.mul_conj(dir), r[j]);
                 let clamped = b.clamp(j, relative);
                 // Unclamped, the link points along `unit` exactly; no rounding builds up.
                 let same = clamped.re.eq(relative.re).and(clamped.im.eq(relative.im)).and(ok);
                 dir = C::select(same, unit, dir.mul(clamped));
-                new[j] = clamped;
+                r[j] = C::select(active, clamped, r[j]);
                 pos = pos.add(dir.scale(b.length(j)));
-            }
-            for j in 0..n {
-                r[j] = C::select(active, new[j], r[j]);
             }
             C::select(active, pos, end)
         }
@@ -580,8 +580,7 @@ macro_rules! kernels {
                 let ok = to_end.norm_sq().gt(tiny).and(to_target.norm_sq().gt(tiny));
                 // The turn that points the free end at the target: (dot, cross) normalised.
                 let w = C::new(to_end.dot(to_target), to_end.cross(to_target));
-                let wl = w.norm_sq().sqrt();
-                let w = C::new(w.re.div(wl), w.im.div(wl));
+                let w = w.scale(rsqrt(w.norm_sq()));
                 let old = new[j];
                 let turned = b.clamp(j, old.mul(w).renormalize());
                 let turned = C::select(ok, turned, old);
@@ -925,8 +924,42 @@ macro_rules! kernels {
     };
 }
 
-kernels!(portable);
+kernels!(portable, rsqrt_exact);
 #[cfg(target_arch = "x86_64")]
-kernels!(avx2, "avx2");
+kernels!(avx2, rsqrt_exact, "avx2");
 #[cfg(target_arch = "x86_64")]
-kernels!(avx512, "avx512f");
+kernels!(avx512, rsqrt_avx512, "avx512f");
+
+/// `1/√x`, correctly rounded.
+#[inline(always)]
+fn rsqrt_exact(x: F) -> F {
+    F::ONE.div(x.sqrt())
+}
+
+/// `1/√x` from AVX-512's 14-bit estimate and one Newton step (relative error about 1e-7),
+/// several times cheaper than a square root and a divide. Not for zero or infinite `x`
+/// (the callers mask those lanes).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+#[allow(unsafe_code)]
+fn rsqrt_avx512(x: F) -> F {
+    use std::arch::x86_64::{
+        _mm512_load_ps, _mm512_mul_ps, _mm512_rsqrt14_ps, _mm512_set1_ps, _mm512_store_ps,
+        _mm512_sub_ps,
+    };
+    let mut out = F::ZERO;
+    // SAFETY: `F` is 16 `f32`s aligned to 64 bytes, exactly one aligned 512-bit load and
+    // store; the CPU has AVX-512F (this function's target feature, checked by the caller).
+    unsafe {
+        let v = _mm512_load_ps(x.0.as_ptr());
+        let y = _mm512_rsqrt14_ps(v);
+        let half_x = _mm512_mul_ps(v, _mm512_set1_ps(0.5));
+        let t = _mm512_sub_ps(
+            _mm512_set1_ps(1.5),
+            _mm512_mul_ps(half_x, _mm512_mul_ps(y, y)),
+        );
+        _mm512_store_ps(out.0.as_mut_ptr(), _mm512_mul_ps(y, t));
+    }
+    out
+}

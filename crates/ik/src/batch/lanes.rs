@@ -3,8 +3,14 @@
 //! [`F`] is a plain array of [`WIDTH`] floats whose operators are written as loops over the
 //! lanes, so that the compiler turns each into one (AVX-512) or a few (AVX2, SSE2) vector
 //! instructions. Masks are [`M`], all-ones or all-zero bit patterns per lane, so that a
-//! select compiles to a blend. Nothing here fuses a multiply and an add, so every path gives
-//! bit-identical results whatever the instruction set.
+//! select compiles to a blend. Nothing here fuses a multiply and an add, so the same
+//! operations give the same bits on every instruction set.
+
+// The lane operations must inline into the kernels, which carry the target features; a
+// call per operation would undo the vectorisation.
+#![allow(clippy::inline_always)]
+// Cephes' constants, written as published.
+#![allow(clippy::excessive_precision)]
 
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
@@ -406,7 +412,7 @@ mod tests {
             }
         }
         assert!(worst < 5e-7, "worst error {worst}");
-        assert_eq!(atan2(F::ZERO, F::ZERO).0[0], 0.0);
+        assert!(atan2(F::ZERO, F::ZERO).0[0].abs() < f32::MIN_POSITIVE);
         assert!((atan2(F::ZERO, F::splat(-1.0)).0[0] - std::f32::consts::PI).abs() < 1e-6);
     }
 }

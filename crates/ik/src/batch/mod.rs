@@ -15,9 +15,13 @@
 //! kinematics needs no trigonometry, joint limits are tested with cross products, and sines
 //! are only needed where a solver turns a joint by an angle (Jacobian steps, CCD's pattern
 //! move), where a vector polynomial gives them. The results agree with the scalar solver's to
-//! within rounding (the tests use `1e-3` of the reach after 10 iterations), and are
-//! bit-identical whatever the instruction set or the number of threads: no operation is
-//! fused and every chain's arithmetic is independent of the others.
+//! within rounding (the tests ask for `1e-3` of the reach for 99% of the chains after 10
+//! iterations, 97% after full solves with restarts; the rest took the other branch of a
+//! line search or a limit), and are bit-identical whatever the number of threads: every
+//! chain's arithmetic is independent of the others. The widest instruction set the CPU has
+//! is picked at run time (AVX-512, AVX2, else SSE2); the AVX-512 path normalises vectors with
+//! the hardware reciprocal-square-root estimate and one Newton step, so machines with and
+//! without AVX-512 agree to rounding (about `1e-7` relative), not bit for bit.
 //!
 //! The closed form gives positions with no trigonometry at all: angles are only computed
 //! (one `atan2` per joint) when asked for with [`ChainBatch::angles`].
@@ -61,6 +65,8 @@ pub(crate) struct Layout {
     pub n: usize,
 }
 
+// One accessor per field, all alike; `length` just does not need the link count.
+#[allow(clippy::unused_self)]
 impl Layout {
     pub const fn length(self, j: usize) -> usize {
         j
@@ -228,6 +234,21 @@ impl ChainBatch {
     /// [`IkError::CountMismatch`] when the chain's link count is not the batch's, and
     /// [`IkError::NonFiniteTarget`].
     pub fn push(&mut self, chain: &Chain, target: Vec2) -> Result<usize, IkError> {
+        self.push_with_base(chain, chain.base(), target)
+    }
+
+    /// As [`push`](Self::push), with the chain's base moved to `base` (a body that moves
+    /// while its hands hold on), without copying the chain first.
+    ///
+    /// # Errors
+    /// As [`push`](Self::push), and [`IkError::NonFiniteBase`].
+    pub fn push_with_base(
+        &mut self,
+        chain: &Chain,
+        base: Vec2,
+        target: Vec2,
+    ) -> Result<usize, IkError> {
+        validate_point(base, true)?;
         let n = self.layout.n;
         if chain.len() != n {
             return Err(IkError::CountMismatch {
@@ -245,16 +266,16 @@ impl ChainBatch {
             // of a last, partly filled block solve something harmless.
             self.slab.resize((block + 1) * stride, F::ZERO);
             for l in 0..WIDTH {
-                self.write_lane(block, l, chain, target);
+                self.write_lane(block, l, chain, base, target);
             }
         } else {
-            self.write_lane(block, lane, chain, target);
+            self.write_lane(block, lane, chain, base, target);
         }
         self.len += 1;
         Ok(index)
     }
 
-    fn write_lane(&mut self, block: usize, lane: usize, chain: &Chain, target: Vec2) {
+    fn write_lane(&mut self, block: usize, lane: usize, chain: &Chain, base: Vec2, target: Vec2) {
         let lay = self.layout;
         let s = &mut self.slab[block * lay.stride()..(block + 1) * lay.stride()];
         for (j, ((&length, &angle), &limit)) in chain
@@ -293,7 +314,6 @@ impl ChainBatch {
             s[lay.min(j)].0[lane] = min;
             s[lay.max(j)].0[lane] = max;
         }
-        let base = chain.base();
         s[lay.base_x()].0[lane] = base.x;
         s[lay.base_y()].0[lane] = base.y;
         s[lay.target_x()].0[lane] = target.x;

@@ -1,0 +1,232 @@
+//! Batched IK against one chain at a time, on the same seeded 3-link chains.
+//!
+//! Groups:
+//! - `ik_batch/<solver>/<layout>/<chains>`: 10 iterations of `solver` on every chain (the
+//!   tolerance is too small to stop early, no restarts). `scalar` is [`Solver::solve`] one
+//!   chain after another; `soa` is [`ChainBatch::solve`] on one thread; `soa_parallel` is
+//!   [`ChainBatch::solve_parallel`] on every core. `k_crate/1000` is the `k` crate's Jacobian
+//!   solver on the same 1,000 chains and targets (10 tries each), an outside baseline.
+//! - `ik_two_link/<layout>/<chains>`: the closed form on 2-link chains.
+//!
+//! Throughput is in limb-iterations (chains × iterations), so criterion's "elem/s" reads
+//! as the inverse of the time per limb-iteration. Each solve starts from the same poses:
+//! the copy of the start state is made outside the timed part.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec2;
+use ik::batch::ChainBatch;
+use ik::{Chain, JointLimit, SolveParams, Solver};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+
+const ITERATIONS: u32 = 10;
+const SIZES: [usize; 3] = [1_000, 10_000, 100_000];
+
+fn params() -> SolveParams {
+    SolveParams {
+        max_iterations: ITERATIONS,
+        tolerance: f32::MIN_POSITIVE,
+        max_restarts: 0,
+        stall_window: u32::MAX,
+        ..SolveParams::default()
+    }
+}
+
+/// Seeded chains with their own lengths, bases, poses and limits (an elbow-like limit on
+/// every joint after the first), and reachable targets.
+fn cases(links: usize, count: usize, seed: u64) -> Vec<(Chain, Vec2)> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let lengths: Vec<f32> = (0..links).map(|_| rng.random_range(0.5..2.0)).collect();
+            let limits: Vec<Option<JointLimit>> = (0..links)
+                .map(|j| (j > 0).then(|| JointLimit::new(-2.6, 2.6).expect("valid limit")))
+                .collect();
+            let pose = |rng: &mut Pcg64| -> Vec<f32> {
+                (0..links).map(|_| rng.random_range(-2.5..2.5)).collect()
+            };
+            let base = Vec2::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+            let goal = pose(&mut rng);
+            let start = pose(&mut rng);
+            let target = Chain::new(base, &lengths, &goal)
+                .and_then(|c| c.with_limits(&limits))
+                .expect("valid chain")
+                .end_effector();
+            let chain = Chain::new(base, &lengths, &start)
+                .and_then(|c| c.with_limits(&limits))
+                .expect("valid chain");
+            (chain, target)
+        })
+        .collect()
+}
+
+fn batch_of(set: &[(Chain, Vec2)]) -> ChainBatch {
+    let mut batch = ChainBatch::with_capacity(set[0].0.len(), set.len()).expect("valid links");
+    for (chain, target) in set {
+        batch.push(chain, *target).expect("valid chain");
+    }
+    batch
+}
+
+fn bench_batch(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ik_batch");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    let params = params();
+    for solver in [
+        Solver::Fabrik,
+        Solver::Ccd,
+        Solver::JacobianTranspose,
+        Solver::DampedLeastSquares,
+    ] {
+        for chains in SIZES {
+            let set = cases(3, chains, 11);
+            let batch = batch_of(&set);
+            group.throughput(Throughput::Elements(chains as u64 * u64::from(ITERATIONS)));
+            let id = |layout: &str| BenchmarkId::new(format!("{}/{layout}", solver.id()), chains);
+            group.bench_function(id("scalar"), |b| {
+                b.iter_batched_ref(
+                    || set.clone(),
+                    |set| {
+                        for (chain, target) in set.iter_mut() {
+                            black_box(solver.solve(chain, *target, &params).expect("valid"));
+                        }
+                    },
+                    BatchSize::LargeInput,
+                );
+            });
+            group.bench_function(id("soa"), |b| {
+                b.iter_batched_ref(
+                    || batch.clone(),
+                    |batch| batch.solve(solver, &params).expect("valid"),
+                    BatchSize::LargeInput,
+                );
+            });
+            group.bench_function(id("soa_parallel"), |b| {
+                b.iter_batched_ref(
+                    || batch.clone(),
+                    |batch| batch.solve_parallel(solver, &params).expect("valid"),
+                    BatchSize::LargeInput,
+                );
+            });
+        }
+    }
+    bench_k_crate(&mut group);
+    group.finish();
+}
+
+/// The `k` crate (openrr) on the same chains: three revolute joints about z, links along
+/// x, the target constraining only x and y.
+fn bench_k_crate(group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+    use k::nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+    use k::prelude::*;
+    let set = cases(3, 1_000, 11);
+    let arms: Vec<(k::SerialChain<f32>, Vec<f32>, Isometry3<f32>)> = set
+        .iter()
+        .map(|(chain, target)| {
+            let base = chain.base();
+            let mut nodes: Vec<k::Node<f32>> = vec![
+                k::NodeBuilder::new()
+                    .name("base")
+                    .joint_type(k::JointType::Fixed)
+                    .translation(Translation3::new(base.x, base.y, 0.0))
+                    .finalize()
+                    .into(),
+            ];
+            let mut offset = 0.0;
+            for (j, &length) in chain.lengths().iter().enumerate() {
+                nodes.push(
+                    k::NodeBuilder::new()
+                        .name(&format!("joint{j}"))
+                        .joint_type(k::JointType::Rotational {
+                            axis: Vector3::z_axis(),
+                        })
+                        .translation(Translation3::new(offset, 0.0, 0.0))
+                        .finalize()
+                        .into(),
+                );
+                offset = length;
+            }
+            nodes.push(
+                k::NodeBuilder::new()
+                    .name("hand")
+                    .joint_type(k::JointType::Fixed)
+                    .translation(Translation3::new(offset, 0.0, 0.0))
+                    .finalize()
+                    .into(),
+            );
+            for pair in nodes.windows(2) {
+                pair[1].set_parent(&pair[0]);
+            }
+            let arm = k::SerialChain::from_end(nodes.last().expect("hand node"));
+            let pose = Isometry3::from_parts(
+                Translation3::new(target.x, target.y, 0.0),
+                UnitQuaternion::identity(),
+            );
+            (arm, chain.angles().to_vec(), pose)
+        })
+        .collect();
+    let solver = k::JacobianIkSolver::new(1e-9, 1e-9, 0.5, ITERATIONS as usize);
+    let constraints = k::Constraints {
+        position_z: false,
+        rotation_x: false,
+        rotation_y: false,
+        rotation_z: false,
+        ..k::Constraints::default()
+    };
+    group.throughput(Throughput::Elements(1_000 * u64::from(ITERATIONS)));
+    group.bench_function(BenchmarkId::new("k_crate", 1_000), |b| {
+        b.iter(|| {
+            for (arm, start, pose) in &arms {
+                arm.set_joint_positions_unchecked(start);
+                // Not reaching 1e-9 within 10 tries is the expected outcome.
+                let _ = black_box(solver.solve_with_constraints(arm, pose, &constraints));
+            }
+        });
+    });
+}
+
+fn bench_two_link(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ik_two_link");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    let params = SolveParams::default();
+    for chains in SIZES {
+        let set = cases(2, chains, 13);
+        let batch = batch_of(&set);
+        group.throughput(Throughput::Elements(chains as u64));
+        group.bench_function(BenchmarkId::new("scalar", chains), |b| {
+            b.iter_batched_ref(
+                || set.clone(),
+                |set| {
+                    for (chain, target) in set.iter_mut() {
+                        black_box(
+                            Solver::ClosedForm
+                                .solve(chain, *target, &params)
+                                .expect("valid"),
+                        );
+                    }
+                },
+                BatchSize::LargeInput,
+            );
+        });
+        group.bench_function(BenchmarkId::new("soa", chains), |b| {
+            b.iter_batched_ref(
+                || batch.clone(),
+                |batch| batch.solve(Solver::ClosedForm, &params).expect("valid"),
+                BatchSize::LargeInput,
+            );
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_batch, bench_two_link);
+criterion_main!(benches);
