@@ -180,10 +180,10 @@ fn parallel_is_identical_whatever_the_thread_count() {
         for case in &set {
             serial.push(&case.chain, case.target).unwrap();
         }
-        let mut parallel = serial.clone();
+        let start = serial.clone();
         serial.solve(solver, &params).unwrap();
         for threads in [1, 2, 3, 8] {
-            let mut copy = parallel.clone();
+            let mut copy = start.clone();
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
@@ -198,7 +198,6 @@ fn parallel_is_identical_whatever_the_thread_count() {
                 assert_eq!(copy.report(i), serial.report(i));
             }
         }
-        parallel.clear();
     }
 }
 
@@ -253,6 +252,27 @@ fn bad_input_gives_the_scalar_errors() {
         );
         assert!(batch.angles(0).unwrap().iter().all(|a| a.is_finite()));
     }
+}
+
+#[test]
+fn an_unsolved_chain_reports_where_it_stands() {
+    let chain = Chain::straight(Vec2::ZERO, &[1.0, 1.0]).unwrap();
+    let mut batch = ChainBatch::new(2).unwrap();
+    batch.push(&chain, Vec2::new(0.0, 1.0)).unwrap();
+    batch
+        .solve(Solver::Fabrik, &SolveParams::default())
+        .unwrap();
+    // Pushed after a solve, into the same block and moved to another base.
+    let i = batch
+        .push_with_base(&chain, Vec2::new(5.0, 0.0), Vec2::new(5.0, 3.0))
+        .unwrap();
+    let report = batch.report(i).unwrap();
+    assert!(
+        (report.distance - 13.0_f32.sqrt()).abs() < 1e-6,
+        "{report:?}"
+    );
+    assert!(!report.reached && report.iterations == 0);
+    assert_eq!(report.end, Vec2::new(7.0, 0.0));
 }
 
 #[test]

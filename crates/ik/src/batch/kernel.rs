@@ -96,17 +96,8 @@ macro_rules! kernels {
                 if !self.limited {
                     return r;
                 }
-                let lay = self.lay;
-                let mode = self.s[lay.mode(j)];
-                let lo = C::new(self.s[lay.lo_re(j)], self.s[lay.lo_im(j)]);
-                let hi = C::new(self.s[lay.hi_re(j)], self.s[lay.hi_im(j)]);
-                let free = mode.eq(F::ZERO);
-                let wide = mode.eq(F::splat(2.0));
-                let after_lo = lo.cross(r).ge(F::ZERO);
-                let before_hi = r.cross(hi).ge(F::ZERO);
-                let inside = free
-                    .or(after_lo.and(before_hi))
-                    .or(wide.and(after_lo.or(before_hi)));
+                let (lo, hi) = self.ends(j);
+                let inside = self.in_arc(j, r, F::ZERO);
                 // Outside: the nearer end (the scalar clamp splits the excluded arc in its middle).
                 let to_hi = r.dot(hi).ge(r.dot(lo));
                 C::select(inside, r, C::select(to_hi, hi, lo))
@@ -118,13 +109,28 @@ macro_rules! kernels {
                 if !self.limited {
                     return M::TRUE;
                 }
+                self.in_arc(j, r, F::splat(-1e-5))
+            }
+
+            /// The rotations of joint `j`'s lower and upper limits.
+            #[inline(always)]
+            fn ends(&self, j: usize) -> (C, C) {
                 let lay = self.lay;
-                let mode = self.s[lay.mode(j)];
-                let lo = C::new(self.s[lay.lo_re(j)], self.s[lay.lo_im(j)]);
-                let hi = C::new(self.s[lay.hi_re(j)], self.s[lay.hi_im(j)]);
-                let eps = F::splat(-1e-5);
-                let after_lo = lo.cross(r).ge(eps);
-                let before_hi = r.cross(hi).ge(eps);
+                (
+                    C::new(self.s[lay.lo_re(j)], self.s[lay.lo_im(j)]),
+                    C::new(self.s[lay.hi_re(j)], self.s[lay.hi_im(j)]),
+                )
+            }
+
+            /// Whether `r` lies in joint `j`'s arc, with crosses down to `slack` (<= 0) let in:
+            /// after the lower end and before the upper one, both for an arc of at most π,
+            /// either for a wider one; always for a free joint.
+            #[inline(always)]
+            fn in_arc(&self, j: usize, r: C, slack: F) -> M {
+                let mode = self.s[self.lay.mode(j)];
+                let (lo, hi) = self.ends(j);
+                let after_lo = lo.cross(r).ge(slack);
+                let before_hi = r.cross(hi).ge(slack);
                 mode.eq(F::ZERO)
                     .or(after_lo.and(before_hi))
                     .or(mode.eq(F::splat(2.0)).and(after_lo.or(before_hi)))
@@ -170,8 +176,7 @@ macro_rules! kernels {
                     let col = end.sub(p[j]).perp();
                     cols[j] = if self.limited {
                         let g = col.dot(e);
-                        let lo = C::new(self.s[lay.lo_re(j)], self.s[lay.lo_im(j)]);
-                        let hi = C::new(self.s[lay.hi_re(j)], self.s[lay.hi_im(j)]);
+                        let (lo, hi) = self.ends(j);
                         let near = F::splat(1e-6);
                         // |sin(max - a)| <= 1e-6 with cos(max - a) > 0: a >= max - 1e-6 (a is in the arc).
                         let at_max = r[j].cross(hi).abs().le(near).and(r[j].dot(hi).gt(F::ZERO));

@@ -150,7 +150,6 @@ pub struct ChainBatch {
     layout: Layout,
     len: usize,
     slab: Vec<F>,
-    solved: bool,
 }
 
 impl ChainBatch {
@@ -187,7 +186,6 @@ impl ChainBatch {
             layout: Layout { n: links },
             len: 0,
             slab: Vec::new(),
-            solved: false,
         })
     }
 
@@ -224,7 +222,6 @@ impl ChainBatch {
     pub fn clear(&mut self) {
         self.len = 0;
         self.slab.clear();
-        self.solved = false;
     }
 
     /// Adds a copy of `chain` (its lengths, base, pose and limits) with the target its free
@@ -318,14 +315,12 @@ impl ChainBatch {
         s[lay.base_y()].0[lane] = base.y;
         s[lay.target_x()].0[lane] = target.x;
         s[lay.target_y()].0[lane] = target.y;
-        for field in [
-            lay.distance(),
-            lay.iterations(),
-            lay.restarts(),
-            lay.stalls(),
-        ] {
+        for field in [lay.iterations(), lay.restarts(), lay.stalls()] {
             s[field].0[lane] = 0.0;
         }
+        // Until it is solved, a chain reports where it stands.
+        let distance = chain.end_effector().distance(target + chain.base() - base);
+        s[lay.distance()].0[lane] = distance;
         s[lay.reached()].0[lane] = 0.0;
     }
 
@@ -374,7 +369,6 @@ impl ChainBatch {
     pub fn solve(&mut self, solver: Solver, params: &SolveParams) -> Result<(), IkError> {
         self.check(solver, params)?;
         kernel::solve_slab(&mut self.slab, self.layout, solver, params);
-        self.solved = true;
         Ok(())
     }
 
@@ -393,7 +387,6 @@ impl ChainBatch {
         self.slab
             .par_chunks_mut(per_task)
             .for_each(|chunk| kernel::solve_slab(chunk, layout, solver, params));
-        self.solved = true;
         Ok(())
     }
 
@@ -407,8 +400,9 @@ impl ChainBatch {
         Ok(())
     }
 
-    /// What the last solve did for chain `index` (`None` for no such chain). Before any
-    /// solve, the report is all zero and not reached.
+    /// What the last solve did for chain `index` (`None` for no such chain). Before the
+    /// chain's first solve: no iterations, not reached, and the distance from where it
+    /// stands to its target.
     #[must_use]
     pub fn report(&self, index: usize) -> Option<SolveReport> {
         let lay = self.layout;
@@ -418,11 +412,7 @@ impl ChainBatch {
             iterations: s[lay.iterations()].0[l].to_bits(),
             restarts: s[lay.restarts()].0[l].to_bits(),
             stalls: s[lay.stalls()].0[l].to_bits(),
-            distance: if self.solved {
-                s[lay.distance()].0[l]
-            } else {
-                end.distance(self.target(index)?)
-            },
+            distance: s[lay.distance()].0[l],
             reached: s[lay.reached()].0[l] != 0.0,
             end,
         })
@@ -478,24 +468,30 @@ impl ChainBatch {
     /// world coordinates. No trigonometry.
     #[must_use]
     pub fn joint_positions(&self, index: usize) -> Option<Vec<Vec2>> {
-        let lay = self.layout;
-        let (s, l) = self.lane(index)?;
-        let mut p = Vec2::new(s[lay.base_x()].0[l], s[lay.base_y()].0[l]);
-        let mut u = Vec2::X;
-        let mut out = Vec::with_capacity(lay.n + 1);
-        out.push(p);
-        for j in 0..lay.n {
-            let r = Vec2::new(s[lay.rot_re(j)].0[l], s[lay.rot_im(j)].0[l]);
-            u = u.rotate(r);
-            p += u * s[lay.length(j)].0[l];
-            out.push(p);
-        }
+        let mut out = Vec::with_capacity(self.layout.n + 1);
+        self.forward(index, |p| out.push(p))?;
         Some(out)
     }
 
     /// The free end of chain `index`, in world coordinates.
     #[must_use]
     pub fn end_effector(&self, index: usize) -> Option<Vec2> {
-        self.joint_positions(index)?.last().copied()
+        self.forward(index, |_| {})
+    }
+
+    /// Visits the base and every joint of chain `index` in order; returns the free end.
+    fn forward(&self, index: usize, mut visit: impl FnMut(Vec2)) -> Option<Vec2> {
+        let lay = self.layout;
+        let (s, l) = self.lane(index)?;
+        let mut p = Vec2::new(s[lay.base_x()].0[l], s[lay.base_y()].0[l]);
+        let mut u = Vec2::X;
+        visit(p);
+        for j in 0..lay.n {
+            let r = Vec2::new(s[lay.rot_re(j)].0[l], s[lay.rot_im(j)].0[l]);
+            u = u.rotate(r);
+            p += u * s[lay.length(j)].0[l];
+            visit(p);
+        }
+        Some(p)
     }
 }
