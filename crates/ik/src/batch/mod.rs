@@ -262,8 +262,9 @@ impl ChainBatch {
             // A new block: every lane starts as a copy of this chain, so the unused lanes
             // of a last, partly filled block solve something harmless.
             self.slab.resize((block + 1) * stride, F::ZERO);
-            for l in 0..WIDTH {
-                self.write_lane(block, l, chain, base, target);
+            self.write_lane(block, 0, chain, base, target);
+            for field in &mut self.slab[block * stride..] {
+                field.0 = [field.0[0]; WIDTH];
             }
         } else {
             self.write_lane(block, lane, chain, base, target);
@@ -297,13 +298,21 @@ impl ChainBatch {
                     (mode, min, max)
                 }
             };
-            let mid = 0.5 * (min + max);
-            for (re, im, a) in [
-                (lay.lo_re(j), lay.lo_im(j), min),
-                (lay.hi_re(j), lay.hi_im(j), max),
-                (lay.mid_re(j), lay.mid_im(j), mid),
-            ] {
-                let (sin, cos) = a.sin_cos();
+            // A free joint's arc is the whole turn: its ends are exactly (-1, 0) and its
+            // middle (1, 0), without the sines.
+            let rotations = if limit.is_some() {
+                [min.sin_cos(), max.sin_cos(), (0.5 * (min + max)).sin_cos()]
+            } else {
+                [(0.0, -1.0), (0.0, -1.0), (0.0, 1.0)]
+            };
+            for ((re, im), (sin, cos)) in [
+                (lay.lo_re(j), lay.lo_im(j)),
+                (lay.hi_re(j), lay.hi_im(j)),
+                (lay.mid_re(j), lay.mid_im(j)),
+            ]
+            .into_iter()
+            .zip(rotations)
+            {
                 s[re].0[lane] = cos;
                 s[im].0[lane] = sin;
             }
