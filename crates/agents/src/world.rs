@@ -98,6 +98,8 @@ pub struct Agent {
     snapshot: Body,
     color: [f32; 3],
     known_slippery: Vec<MilestoneId>,
+    /// The planned route as it was just before the latest slip (report figure 13).
+    route_before_slip: Vec<Vec2>,
     /// Holds given up on for other reasons than a slip (a stalled or blocked move, a busy
     /// hold): forgiven when no route is left.
     avoided: Vec<MilestoneId>,
@@ -169,6 +171,14 @@ impl Agent {
     #[must_use]
     pub fn known_slippery(&self) -> &[MilestoneId] {
         &self.known_slippery
+    }
+
+    /// Its planned route, as positions from its hold at the time to the finish, just before
+    /// its latest slip; empty if it has not slipped. With [`Agent::planned_path`] it shows
+    /// the path before and after a slip (report figure 13).
+    #[must_use]
+    pub fn route_before_slip(&self) -> &[Vec2] {
+        &self.route_before_slip
     }
 
     /// Whether it reached the finish.
@@ -432,6 +442,7 @@ impl World {
                 residual: 0.0,
                 color: spec.color.unwrap_or(PALETTE[index % PALETTE.len()]),
                 known_slippery: Vec::new(),
+                route_before_slip: Vec::new(),
                 avoided: Vec::new(),
                 retries: 0,
             });
@@ -1115,6 +1126,16 @@ impl World {
         let obstacles: Vec<Obstacle> = self.roadmap.obstacles().to_vec();
         let a = &mut self.agents[i];
         a.stats.slips += 1;
+        a.route_before_slip = a
+            .planner
+            .path(&self.roadmap)
+            .map(|p| {
+                p.milestones
+                    .iter()
+                    .filter_map(|&m| self.roadmap.position(m))
+                    .collect()
+            })
+            .unwrap_or_default();
         a.known_slippery.push(hold);
         let _ = a.planner.block(&self.roadmap, hold);
         a.stats.replans += 1;

@@ -421,3 +421,35 @@ fn human_like_bodies_have_a_head_above_the_neck() {
             .is_none()
     );
 }
+
+#[test]
+fn a_slip_keeps_the_route_before_it_and_the_new_route_avoids_the_hold() {
+    let mut world = World::new(wall("slippery.ron"), 1).unwrap();
+    assert!(world.agents()[0].route_before_slip().is_empty());
+    while world.time() < 300.0 && !world.is_over() {
+        world.tick();
+        let slip = world.drain_events().into_iter().find_map(|e| match e.kind {
+            EventKind::Slip { at, .. } => Some(at),
+            _ => None,
+        });
+        if let Some(at) = slip {
+            let a = &world.agents()[0];
+            let before = a.route_before_slip();
+            assert!(before.len() >= 2, "the route before the slip is kept");
+            assert!(
+                before.iter().any(|p| p.distance(at) < 1e-4),
+                "it ran through the slippery hold"
+            );
+            let after = a.planned_path(world.roadmap()).unwrap();
+            assert!(
+                after
+                    .milestones
+                    .iter()
+                    .all(|&m| world.roadmap().position(m).unwrap().distance(at) > 1e-4),
+                "the repaired route avoids it"
+            );
+            return;
+        }
+    }
+    panic!("no slip on slippery.ron with seed 1");
+}
