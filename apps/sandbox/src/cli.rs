@@ -3,6 +3,9 @@
 //! ```text
 //! sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
 //! sandbox validate WALL
+//! sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
+//!     [--size WxH] [--seed N] [--fps F] [--seconds T] [--roadmap] [--margins]
+//!     [--stick] [--no-particles] [--reveal-slippery] [--models DIR]
 //! ```
 //!
 //! Exit status: 0 when every climber reached the finish, 1 when some did not, 2 for bad
@@ -14,9 +17,14 @@ use std::path::PathBuf;
 
 use agents::{Scenario, World};
 
+use crate::shots::{self, Output, RenderOptions};
+
 const USAGE: &str = "usage:
   sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
-  sandbox validate WALL";
+  sandbox validate WALL
+  sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
+      [--size WxH] [--seed N] [--fps F] [--seconds T] [--roadmap] [--margins]
+      [--stick] [--no-particles] [--reveal-slippery] [--models DIR]";
 
 /// Options of `sandbox run`.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,6 +48,72 @@ pub enum Command {
     Run(RunOptions),
     /// Check a file.
     Validate(PathBuf),
+    /// Draw pictures of a climb.
+    Render(RenderOptions),
+}
+
+fn number(name: &str, v: &str) -> Result<f32, String> {
+    let t: f32 = v
+        .parse()
+        .map_err(|_| format!("`{name}` takes a number, not `{v}`"))?;
+    if t.is_finite() && t >= 0.0 {
+        Ok(t)
+    } else {
+        Err(format!("`{name}` must be a finite number of at least 0, not {v}"))
+    }
+}
+
+fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String> {
+    let mut wall = None;
+    let mut output = None;
+    let mut o = RenderOptions::new(PathBuf::new(), Output::Png(PathBuf::new()));
+    let set_output = |out: Output, output: &mut Option<Output>| {
+        if output.is_some() {
+            return Err(format!("give one of `--out`, `--frames` and `--gif`\n{USAGE}"));
+        }
+        *output = Some(out);
+        Ok(())
+    };
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| format!("`{name}` needs a value\n{USAGE}"))
+        };
+        match arg.as_str() {
+            "--out" => set_output(Output::Png(value("--out")?.into()), &mut output)?,
+            "--frames" => set_output(Output::Frames(value("--frames")?.into()), &mut output)?,
+            "--gif" => set_output(Output::Gif(value("--gif")?.into()), &mut output)?,
+            "--at" => o.at = number("--at", &value("--at")?)?,
+            "--size" => o.size = Some(shots::parse_size(&value("--size")?)?),
+            "--seed" => {
+                o.seed = value("--seed")?
+                    .parse()
+                    .map_err(|_| "`--seed` takes a whole number".to_owned())?;
+            }
+            "--fps" => {
+                o.fps = number("--fps", &value("--fps")?)?;
+                if !(o.fps > 0.0 && o.fps <= 120.0) {
+                    return Err("`--fps` must be above 0 and at most 120".into());
+                }
+            }
+            "--seconds" => o.seconds = number("--seconds", &value("--seconds")?)?,
+            "--models" => o.models = Some(value("--models")?.into()),
+            "--roadmap" => o.draw.roadmap = true,
+            "--margins" => o.draw.margins = true,
+            "--stick" => o.draw.stick_figures = true,
+            "--no-particles" => o.draw.particles = false,
+            "--reveal-slippery" => o.draw.reveal_slippery = true,
+            flag if flag.starts_with("--") => {
+                return Err(format!("unknown option `{flag}`\n{USAGE}"));
+            }
+            file if wall.is_none() => wall = Some(PathBuf::from(file)),
+            extra => return Err(format!("unexpected argument `{extra}`\n{USAGE}")),
+        }
+    }
+    o.wall = wall.ok_or_else(|| format!("`render` needs a WALL file\n{USAGE}"))?;
+    o.output = output.ok_or_else(|| format!("`render` needs `--out FILE.png`, `--frames DIR` or `--gif FILE`\n{USAGE}"))?;
+    Ok(Command::Render(o))
 }
 
 /// Parses the arguments (without the program name).
@@ -111,6 +185,7 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
             options.wall = wall.ok_or_else(|| format!("`run` needs a WALL file\n{USAGE}"))?;
             Ok(Command::Run(options))
         }
+        "render" => parse_render(it),
         "-h" | "--help" | "help" => Err(USAGE.to_owned()),
         other => Err(format!("unknown command `{other}`\n{USAGE}")),
     }
@@ -274,6 +349,27 @@ pub fn main(args: &[String]) -> i32 {
             }
             Err(e) => {
                 eprintln!("{}: {e}", path.display());
+                2
+            }
+        },
+        Command::Render(options) => match shots::render(&options) {
+            Ok(r) => {
+                let what = match &options.output {
+                    Output::Png(p) | Output::Frames(p) | Output::Gif(p) => p.display().to_string(),
+                };
+                println!(
+                    "{what}: {} image{} of {}x{} up to {:.2} s, on {}",
+                    r.frames,
+                    if r.frames == 1 { "" } else { "s" },
+                    options.image_size()[0],
+                    options.image_size()[1],
+                    r.last_time,
+                    r.adapter
+                );
+                0
+            }
+            Err(message) => {
+                eprintln!("{message}");
                 2
             }
         },

@@ -1,0 +1,231 @@
+//! `sandbox render`: pictures of a climb, drawn offscreen (on a GPU or Mesa's software
+//! adapter) to a PNG, a numbered PNG sequence, or an animated GIF.
+
+use std::path::{Path, PathBuf};
+
+use agents::{Scenario, World};
+use render::{Camera, DrawOptions, Frame, Image, Models, Offscreen, Particles};
+
+/// Where `sandbox render` writes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Output {
+    /// One PNG of the scene at `at` seconds.
+    Png(PathBuf),
+    /// `frame-00000.png`, `frame-00001.png`, ... in a folder.
+    Frames(PathBuf),
+    /// An animated GIF.
+    Gif(PathBuf),
+}
+
+/// Options of `sandbox render`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderOptions {
+    /// The scenario file.
+    pub wall: PathBuf,
+    /// What to write.
+    pub output: Output,
+    /// Simulated time of the picture (PNG) or of the first frame (sequences).
+    pub at: f32,
+    /// Image size in pixels; `None` picks 1280x800 (640x400 for a GIF).
+    pub size: Option<[u32; 2]>,
+    /// The world's seed.
+    pub seed: u64,
+    /// Frames per second of a sequence.
+    pub fps: f32,
+    /// Longest simulated span of a sequence, in seconds; it stops a second after the
+    /// climb is over.
+    pub seconds: f32,
+    /// What to draw.
+    pub draw: DrawOptions,
+    /// Where the models are; `None` looks in `assets/models` here, then in the
+    /// workspace's.
+    pub models: Option<PathBuf>,
+}
+
+impl RenderOptions {
+    /// Default options for a wall and an output.
+    #[must_use]
+    pub fn new(wall: PathBuf, output: Output) -> Self {
+        Self {
+            wall,
+            output,
+            at: 0.0,
+            size: None,
+            seed: 1,
+            fps: 30.0,
+            seconds: 60.0,
+            draw: DrawOptions::default(),
+            models: None,
+        }
+    }
+
+    /// The image size used.
+    #[must_use]
+    pub fn image_size(&self) -> [u32; 2] {
+        self.size.unwrap_or(match self.output {
+            Output::Gif(_) => [640, 400],
+            _ => [1280, 800],
+        })
+    }
+}
+
+/// The models folder: `dir` if given, else `assets/models` in the working directory, else
+/// the one shipped with the workspace.
+#[must_use]
+pub fn models_dir(dir: Option<&Path>) -> PathBuf {
+    if let Some(d) = dir {
+        return d.to_path_buf();
+    }
+    let here = PathBuf::from("assets/models");
+    if here.is_dir() {
+        here
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models")
+    }
+}
+
+/// A camera framing the whole wall.
+#[must_use]
+pub fn wall_camera(world: &World, size: [u32; 2]) -> Camera {
+    let b = &world.scenario().bounds;
+    Camera::framing(
+        glam::Vec2::new(b.min.0, b.min.1),
+        glam::Vec2::new(b.max.0, b.max.1),
+        size[0] as f32 / size[1].max(1) as f32,
+    )
+}
+
+/// Steps `world` to simulated time `t`, feeding its events to `particles`.
+pub fn advance(world: &mut World, particles: &mut Particles, t: f32) {
+    while world.time() + 1e-4 < t {
+        world.tick();
+        particles.observe(&world.drain_events());
+    }
+}
+
+/// Writes an image as a PNG, atomically (a temporary file renamed into place).
+///
+/// # Errors
+/// A message naming the file.
+pub fn write_png(path: &Path, image: &Image) -> Result<(), String> {
+    let tmp = path.with_extension("png.partial");
+    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    {
+        let file = std::fs::File::create(&tmp).map_err(|e| fail(&e))?;
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(file), image.width, image.height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(|e| fail(&e))?;
+        w.write_image_data(&image.rgba).map_err(|e| fail(&e))?;
+        w.finish().map_err(|e| fail(&e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| fail(&e))
+}
+
+/// What `render` wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rendered {
+    /// Images made.
+    pub frames: usize,
+    /// Simulated time of the last one.
+    pub last_time: f32,
+    /// The adapter used.
+    pub adapter: String,
+}
+
+/// Renders as the options say.
+///
+/// # Errors
+/// A message naming the file or setting at fault.
+pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
+    let wall = options.wall.display().to_string();
+    let scenario = Scenario::load(&options.wall).map_err(|e| {
+        let m = e.to_string();
+        if m.starts_with(&wall) { m } else { format!("{wall}: {m}") }
+    })?;
+    let mut world = World::new(scenario, options.seed).map_err(|e| format!("{wall}: {e}"))?;
+    let size = options.image_size();
+    let models = Models::load(models_dir(options.models.as_deref())).map_err(|e| e.to_string())?;
+    let mut offscreen = Offscreen::new(models).map_err(|e| e.to_string())?;
+    let adapter = format!("{} ({:?})", offscreen.gpu().info.name, offscreen.gpu().info.backend);
+    let camera = wall_camera(&world, size);
+    let mut particles = Particles::default();
+    advance(&mut world, &mut particles, options.at);
+    let mut shoot = |world: &World, particles: &Particles| {
+        let frame = Frame::build(world, &options.draw, particles);
+        offscreen.render(&frame, &camera, size).map_err(|e| e.to_string())
+    };
+    match &options.output {
+        Output::Png(path) => {
+            let image = shoot(&world, &particles)?;
+            write_png(path, &image)?;
+            Ok(Rendered { frames: 1, last_time: world.time(), adapter })
+        }
+        Output::Frames(dir) | Output::Gif(dir) => {
+            let gif = matches!(options.output, Output::Gif(_));
+            if !gif {
+                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            }
+            let mut encoder = if gif {
+                let file = std::fs::File::create(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                let mut enc = gif::Encoder::new(std::io::BufWriter::new(file), size[0] as u16, size[1] as u16, &[])
+                    .map_err(|e| format!("{}: {e}", dir.display()))?;
+                enc.set_repeat(gif::Repeat::Infinite).map_err(|e| format!("{}: {e}", dir.display()))?;
+                Some(enc)
+            } else {
+                None
+            };
+            let start = world.time();
+            let mut frames = 0usize;
+            let mut over_at: Option<f32> = None;
+            loop {
+                let t = start + frames as f32 / options.fps;
+                advance(&mut world, &mut particles, t);
+                let mut image = shoot(&world, &particles)?;
+                if let Some(enc) = encoder.as_mut() {
+                    let mut f = gif::Frame::from_rgba_speed(size[0] as u16, size[1] as u16, &mut image.rgba, 20);
+                    f.delay = (100.0 / options.fps).round().max(1.0) as u16;
+                    enc.write_frame(&f).map_err(|e| format!("{}: {e}", dir.display()))?;
+                } else {
+                    write_png(&dir.join(format!("frame-{frames:05}.png")), &image)?;
+                }
+                frames += 1;
+                if world.is_over() && over_at.is_none() {
+                    over_at = Some(world.time());
+                }
+                let done = over_at.is_some_and(|o| world.time() >= o + 1.0);
+                if done || world.time() - start >= options.seconds {
+                    break;
+                }
+            }
+            Ok(Rendered { frames, last_time: world.time(), adapter })
+        }
+    }
+}
+
+/// Parses `WxH`.
+///
+/// ```
+/// assert_eq!(sandbox::shots::parse_size("640x400"), Ok([640, 400]));
+/// assert!(sandbox::shots::parse_size("640").is_err());
+/// assert!(sandbox::shots::parse_size("0x400").is_err());
+/// ```
+///
+/// # Errors
+/// A message saying what is wrong.
+pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`--size` takes WIDTHxHEIGHT, such as 1280x800, not `{s}`"))?;
+    let side = |v: &str| -> Result<u32, String> {
+        let n: u32 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("`--size`: `{v}` is not a whole number"))?;
+        if n == 0 || n > render::MAX_SIDE {
+            return Err(format!("`--size`: each side must be 1 to {} pixels, not {n}", render::MAX_SIDE));
+        }
+        Ok(n)
+    };
+    Ok([side(w)?, side(h)?])
+}
