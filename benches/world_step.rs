@@ -13,67 +13,10 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use stick_solo::agents::{
-    AgentSpec, BodySpec, Bounds, HoldKind, HoldSpec, RoadmapSpec, Scenario, Tuning, WindSpec, World,
-};
+use stick_solo::agents::{Scenario, World};
 
 fn scenario(agents: usize, exclusive_holds: bool) -> Scenario {
-    let cols = 100;
-    let rows = agents.div_ceil(cols);
-    let mut holds: Vec<HoldSpec> = Vec::new();
-    for i in 0..agents {
-        let (c, r) = ((i % cols) as f32, (i / cols) as f32);
-        holds.push(HoldSpec {
-            pos: (-99.0 + c * 1.98, -99.0 + r * (20.0 / rows as f32)),
-            kind: HoldKind::Normal,
-        });
-    }
-    holds.push(HoldSpec {
-        pos: (0.0, 95.0),
-        kind: HoldKind::Finish,
-    });
-    let body = BodySpec::FourLimb {
-        arm: vec![10.0, 10.0],
-        leg: vec![10.0, 10.0],
-        body: 10.0,
-        neck_offset: 8.0,
-        leg_offset: (5.0, 5.0),
-    };
-    Scenario {
-        version: 1,
-        name: format!("{agents} climbers"),
-        description: String::new(),
-        bounds: Bounds {
-            min: (-100.0, -100.0),
-            max: (100.0, 100.0),
-        },
-        agents: holds[..agents]
-            .iter()
-            .enumerate()
-            .map(|(i, h)| AgentSpec {
-                name: format!("c{i}"),
-                body: body.clone(),
-                solver: "jacobian_transpose".into(),
-                start: h.pos,
-                energy: 100.0,
-                color: None,
-                tuning: Tuning::default(),
-            })
-            .collect(),
-        holds,
-        obstacles: Vec::new(),
-        roadmap: RoadmapSpec {
-            samples: 3000,
-            min_spacing: 1.5,
-            min_edge: 1.0,
-            max_edge: 7.0,
-            extra_edges: false,
-            seed: 1,
-        },
-        slip_probability: 0.02,
-        wind: WindSpec::default(),
-        exclusive_holds,
-    }
+    Scenario::crowd(agents, exclusive_holds)
 }
 
 fn bench(c: &mut Criterion) {

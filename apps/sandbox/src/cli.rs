@@ -59,7 +59,9 @@ fn number(name: &str, v: &str) -> Result<f32, String> {
     if t.is_finite() && t >= 0.0 {
         Ok(t)
     } else {
-        Err(format!("`{name}` must be a finite number of at least 0, not {v}"))
+        Err(format!(
+            "`{name}` must be a finite number of at least 0, not {v}"
+        ))
     }
 }
 
@@ -69,7 +71,9 @@ fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String>
     let mut o = RenderOptions::new(PathBuf::new(), Output::Png(PathBuf::new()));
     let set_output = |out: Output, output: &mut Option<Output>| {
         if output.is_some() {
-            return Err(format!("give one of `--out`, `--frames` and `--gif`\n{USAGE}"));
+            return Err(format!(
+                "give one of `--out`, `--frames` and `--gif`\n{USAGE}"
+            ));
         }
         *output = Some(out);
         Ok(())
@@ -112,7 +116,9 @@ fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String>
         }
     }
     o.wall = wall.ok_or_else(|| format!("`render` needs a WALL file\n{USAGE}"))?;
-    o.output = output.ok_or_else(|| format!("`render` needs `--out FILE.png`, `--frames DIR` or `--gif FILE`\n{USAGE}"))?;
+    o.output = output.ok_or_else(|| {
+        format!("`render` needs `--out FILE.png`, `--frames DIR` or `--gif FILE`\n{USAGE}")
+    })?;
     Ok(Command::Render(o))
 }
 

@@ -32,8 +32,8 @@ pub struct RenderOptions {
     pub seed: u64,
     /// Frames per second of a sequence.
     pub fps: f32,
-    /// Longest simulated span of a sequence, in seconds; it stops a second after the
-    /// climb is over.
+    /// Simulated span of a sequence, in seconds: frames at `at`, `at + 1/fps`, ... up to
+    /// `at + seconds`, or up to a second after the climb is over if that comes first.
     pub seconds: f32,
     /// What to draw.
     pub draw: DrawOptions,
@@ -141,25 +141,39 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
     let wall = options.wall.display().to_string();
     let scenario = Scenario::load(&options.wall).map_err(|e| {
         let m = e.to_string();
-        if m.starts_with(&wall) { m } else { format!("{wall}: {m}") }
+        if m.starts_with(&wall) {
+            m
+        } else {
+            format!("{wall}: {m}")
+        }
     })?;
     let mut world = World::new(scenario, options.seed).map_err(|e| format!("{wall}: {e}"))?;
     let size = options.image_size();
     let models = Models::load(models_dir(options.models.as_deref())).map_err(|e| e.to_string())?;
-    let mut offscreen = Offscreen::new(models).map_err(|e| e.to_string())?;
-    let adapter = format!("{} ({:?})", offscreen.gpu().info.name, offscreen.gpu().info.backend);
+    let mut offscreen = Offscreen::new(&models).map_err(|e| e.to_string())?;
+    let adapter = format!(
+        "{} ({:?})",
+        offscreen.gpu().info.name,
+        offscreen.gpu().info.backend
+    );
     let camera = wall_camera(&world, size);
     let mut particles = Particles::default();
     advance(&mut world, &mut particles, options.at);
     let mut shoot = |world: &World, particles: &Particles| {
         let frame = Frame::build(world, &options.draw, particles);
-        offscreen.render(&frame, &camera, size).map_err(|e| e.to_string())
+        offscreen
+            .render(&frame, &camera, size)
+            .map_err(|e| e.to_string())
     };
     match &options.output {
         Output::Png(path) => {
             let image = shoot(&world, &particles)?;
             write_png(path, &image)?;
-            Ok(Rendered { frames: 1, last_time: world.time(), adapter })
+            Ok(Rendered {
+                frames: 1,
+                last_time: world.time(),
+                adapter,
+            })
         }
         Output::Frames(dir) | Output::Gif(dir) => {
             let gif = matches!(options.output, Output::Gif(_));
@@ -167,10 +181,17 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
                 std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
             }
             let mut encoder = if gif {
-                let file = std::fs::File::create(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-                let mut enc = gif::Encoder::new(std::io::BufWriter::new(file), size[0] as u16, size[1] as u16, &[])
+                let file =
+                    std::fs::File::create(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+                let mut enc = gif::Encoder::new(
+                    std::io::BufWriter::new(file),
+                    size[0] as u16,
+                    size[1] as u16,
+                    &[],
+                )
+                .map_err(|e| format!("{}: {e}", dir.display()))?;
+                enc.set_repeat(gif::Repeat::Infinite)
                     .map_err(|e| format!("{}: {e}", dir.display()))?;
-                enc.set_repeat(gif::Repeat::Infinite).map_err(|e| format!("{}: {e}", dir.display()))?;
                 Some(enc)
             } else {
                 None
@@ -180,12 +201,21 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
             let mut over_at: Option<f32> = None;
             loop {
                 let t = start + frames as f32 / options.fps;
+                if frames > 0 && t > start + options.seconds + 1e-4 {
+                    break;
+                }
                 advance(&mut world, &mut particles, t);
                 let mut image = shoot(&world, &particles)?;
                 if let Some(enc) = encoder.as_mut() {
-                    let mut f = gif::Frame::from_rgba_speed(size[0] as u16, size[1] as u16, &mut image.rgba, 20);
+                    let mut f = gif::Frame::from_rgba_speed(
+                        size[0] as u16,
+                        size[1] as u16,
+                        &mut image.rgba,
+                        20,
+                    );
                     f.delay = (100.0 / options.fps).round().max(1.0) as u16;
-                    enc.write_frame(&f).map_err(|e| format!("{}: {e}", dir.display()))?;
+                    enc.write_frame(&f)
+                        .map_err(|e| format!("{}: {e}", dir.display()))?;
                 } else {
                     write_png(&dir.join(format!("frame-{frames:05}.png")), &image)?;
                 }
@@ -193,12 +223,15 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
                 if world.is_over() && over_at.is_none() {
                     over_at = Some(world.time());
                 }
-                let done = over_at.is_some_and(|o| world.time() >= o + 1.0);
-                if done || world.time() - start >= options.seconds {
+                if over_at.is_some_and(|o| world.time() >= o + 1.0) {
                     break;
                 }
             }
-            Ok(Rendered { frames, last_time: world.time(), adapter })
+            Ok(Rendered {
+                frames,
+                last_time: world.time(),
+                adapter,
+            })
         }
     }
 }
@@ -223,7 +256,10 @@ pub fn parse_size(s: &str) -> Result<[u32; 2], String> {
             .parse()
             .map_err(|_| format!("`--size`: `{v}` is not a whole number"))?;
         if n == 0 || n > render::MAX_SIDE {
-            return Err(format!("`--size`: each side must be 1 to {} pixels, not {n}", render::MAX_SIDE));
+            return Err(format!(
+                "`--size`: each side must be 1 to {} pixels, not {n}",
+                render::MAX_SIDE
+            ));
         }
         Ok(n)
     };

@@ -130,3 +130,144 @@ fn validate_accepts_every_shipped_wall() {
         }
     }
 }
+
+fn decode_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+#[test]
+fn render_writes_a_png_of_the_scene() {
+    let w = wall("four-limb.ron");
+    let out = scratch("four-limb.png");
+    let (code, stdout, stderr) = sandbox(&[
+        "render",
+        w.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--at",
+        "3",
+        "--size",
+        "320x200",
+        "--roadmap",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("1 image of 320x200"), "{stdout}");
+    let (width, height, rgba) = decode_png(&out);
+    assert_eq!((width, height), (320, 200));
+    // Not blank: many distinct colours.
+    let mut colours: Vec<&[u8]> = rgba.chunks_exact(4).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(colours.len() > 1000, "only {} colours", colours.len());
+}
+
+#[test]
+fn render_writes_frames_and_a_gif() {
+    let w = wall("cartwheel-1link.ron");
+    let dir = scratch("frames");
+    let (code, _, stderr) = sandbox(&[
+        "render",
+        w.to_str().unwrap(),
+        "--frames",
+        dir.to_str().unwrap(),
+        "--fps",
+        "10",
+        "--seconds",
+        "0.45",
+        "--size",
+        "160x100",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "frame-00000.png",
+            "frame-00001.png",
+            "frame-00002.png",
+            "frame-00003.png",
+            "frame-00004.png"
+        ]
+    );
+    assert_ne!(
+        decode_png(&dir.join(&names[0])).2,
+        decode_png(&dir.join(&names[4])).2,
+        "the climb moves"
+    );
+
+    let gif = scratch("climb.gif");
+    let (code, stdout, stderr) = sandbox(&[
+        "render",
+        w.to_str().unwrap(),
+        "--gif",
+        gif.to_str().unwrap(),
+        "--fps",
+        "10",
+        "--seconds",
+        "0.25",
+        "--size",
+        "160x100",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("3 images"), "{stdout}");
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+}
+
+#[test]
+fn render_refuses_bad_options_with_a_message() {
+    let w = wall("default.ron");
+    let w = w.to_str().unwrap();
+    for (args, says) in [
+        (vec!["render", w], "needs `--out FILE.png`"),
+        (
+            vec!["render", w, "--out", "a.png", "--size", "0x10"],
+            "each side must be 1 to",
+        ),
+        (
+            vec!["render", w, "--out", "a.png", "--size", "big"],
+            "WIDTHxHEIGHT",
+        ),
+        (
+            vec!["render", w, "--out", "a.png", "--gif", "b.gif"],
+            "give one of",
+        ),
+        (
+            vec!["render", w, "--out", "a.png", "--at", "NaN"],
+            "`--at` must be",
+        ),
+        (
+            vec!["render", w, "--out", "a.png", "--fps", "0"],
+            "`--fps` must be",
+        ),
+    ] {
+        let (code, _, stderr) = sandbox(&args);
+        assert_eq!(code, 2, "{args:?}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+    }
+    let missing = scratch("no-such-wall.ron");
+    let (code, _, stderr) = sandbox(&["render", missing.to_str().unwrap(), "--out", "a.png"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("no-such-wall.ron"), "{stderr}");
+    let models = scratch("empty-models");
+    std::fs::create_dir_all(&models).unwrap();
+    let (code, _, stderr) = sandbox(&[
+        "render",
+        w,
+        "--out",
+        scratch("x.png").to_str().unwrap(),
+        "--models",
+        models.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("hold.glb"), "{stderr}");
+}

@@ -313,6 +313,76 @@ fn default_true() -> bool {
 }
 
 impl Scenario {
+    /// A crowd for benchmarks and stress tests: `agents` four-limb climbers (arms and
+    /// legs of 10 + 10, body 10, Jacobian transpose) started from a grid of holds along
+    /// the bottom of a 200 x 200 wall, one finish hold at the top, and a 3,000-milestone
+    /// roadmap. With `exclusive_holds`, one climber's hands per hold.
+    ///
+    /// ```
+    /// let s = agents::Scenario::crowd(10, false);
+    /// assert_eq!(s.agents.len(), 10);
+    /// assert!(s.validate().is_ok());
+    /// ```
+    #[must_use]
+    pub fn crowd(agents: usize, exclusive_holds: bool) -> Scenario {
+        let cols = 100;
+        let rows = agents.div_ceil(cols);
+        let mut holds: Vec<HoldSpec> = Vec::new();
+        for i in 0..agents {
+            let (c, r) = ((i % cols) as f32, (i / cols) as f32);
+            holds.push(HoldSpec {
+                pos: (-99.0 + c * 1.98, -99.0 + r * (20.0 / rows as f32)),
+                kind: HoldKind::Normal,
+            });
+        }
+        holds.push(HoldSpec {
+            pos: (0.0, 95.0),
+            kind: HoldKind::Finish,
+        });
+        let body = BodySpec::FourLimb {
+            arm: vec![10.0, 10.0],
+            leg: vec![10.0, 10.0],
+            body: 10.0,
+            neck_offset: 8.0,
+            leg_offset: (5.0, 5.0),
+        };
+        Scenario {
+            version: 1,
+            name: format!("{agents} climbers"),
+            description: String::new(),
+            bounds: Bounds {
+                min: (-100.0, -100.0),
+                max: (100.0, 100.0),
+            },
+            agents: holds[..agents]
+                .iter()
+                .enumerate()
+                .map(|(i, h)| AgentSpec {
+                    name: format!("c{i}"),
+                    body: body.clone(),
+                    solver: "jacobian_transpose".into(),
+                    start: h.pos,
+                    energy: 100.0,
+                    color: None,
+                    tuning: Tuning::default(),
+                })
+                .collect(),
+            holds,
+            obstacles: Vec::new(),
+            roadmap: RoadmapSpec {
+                samples: 3000,
+                min_spacing: 1.5,
+                min_edge: 1.0,
+                max_edge: 7.0,
+                extra_edges: false,
+                seed: 1,
+            },
+            slip_probability: 0.02,
+            wind: WindSpec::default(),
+            exclusive_holds,
+        }
+    }
+
     /// Parses RON text. `origin` names the source in errors (a file name, `"<input>"`).
     ///
     /// # Errors

@@ -7,7 +7,9 @@
 use render::{Part, models};
 
 fn main() -> std::io::Result<()> {
-    let dir = std::env::args().nth(1).unwrap_or_else(|| "assets/models".into());
+    let dir = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "assets/models".into());
     std::fs::create_dir_all(&dir)?;
     for part in Part::ALL {
         let name = part.file_name();

@@ -42,7 +42,11 @@ impl Camera {
     /// picture `aspect` (width over height) wide.
     #[must_use]
     pub fn framing(min: Vec2, max: Vec2, aspect: f32) -> Self {
-        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect
+        } else {
+            1.0
+        };
         let size = (max - min).abs();
         let half = (size.y * 0.5).max(size.x * 0.5 / aspect) * 1.06;
         Self {
@@ -98,7 +102,7 @@ impl Camera {
     /// Zooms in by `factor` (above 1 magnifies) keeping the world point under `cursor`
     /// (pixels) in place. Non-finite or non-positive factors are ignored.
     pub fn zoom_at(&mut self, factor: f32, cursor: Vec2, size: [f32; 2]) {
-        if !(factor.is_finite() && factor > 0.0) || !cursor.is_finite() {
+        if !(factor.is_finite() && factor > 0.0 && cursor.is_finite()) {
             return;
         }
         let before = self.screen_to_world(cursor, size);

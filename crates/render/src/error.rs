@@ -17,7 +17,9 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum RenderError {
     /// No graphics adapter was found (not even a software one such as lavapipe).
-    #[error("no graphics adapter: {0} (on Linux without a GPU, install Mesa's lavapipe: mesa-vulkan-drivers)")]
+    #[error(
+        "no graphics adapter: {0} (on Linux without a GPU, install Mesa's lavapipe: mesa-vulkan-drivers)"
+    )]
     NoAdapter(String),
     /// The adapter refused to open a device.
     #[error("could not open the graphics device: {0}")]

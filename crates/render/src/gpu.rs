@@ -6,10 +6,10 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec2;
 use wgpu::util::DeviceExt as _;
 
+use crate::RenderError;
 use crate::camera::Camera;
 use crate::models::{Models, Part};
-use crate::scene::{Capsule, Frame, Particle, PartInstance};
-use crate::RenderError;
+use crate::scene::{Capsule, Frame, PartInstance, Particle};
 
 /// Samples per pixel: edges of meshes are anti-aliased by multisampling, capsules also by
 /// their distance field.
@@ -262,10 +262,26 @@ impl Renderer {
         };
         // The capsule's colour sits after one padding float.
         let capsule_attrs = [
-            wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x2, offset: 0, shader_location: 0 },
-            wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x2, offset: 8, shader_location: 1 },
-            wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x3, offset: 16, shader_location: 2 },
-            wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x4, offset: 32, shader_location: 3 },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x2,
+                offset: 0,
+                shader_location: 0,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x2,
+                offset: 8,
+                shader_location: 1,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x3,
+                offset: 16,
+                shader_location: 2,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x4,
+                offset: 32,
+                shader_location: 3,
+            },
         ];
         let capsule_layout = wgpu::VertexBufferLayout {
             attributes: &capsule_attrs,
@@ -277,10 +293,26 @@ impl Renderer {
             attributes: &wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32],
         };
         let part_attrs = [
-            wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x2, offset: 0, shader_location: 2 },
-            wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x2, offset: 8, shader_location: 3 },
-            wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x2, offset: 16, shader_location: 4 },
-            wgpu::VertexAttribute { format: wgpu::VertexFormat::Float32x4, offset: 32, shader_location: 5 },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x2,
+                offset: 0,
+                shader_location: 2,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x2,
+                offset: 8,
+                shader_location: 3,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x2,
+                offset: 16,
+                shader_location: 4,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x4,
+                offset: 32,
+                shader_location: 5,
+            },
         ];
         let part_layout = wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<PartInstance>() as u64,
@@ -293,7 +325,14 @@ impl Renderer {
             attributes: &wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32, 2 => Float32, 3 => Uint32],
         };
         let wall = pipeline(device, &layout, &module(0), "wall", &[], format);
-        let capsules = pipeline(device, &layout, &module(1), "capsules", &[Some(capsule_layout)], format);
+        let capsules = pipeline(
+            device,
+            &layout,
+            &module(1),
+            "capsules",
+            &[Some(capsule_layout)],
+            format,
+        );
         let parts = pipeline(
             device,
             &layout,
@@ -302,7 +341,14 @@ impl Renderer {
             &[Some(vertex_layout), Some(part_layout)],
             format,
         );
-        let particles = pipeline(device, &layout, &module(3), "particles", &[Some(particle_layout)], format);
+        let particles = pipeline(
+            device,
+            &layout,
+            &module(3),
+            "particles",
+            &[Some(particle_layout)],
+            format,
+        );
         let meshes = Part::ALL
             .iter()
             .map(|&p| {
@@ -383,7 +429,12 @@ impl Renderer {
             time: frame.time,
             bounds_min: frame.bounds.0.to_array(),
             bounds_max: frame.bounds.1.to_array(),
-            wind: if frame.wind.is_finite() { frame.wind } else { Vec2::ZERO }.to_array(),
+            wind: if frame.wind.is_finite() {
+                frame.wind
+            } else {
+                Vec2::ZERO
+            }
+            .to_array(),
             _pad: [0.0; 2],
             waterfall: frame.waterfall,
         };
@@ -393,7 +444,8 @@ impl Renderer {
         self.part_instances.upload(device, queue, &frame.parts);
         self.part_ranges = frame.part_ranges;
         if frame.particles != self.last_particles {
-            self.particle_instances.upload(device, queue, &frame.particles);
+            self.particle_instances
+                .upload(device, queue, &frame.particles);
             self.last_particles.clone_from(&frame.particles);
         }
     }
@@ -450,15 +502,16 @@ impl Renderer {
         pass.set_pipeline(&self.wall);
         pass.draw(0..3, 0..1);
         stats.draw_calls += 1;
-        let capsules = |pass: &mut wgpu::RenderPass<'_>, list: &Instances, stats: &mut DrawStats| {
-            if list.len > 0 {
-                pass.set_pipeline(&self.capsules);
-                pass.set_vertex_buffer(0, list.buffer.slice(..));
-                pass.draw(0..6, 0..list.len);
-                stats.draw_calls += 1;
-                stats.instances += list.len;
-            }
-        };
+        let capsules =
+            |pass: &mut wgpu::RenderPass<'_>, list: &Instances, stats: &mut DrawStats| {
+                if list.len > 0 {
+                    pass.set_pipeline(&self.capsules);
+                    pass.set_vertex_buffer(0, list.buffer.slice(..));
+                    pass.draw(0..6, 0..list.len);
+                    stats.draw_calls += 1;
+                    stats.instances += list.len;
+                }
+            };
         capsules(&mut pass, &self.under, &mut stats);
         if self.part_instances.len > 0 {
             pass.set_pipeline(&self.parts);
@@ -523,7 +576,9 @@ pub struct Gpu {
 
 impl std::fmt::Debug for Gpu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Gpu").field("info", &self.info).finish_non_exhaustive()
+        f.debug_struct("Gpu")
+            .field("info", &self.info)
+            .finish_non_exhaustive()
     }
 }
 
@@ -533,7 +588,8 @@ impl Gpu {
     /// # Errors
     /// [`RenderError::NoAdapter`] if there is none, [`RenderError::Device`] if it refuses.
     pub fn headless() -> Result<Self, RenderError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             force_fallback_adapter: false,
@@ -564,7 +620,7 @@ impl Gpu {
 /// use agents::{Scenario, World};
 /// use render::{Camera, DrawOptions, Frame, Models, Offscreen, Particles};
 /// let world = World::new(Scenario::load("assets/walls/default.ron")?, 1)?;
-/// let mut off = Offscreen::new(Models::load("assets/models")?)?;
+/// let mut off = Offscreen::new(&Models::load("assets/models")?)?;
 /// let frame = Frame::build(&world, &DrawOptions::default(), &Particles::default());
 /// let camera = Camera::framing(glam::Vec2::splat(-100.0), glam::Vec2::splat(100.0), 1.6);
 /// let image = off.render(&frame, &camera, [1280, 800])?;
@@ -586,9 +642,9 @@ impl Offscreen {
     ///
     /// # Errors
     /// As [`Gpu::headless`] and [`Renderer::new`].
-    pub fn new(models: Models) -> Result<Self, RenderError> {
+    pub fn new(models: &Models) -> Result<Self, RenderError> {
         let gpu = Gpu::headless()?;
-        let renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT, &models)?;
+        let renderer = Renderer::new(&gpu.device, OFFSCREEN_FORMAT, models)?;
         Ok(Self {
             gpu,
             renderer,
@@ -613,17 +669,30 @@ impl Offscreen {
     /// # Errors
     /// [`RenderError::InvalidSize`] for a side of 0 or above [`MAX_SIDE`];
     /// [`RenderError::Gpu`] if drawing or reading back fails.
-    pub fn render(&mut self, frame: &Frame, camera: &Camera, size: [u32; 2]) -> Result<Image, RenderError> {
+    pub fn render(
+        &mut self,
+        frame: &Frame,
+        camera: &Camera,
+        size: [u32; 2],
+    ) -> Result<Image, RenderError> {
         let [w, h] = size;
         if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
-            return Err(RenderError::InvalidSize { width: w, height: h });
+            return Err(RenderError::InvalidSize {
+                width: w,
+                height: h,
+            });
         }
         let device = &self.gpu.device;
-        let padded = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         if self.target.as_ref().is_none_or(|t| t.2 != size) {
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("offscreen"),
-                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -643,9 +712,12 @@ impl Offscreen {
             return Err(RenderError::Gpu("no target".into()));
         };
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        self.renderer.prepare(device, &self.gpu.queue, frame, camera, size);
+        self.renderer
+            .prepare(device, &self.gpu.queue, frame, camera, size);
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("offscreen") });
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("offscreen"),
+        });
         self.renderer.render(device, &mut encoder, &view, size);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
@@ -662,7 +734,11 @@ impl Offscreen {
                     rows_per_image: Some(h),
                 },
             },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
         );
         self.gpu.queue.submit([encoder.finish()]);
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -674,7 +750,10 @@ impl Offscreen {
             let _ = tx.send(r);
         });
         device
-            .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
             .map_err(|e| RenderError::Gpu(e.to_string()))?;
         rx.recv()
             .map_err(|e| RenderError::Gpu(e.to_string()))?
@@ -689,6 +768,10 @@ impl Offscreen {
             }
         }
         buffer.unmap();
-        Ok(Image { width: w, height: h, rgba })
+        Ok(Image {
+            width: w,
+            height: h,
+            rgba,
+        })
     }
 }

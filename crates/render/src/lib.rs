@@ -14,7 +14,7 @@
 //! let world = World::new(Scenario::load("assets/walls/default.ron")?, 1)?;
 //! let b = &world.scenario().bounds;
 //! let camera = Camera::framing(b.min.into(), b.max.into(), 1280.0 / 800.0);
-//! let mut offscreen = Offscreen::new(Models::load("assets/models")?)?;
+//! let mut offscreen = Offscreen::new(&Models::load("assets/models")?)?;
 //! let frame = Frame::build(&world, &DrawOptions::default(), &Particles::default());
 //! let image = offscreen.render(&frame, &camera, [1280, 800])?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -33,9 +33,7 @@ pub use gpu::{
     check_shader,
 };
 pub use models::{Mesh, Models, Part};
-pub use scene::{
-    DUST_PER_SLIP, DrawOptions, Frame, FrameCounts, Particles, WATERFALL_PARTICLES,
-};
+pub use scene::{DUST_PER_SLIP, DrawOptions, Frame, FrameCounts, Particles, WATERFALL_PARTICLES};
 
 /// The `wgpu` this crate draws with (the version egui-wgpu uses).
 pub use wgpu;

@@ -194,7 +194,7 @@ pub fn parse_glb(bytes: &[u8], path: &Path) -> Result<Mesh, RenderError> {
         Some(i) => i.into_u32().collect(),
         None => (0..positions.len() as u32).collect(),
     };
-    if indices.is_empty() || indices.len() % 3 != 0 {
+    if indices.is_empty() || !indices.len().is_multiple_of(3) {
         return Err(fail(format!(
             "{} indices do not make whole triangles",
             indices.len()
@@ -238,7 +238,7 @@ pub fn write_glb(mesh: &Mesh, name: &str) -> Vec<u8> {
         bin.extend_from_slice(&(i as u16).to_le_bytes());
     }
     let indices_len = bin.len() - indices_at;
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let mut json = String::new();
@@ -271,7 +271,7 @@ pub fn write_glb(mesh: &Mesh, name: &str) -> Vec<u8> {
         y1 = max[1],
         z1 = max[2],
     );
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(' ');
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();
@@ -312,7 +312,8 @@ fn fan(center: [f32; 2], outline: &[[f32; 2]]) -> Mesh {
     for i in 0..n {
         let j = (i + 1) % n;
         let (m0, m1, r0, r1) = (1 + i, 1 + j, 1 + n + i, 1 + n + j);
-        mesh.indices.extend_from_slice(&[0, m0, m1, m0, r0, r1, m0, r1, m1]);
+        mesh.indices
+            .extend_from_slice(&[0, m0, m1, m0, r0, r1, m0, r1, m1]);
     }
     mesh
 }
@@ -344,14 +345,14 @@ fn superellipse(center: [f32; 2], a: f32, b: f32, e: f32, n: usize) -> Vec<[f32;
 #[must_use]
 pub fn generate(part: Part) -> Mesh {
     match part {
-        Part::Link => fan([0.5, 0.0], &superellipse([0.5, 0.0], 0.5, 0.5, 3.5, 32)),
-        Part::Torso => fan([0.5, 0.0], &superellipse([0.5, 0.0], 0.5, 0.5, 2.6, 40)),
-        Part::Head | Part::Joint => fan([0.0, 0.0], &superellipse([0.0, 0.0], 0.5, 0.5, 2.0, 28)),
-        Part::Hand => fan([0.0, 0.0], &superellipse([0.0, 0.0], 0.5, 0.42, 2.4, 20)),
-        Part::Foot => fan([0.1, 0.0], &superellipse([0.1, 0.0], 0.6, 0.28, 2.8, 24)),
+        Part::Link => fan([0.5, 0.0], &superellipse([0.5, 0.0], 0.5, 0.5, 3.5, 16)),
+        Part::Torso => fan([0.5, 0.0], &superellipse([0.5, 0.0], 0.5, 0.5, 2.6, 20)),
+        Part::Head | Part::Joint => fan([0.0, 0.0], &superellipse([0.0, 0.0], 0.5, 0.5, 2.0, 18)),
+        Part::Hand => fan([0.0, 0.0], &superellipse([0.0, 0.0], 0.5, 0.42, 2.4, 10)),
+        Part::Foot => fan([0.1, 0.0], &superellipse([0.1, 0.0], 0.6, 0.28, 2.8, 12)),
         Part::Hold => {
             // An irregular stone: radii from a fixed sequence, so the file never changes.
-            let n = 14;
+            let n = 10;
             let outline: Vec<[f32; 2]> = (0..n)
                 .map(|i| {
                     let t = i as f32 / n as f32 * TAU;

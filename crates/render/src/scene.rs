@@ -298,16 +298,18 @@ impl Frame {
                 frame
                     .under
                     .push(capsule(a, b, r + o.margin, 0.0, [0.95, 0.35, 0.2, 0.22]));
-                frame
-                    .under
-                    .push(Capsule { ring: 0.25, ..capsule(a, b, r + o.margin, 0.5, [0.95, 0.4, 0.2, 0.7]) });
+                frame.under.push(Capsule {
+                    ring: 0.25,
+                    ..capsule(a, b, r + o.margin, 0.5, [0.95, 0.4, 0.2, 0.7])
+                });
             }
             frame
                 .under
                 .push(capsule(a, b, r.max(0.6), 0.5, [0.16, 0.14, 0.13, 1.0]));
-            frame
-                .under
-                .push(Capsule { ring: 0.5, ..capsule(a, b, r.max(0.6), 0.5, [0.45, 0.4, 0.36, 1.0]) });
+            frame.under.push(Capsule {
+                ring: 0.5,
+                ..capsule(a, b, r.max(0.6), 0.5, [0.45, 0.4, 0.36, 1.0])
+            });
         }
 
         // The roadmap.
@@ -316,12 +318,14 @@ impl Frame {
                 if let (Some(p), Some(q)) = (roadmap.position(a), roadmap.position(b)) {
                     frame
                         .under
-                        .push(capsule(p, q, 0.0, 0.9, [0.95, 0.95, 0.7, 0.45]));
+                        .push(capsule(p, q, 0.0, 0.9, [0.95, 0.95, 0.7, 0.3]));
                 }
             }
             for m in roadmap.milestones() {
                 if let Some(p) = roadmap.position(m) {
-                    frame.under.push(capsule(p, p, 0.35, 1.5, [1.0, 0.95, 0.5, 0.9]));
+                    frame
+                        .under
+                        .push(capsule(p, p, 0.35, 1.5, [1.0, 0.95, 0.5, 0.9]));
                 }
             }
         }
@@ -347,7 +351,12 @@ impl Frame {
                 })
                 .unwrap_or_default();
             if slipped {
-                polyline(&mut frame.under, a.route_before_slip(), 0.35, [0.95, 0.2, 0.15, 0.85]);
+                polyline(
+                    &mut frame.under,
+                    a.route_before_slip(),
+                    0.35,
+                    [0.95, 0.2, 0.15, 0.85],
+                );
                 polyline(&mut frame.under, &route, 0.35, [0.3, 0.95, 0.4, 0.85]);
             } else {
                 polyline(&mut frame.under, &route, 0.3, rgba(a.color(), 0.6));
@@ -368,10 +377,16 @@ impl Frame {
         };
         let mut shown_slippery = Vec::new();
         for m in roadmap.milestones() {
-            let Some(p) = roadmap.position(m) else { continue };
+            let Some(p) = roadmap.position(m) else {
+                continue;
+            };
             let h = hash(m.0);
             let authored = scenario.holds.get(m.index());
-            let size = if authored.is_some() { HOLD_SIZE.0 } else { HOLD_SIZE.1 } * (0.85 + 0.3 * h);
+            let size = if authored.is_some() {
+                HOLD_SIZE.0
+            } else {
+                HOLD_SIZE.1
+            } * (0.85 + 0.3 * h);
             let finish = authored.is_some_and(|h| h.kind == HoldKind::Finish);
             let slippery = found[m.index()] || (options.reveal_slippery && world.is_slippery(m));
             let color = if finish {
@@ -382,12 +397,21 @@ impl Frame {
                 let g = 0.5 + 0.15 * hash(m.0 ^ 0xABCD);
                 [g + 0.08, g, g - 0.07]
             };
-            groups[Part::Hold.index()].push(placed(p, size, h * std::f32::consts::TAU, rgba(color, 1.0)));
+            groups[Part::Hold.index()].push(placed(
+                p,
+                size,
+                h * std::f32::consts::TAU,
+                rgba(color, 1.0),
+            ));
             if finish {
-                frame.under.push(ring(p, size * 0.95, 0.6, rgba(FINISH_GREEN, 0.9)));
+                frame
+                    .under
+                    .push(ring(p, size * 0.95, 0.6, rgba(FINISH_GREEN, 0.9)));
             }
             if slippery {
-                frame.under.push(ring(p, size * 0.9, 0.4, rgba(SLIPPERY_BLUE, 0.9)));
+                frame
+                    .under
+                    .push(ring(p, size * 0.9, 0.4, rgba(SLIPPERY_BLUE, 0.9)));
                 shown_slippery.push(p);
             }
         }
@@ -407,7 +431,9 @@ impl Frame {
                     }
                 }
                 if let Some(head) = body.head() {
-                    frame.over.push(capsule(body.neck, body.tail, 0.5, 0.75, color));
+                    frame
+                        .over
+                        .push(capsule(body.neck, body.tail, 0.5, 0.75, color));
                     frame.over.push(ring(head, 2.4, 0.6, color));
                 }
                 continue;
@@ -427,7 +453,11 @@ impl Frame {
                     groups[Part::Foot.index()].push(placed(
                         end,
                         3.0,
-                        if side < 0.0 { std::f32::consts::PI } else { 0.0 },
+                        if side < 0.0 {
+                            std::f32::consts::PI
+                        } else {
+                            0.0
+                        },
                         color,
                     ));
                 } else {
@@ -444,7 +474,12 @@ impl Frame {
                 } else {
                     body.neck - up * 9.0
                 };
-                groups[Part::Torso.index()].push(along(body.neck + up * 0.8, tail - up * 0.8, 5.0, color));
+                groups[Part::Torso.index()].push(along(
+                    body.neck + up * 0.8,
+                    tail - up * 0.8,
+                    5.0,
+                    color,
+                ));
                 groups[Part::Head.index()].push(placed(head, 4.8, 0.0, color));
             }
         }
@@ -483,7 +518,8 @@ impl Frame {
             let wind = frame.wind.length().min(1.0);
             let leaves = LEAVES.0 + ((LEAVES.1 - LEAVES.0) as f32 * wind) as usize;
             for i in 0..leaves {
-                let origin = bounds.0 + size * Vec2::new(hash(i as u32 * 2 + 901), hash(i as u32 * 2 + 902));
+                let origin =
+                    bounds.0 + size * Vec2::new(hash(i as u32 * 2 + 901), hash(i as u32 * 2 + 902));
                 push(&mut frame.particles, origin, 0.0, 3);
             }
         }

@@ -50,7 +50,7 @@ fn vs_main(@builtin(vertex_index) vi: u32, inst: Inst) -> VsOut {
             let dir = vec2<f32>(cos(h1 * TAU), abs(sin(h1 * TAU)) * 0.8 + 0.2);
             let v = dir * (3.0 + 9.0 * h2);
             p = inst.origin + v * age + vec2<f32>(0.0, -4.5 * age * age) + g.wind * age * 2.0;
-            size = size * (0.35 + 0.5 * h3);
+            size = size * (1.2 + 1.5 * h3);
             color = vec4<f32>(0.74, 0.64, 0.5, 0.75 * (1.0 - age / life));
         }
         case 2u: {
