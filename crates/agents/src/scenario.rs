@@ -489,6 +489,13 @@ impl Scenario {
                     h.pos
                 )));
             }
+            let (b0, b1) = (self.bounds.min, self.bounds.max);
+            if h.pos.0 < b0.0 || h.pos.0 > b1.0 || h.pos.1 < b0.1 || h.pos.1 > b1.1 {
+                return Err(Invalid(format!(
+                    "hold {i} at ({}, {}) lies outside the bounds ({}, {}) to ({}, {})",
+                    h.pos.0, h.pos.1, b0.0, b0.1, b1.0, b1.1
+                )));
+            }
         }
         match self
             .holds

@@ -11,6 +11,8 @@ use crate::body::{Body, Grip, chain_collides, collides, reversed};
 use crate::scenario::{AgentSpec, BodySpec, HoldKind, Scenario, v};
 use crate::{AgentError, Event, EventKind};
 
+mod edit;
+
 /// The simulation's fixed time step, in seconds (60 Hz).
 pub const TICK: f32 = 1.0 / 60.0;
 
@@ -263,6 +265,8 @@ pub struct World {
     scenario: Scenario,
     seed: u64,
     roadmap: Roadmap,
+    /// The milestone of each scenario hold, by the hold's index.
+    hold_ids: Vec<MilestoneId>,
     finish: MilestoneId,
     slippery: Vec<bool>,
     agents: Vec<Agent>,
@@ -452,6 +456,7 @@ impl World {
             wind_direction: scenario.wind.direction,
             occupancy: vec![None; roadmap.id_bound()],
             tracking: Tracking::default(),
+            hold_ids: (0..scenario.holds.len() as u32).map(MilestoneId).collect(),
             scenario,
             seed,
             roadmap,

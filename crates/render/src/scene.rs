@@ -381,7 +381,7 @@ impl Frame {
                 continue;
             };
             let h = hash(m.0);
-            let authored = scenario.holds.get(m.index());
+            let authored = world.hold_at(m).and_then(|i| scenario.holds.get(i));
             let size = if authored.is_some() {
                 HOLD_SIZE.0
             } else {

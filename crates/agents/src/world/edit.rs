@@ -1,0 +1,378 @@
+//! Live edits of a running world: holds, obstacles, climbers' bodies and solvers.
+//!
+//! Each edit first checks that the scenario stays valid (so a wall saved after any run of
+//! edits loads again), then changes the roadmap in place and repairs every climber's
+//! D* Lite route from the edit's [`planner::Changes`], without a restart.
+
+use glam::Vec2;
+use ik::Solver;
+use planner::{Changes, MilestoneId};
+
+use super::{Agent, Phase, World};
+use crate::body::{Body, Grip};
+use crate::scenario::{BodySpec, HoldKind, HoldSpec, ObstacleSpec, v};
+use crate::{AgentError, EventKind};
+
+impl World {
+    /// The milestone of the scenario's hold `index`.
+    #[must_use]
+    pub fn hold_milestone(&self, index: usize) -> Option<MilestoneId> {
+        self.hold_ids.get(index).copied()
+    }
+
+    /// The scenario hold at a milestone, if it is one (sampled milestones are not).
+    #[must_use]
+    pub fn hold_at(&self, id: MilestoneId) -> Option<usize> {
+        self.hold_ids.iter().position(|&h| h == id)
+    }
+
+    fn hold_id(&self, index: usize) -> Result<MilestoneId, AgentError> {
+        self.hold_milestone(index).ok_or_else(|| {
+            AgentError::Invalid(format!(
+                "there is no hold {index} (the wall has {})",
+                self.hold_ids.len()
+            ))
+        })
+    }
+
+    /// Who grips the milestone, if anyone.
+    fn gripper(&self, id: MilestoneId) -> Option<&Agent> {
+        self.agents.iter().find(|a| {
+            a.body
+                .limbs
+                .iter()
+                .any(|l| l.grip == Some(Grip::Hold(id)))
+        })
+    }
+
+    /// Repairs every climber's route after a roadmap edit, and sizes the per-milestone
+    /// tables to the roadmap.
+    fn repair(&mut self, changes: &Changes) -> Result<(), AgentError> {
+        let bound = self.roadmap.id_bound();
+        self.slippery.resize(bound, false);
+        self.occupancy.resize(bound, None);
+        for i in 0..self.agents.len() {
+            let a = &mut self.agents[i];
+            if matches!(a.phase, Phase::Done) {
+                continue;
+            }
+            a.planner.apply(&self.roadmap, changes)?;
+            a.stats.replans += 1;
+            if matches!(a.phase, Phase::Stuck) && self.roadmap.connected(a.at, self.finish) {
+                a.phase = Phase::Idle;
+            }
+            self.emit(i, EventKind::Replan);
+        }
+        Ok(())
+    }
+
+    /// Adds a hold; returns its index in the scenario. Climbers replan at once.
+    ///
+    /// ```
+    /// use agents::{HoldKind, HoldSpec, Scenario, World};
+    /// let mut world = World::new(Scenario::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/walls/two-arm.ron"))?, 1)?;
+    /// let before = world.roadmap().milestone_count();
+    /// let index = world.add_hold(HoldSpec { pos: (7.5, 3.25), kind: HoldKind::Normal })?;
+    /// assert_eq!(world.roadmap().milestone_count(), before + 1);
+    /// assert_eq!(world.scenario().holds[index].pos, (7.5, 3.25));
+    /// // A second finish is refused: a wall has exactly one.
+    /// assert!(world.add_hold(HoldSpec { pos: (1.0, 1.0), kind: HoldKind::Finish }).is_err());
+    /// # Ok::<(), agents::AgentError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] naming what is wrong: outside the bounds, inside an
+    /// obstacle, on another hold, a second finish, a non-finite position.
+    pub fn add_hold(&mut self, hold: HoldSpec) -> Result<usize, AgentError> {
+        let mut candidate = self.scenario.clone();
+        candidate.holds.push(hold);
+        candidate.validate()?;
+        let index = candidate.holds.len() - 1;
+        let (id, changes) = self
+            .roadmap
+            .add_milestone(v(hold.pos))
+            .map_err(|e| hold_error(index, e))?;
+        self.scenario = candidate;
+        self.hold_ids.push(id);
+        self.repair(&changes)?;
+        self.slippery[id.index()] = hold.kind == HoldKind::Slippery;
+        Ok(index)
+    }
+
+    /// Moves hold `index` to `to`. A hold a climber grips cannot move; moving a climber's
+    /// start hold moves its start with it.
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] naming what is wrong.
+    pub fn move_hold(&mut self, index: usize, to: (f32, f32)) -> Result<(), AgentError> {
+        let id = self.hold_id(index)?;
+        if let Some(a) = self.gripper(id).or_else(|| self.agents.iter().find(|a| a.at == id)) {
+            return Err(AgentError::Invalid(format!(
+                "hold {index} is held by agent '{}'; it can move once it is let go",
+                a.name()
+            )));
+        }
+        let mut candidate = self.scenario.clone();
+        let from = candidate.holds[index].pos;
+        candidate.holds[index].pos = to;
+        for a in &mut candidate.agents {
+            if a.start == from {
+                a.start = to;
+            }
+        }
+        candidate.validate()?;
+        let changes = self
+            .roadmap
+            .move_milestone(id, v(to))
+            .map_err(|e| hold_error(index, e))?;
+        for (agent, spec) in self.agents.iter_mut().zip(&candidate.agents) {
+            agent.spec.start = spec.start;
+        }
+        self.scenario = candidate;
+        self.repair(&changes)
+    }
+
+    /// Removes hold `index` and returns it. The finish, a climber's start hold, a hold a
+    /// climber grips or stands on cannot be removed.
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] naming what is wrong.
+    pub fn remove_hold(&mut self, index: usize) -> Result<HoldSpec, AgentError> {
+        let id = self.hold_id(index)?;
+        let hold = self.scenario.holds[index];
+        if hold.kind == HoldKind::Finish {
+            return Err(AgentError::Invalid(format!(
+                "hold {index} is the finish; make another hold the finish first"
+            )));
+        }
+        if let Some(a) = self.scenario.agents.iter().find(|a| a.start == hold.pos) {
+            return Err(AgentError::Invalid(format!(
+                "hold {index} is where agent '{}' starts",
+                a.name
+            )));
+        }
+        if let Some(a) = self.gripper(id).or_else(|| self.agents.iter().find(|a| a.at == id)) {
+            return Err(AgentError::Invalid(format!(
+                "hold {index} is held by agent '{}'",
+                a.name()
+            )));
+        }
+        let mut candidate = self.scenario.clone();
+        candidate.holds.remove(index);
+        candidate.validate()?;
+        let changes = self
+            .roadmap
+            .remove_milestone(id)
+            .map_err(|e| hold_error(index, e))?;
+        self.scenario = candidate;
+        self.hold_ids.remove(index);
+        self.slippery[id.index()] = false;
+        self.repair(&changes)?;
+        Ok(hold)
+    }
+
+    /// Sets what hold `index` is. Making a hold the finish turns the old finish into a
+    /// normal hold and sends every climber that is not done to the new one.
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] when the finish would be left with no successor.
+    pub fn set_hold_kind(&mut self, index: usize, kind: HoldKind) -> Result<(), AgentError> {
+        let id = self.hold_id(index)?;
+        let old = self.scenario.holds[index].kind;
+        if old == kind {
+            return Ok(());
+        }
+        if old == HoldKind::Finish {
+            return Err(AgentError::Invalid(format!(
+                "hold {index} is the finish; make another hold the finish instead"
+            )));
+        }
+        let mut candidate = self.scenario.clone();
+        if kind == HoldKind::Finish {
+            for h in &mut candidate.holds {
+                if h.kind == HoldKind::Finish {
+                    h.kind = HoldKind::Normal;
+                }
+            }
+        }
+        candidate.holds[index].kind = kind;
+        candidate.validate()?;
+        self.scenario = candidate;
+        self.slippery[id.index()] = kind == HoldKind::Slippery;
+        if kind == HoldKind::Finish {
+            self.finish = id;
+            for i in 0..self.agents.len() {
+                let a = &mut self.agents[i];
+                if matches!(a.phase, Phase::Done) {
+                    continue;
+                }
+                a.planner = planner::DStarLite::new(&self.roadmap, a.at, id)?;
+                for &s in &a.known_slippery {
+                    let _ = a.planner.block(&self.roadmap, s);
+                }
+                a.stats.replans += 1;
+                if !self.roadmap.connected(a.at, id) {
+                    a.phase = Phase::Stuck;
+                } else if matches!(a.phase, Phase::Stuck) {
+                    a.phase = Phase::Idle;
+                }
+                self.emit(i, EventKind::Replan);
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds an obstacle; returns its index. It may not cover a hold.
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] naming what is wrong (a bad radius or margin, a covered
+    /// hold).
+    pub fn add_obstacle(&mut self, obstacle: ObstacleSpec) -> Result<usize, AgentError> {
+        let mut candidate = self.scenario.clone();
+        candidate.obstacles.push(obstacle);
+        let index = candidate.obstacles.len() - 1;
+        let planned = self.check_obstacles(&candidate, index)?;
+        let (_, changes) = self.roadmap.add_obstacle(planned)?;
+        self.scenario = candidate;
+        self.repair(&changes)?;
+        Ok(index)
+    }
+
+    /// Replaces obstacle `index` (to move it, resize it or change its margin).
+    ///
+    /// # Errors
+    /// As [`World::add_obstacle`], and for an unknown index.
+    pub fn replace_obstacle(&mut self, index: usize, obstacle: ObstacleSpec) -> Result<(), AgentError> {
+        let mut candidate = self.scenario.clone();
+        let slot = candidate.obstacles.get_mut(index).ok_or_else(|| {
+            AgentError::Invalid(format!("there is no obstacle {index}"))
+        })?;
+        *slot = obstacle;
+        let planned = self.check_obstacles(&candidate, index)?;
+        let changes = self.roadmap.replace_obstacle(index, planned)?;
+        self.scenario = candidate;
+        self.repair(&changes)
+    }
+
+    /// Removes obstacle `index` and returns it.
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] for an unknown index.
+    pub fn remove_obstacle(&mut self, index: usize) -> Result<ObstacleSpec, AgentError> {
+        if index >= self.scenario.obstacles.len() {
+            return Err(AgentError::Invalid(format!("there is no obstacle {index}")));
+        }
+        let (_, changes) = self.roadmap.remove_obstacle(index)?;
+        let old = self.scenario.obstacles.remove(index);
+        self.repair(&changes)?;
+        Ok(old)
+    }
+
+    /// Validates a candidate scenario whose obstacle `index` changed, and returns that
+    /// obstacle for the planner; refuses one that covers a hold or a climber.
+    fn check_obstacles(
+        &self,
+        candidate: &crate::Scenario,
+        index: usize,
+    ) -> Result<planner::Obstacle, AgentError> {
+        candidate.validate()?;
+        let planned = candidate.planner_obstacles()?[index];
+        for (h, hold) in candidate.holds.iter().enumerate() {
+            if planned.contains(v(hold.pos)) {
+                return Err(AgentError::Invalid(format!(
+                    "obstacle {index} would cover hold {h} at ({}, {})",
+                    hold.pos.0, hold.pos.1
+                )));
+            }
+        }
+        for a in &self.agents {
+            if a.body.segments().any(|(p, q)| planned.blocks(p, q)) {
+                return Err(AgentError::Invalid(format!(
+                    "obstacle {index} would go through agent '{}'",
+                    a.name()
+                )));
+            }
+        }
+        Ok(planned)
+    }
+
+    /// Switches a climber's IK solver (by its id, as in scenario files).
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] for an unknown solver or one its body cannot use (the
+    /// closed form needs 2-link limbs); [`AgentError::UnknownAgent`].
+    pub fn set_solver(&mut self, agent: usize, solver: Solver) -> Result<(), AgentError> {
+        let mut candidate = self.scenario.clone();
+        candidate
+            .agents
+            .get_mut(agent)
+            .ok_or(AgentError::UnknownAgent(agent))?
+            .solver = solver.id().to_owned();
+        candidate.validate()?;
+        self.scenario = candidate;
+        let a = &mut self.agents[agent];
+        a.solver = solver;
+        a.spec.solver = solver.id().to_owned();
+        Ok(())
+    }
+
+    /// Gives a climber a new body (link counts and lengths, offsets) at its current hold;
+    /// it lets go, hangs from that hold with the new body and climbs on.
+    ///
+    /// ```
+    /// use agents::{BodySpec, Scenario, World};
+    /// let mut world = World::new(Scenario::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/walls/worm.ron"))?, 1)?;
+    /// world.set_body(0, BodySpec::Worm { links: vec![3.0; 6] })?;
+    /// assert_eq!(world.agents()[0].body().limbs[0].chain.len(), 6);
+    /// assert!(world.set_body(0, BodySpec::Worm { links: vec![3.0, 0.0] }).is_err());
+    /// # Ok::<(), agents::AgentError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] for a bad body (a zero or non-finite length, a solver it
+    /// cannot use); [`AgentError::UnknownAgent`].
+    pub fn set_body(&mut self, agent: usize, body: BodySpec) -> Result<(), AgentError> {
+        let mut candidate = self.scenario.clone();
+        candidate
+            .agents
+            .get_mut(agent)
+            .ok_or(AgentError::UnknownAgent(agent))?
+            .body = body.clone();
+        candidate.validate()?;
+        let at = self.agents[agent].at;
+        let p = self.roadmap.position(at).unwrap_or(Vec2::ZERO);
+        let new_body = Body::new(&body, at, p)?;
+        self.scenario = candidate;
+        for slot in &mut self.occupancy {
+            if *slot == Some(agent) {
+                *slot = None;
+            }
+        }
+        let a = &mut self.agents[agent];
+        a.spec.body = body;
+        a.snapshot = new_body.clone();
+        a.body = new_body;
+        if !matches!(a.phase, Phase::Done | Phase::Stuck) {
+            a.phase = Phase::Idle;
+        }
+        a.cycle = 0;
+        for l in &self.agents[agent].body.limbs {
+            if let Some(Grip::Hold(h)) = l.grip {
+                self.occupancy[h.index()] = Some(agent);
+            }
+        }
+        Ok(())
+    }
+}
+
+fn hold_error(index: usize, e: planner::PlannerError) -> AgentError {
+    match e {
+        planner::PlannerError::InsideObstacle { obstacle, .. } => {
+            AgentError::Invalid(format!("hold {index} would lie inside obstacle {obstacle}"))
+        }
+        planner::PlannerError::DuplicateHold { .. } => {
+            AgentError::Invalid(format!("hold {index} would be at the same place as another milestone"))
+        }
+        other => AgentError::Planner(other),
+    }
+}
