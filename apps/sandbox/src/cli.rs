@@ -1,6 +1,7 @@
 //! The command line.
 //!
 //! ```text
+//! sandbox [WALL] [--seed N] [--screenshot FILE --frames N] [--mute]
 //! sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
 //! sandbox validate WALL
 //! sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
@@ -20,6 +21,7 @@ use agents::{Scenario, World};
 use crate::shots::{self, Output, RenderOptions};
 
 const USAGE: &str = "usage:
+  sandbox [WALL] [--seed N] [--screenshot FILE [--frames N]] [--mute]   (the window)
   sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
   sandbox validate WALL
   sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
@@ -50,6 +52,46 @@ pub enum Command {
     Validate(PathBuf),
     /// Draw pictures of a climb.
     Render(RenderOptions),
+    /// Open the window.
+    Window(crate::app::WindowOptions),
+}
+
+fn parse_window(args: &[String]) -> Result<Command, String> {
+    let mut o = crate::app::WindowOptions::new(crate::app::default_wall());
+    let mut wall = None;
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| format!("`{name}` needs a value\n{USAGE}"))
+        };
+        match arg.as_str() {
+            "--seed" => {
+                o.seed = value("--seed")?
+                    .parse()
+                    .map_err(|_| "`--seed` takes a whole number".to_owned())?;
+            }
+            "--screenshot" => o.screenshot = Some(value("--screenshot")?.into()),
+            "--frames" => {
+                o.frames = value("--frames")?
+                    .parse()
+                    .ok()
+                    .filter(|&n: &u32| n >= 1)
+                    .ok_or_else(|| "`--frames` takes a whole number of at least 1".to_owned())?;
+            }
+            "--mute" => o.mute = true,
+            flag if flag.starts_with("--") => {
+                return Err(format!("unknown option `{flag}`\n{USAGE}"));
+            }
+            file if wall.is_none() => wall = Some(PathBuf::from(file)),
+            extra => return Err(format!("unexpected argument `{extra}`\n{USAGE}")),
+        }
+    }
+    if let Some(w) = wall {
+        o.wall = w;
+    }
+    Ok(Command::Window(o))
 }
 
 fn number(name: &str, v: &str) -> Result<f32, String> {
@@ -135,9 +177,9 @@ fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String>
 /// ```
 pub fn parse(args: &[String]) -> Result<Command, String> {
     let mut it = args.iter();
-    let cmd = it
-        .next()
-        .ok_or_else(|| format!("no command given\n{USAGE}"))?;
+    let Some(cmd) = it.next() else {
+        return parse_window(args);
+    };
     match cmd.as_str() {
         "validate" => {
             let wall = it
@@ -193,6 +235,7 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
         }
         "render" => parse_render(it),
         "-h" | "--help" | "help" => Err(USAGE.to_owned()),
+        other if other.starts_with("--") || other.ends_with(".ron") => parse_window(args),
         other => Err(format!("unknown command `{other}`\n{USAGE}")),
     }
 }
@@ -355,6 +398,13 @@ pub fn main(args: &[String]) -> i32 {
             }
             Err(e) => {
                 eprintln!("{}: {e}", path.display());
+                2
+            }
+        },
+        Command::Window(options) => match crate::app::run(&options) {
+            Ok(()) => 0,
+            Err(message) => {
+                eprintln!("{message}");
                 2
             }
         },

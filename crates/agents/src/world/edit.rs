@@ -37,12 +37,9 @@ impl World {
 
     /// Who grips the milestone, if anyone.
     fn gripper(&self, id: MilestoneId) -> Option<&Agent> {
-        self.agents.iter().find(|a| {
-            a.body
-                .limbs
-                .iter()
-                .any(|l| l.grip == Some(Grip::Hold(id)))
-        })
+        self.agents
+            .iter()
+            .find(|a| a.body.limbs.iter().any(|l| l.grip == Some(Grip::Hold(id))))
     }
 
     /// Repairs every climber's route after a roadmap edit, and sizes the per-milestone
@@ -106,7 +103,10 @@ impl World {
     /// [`AgentError::Invalid`] naming what is wrong.
     pub fn move_hold(&mut self, index: usize, to: (f32, f32)) -> Result<(), AgentError> {
         let id = self.hold_id(index)?;
-        if let Some(a) = self.gripper(id).or_else(|| self.agents.iter().find(|a| a.at == id)) {
+        if let Some(a) = self
+            .gripper(id)
+            .or_else(|| self.agents.iter().find(|a| a.at == id))
+        {
             return Err(AgentError::Invalid(format!(
                 "hold {index} is held by agent '{}'; it can move once it is let go",
                 a.name()
@@ -151,7 +151,10 @@ impl World {
                 a.name
             )));
         }
-        if let Some(a) = self.gripper(id).or_else(|| self.agents.iter().find(|a| a.at == id)) {
+        if let Some(a) = self
+            .gripper(id)
+            .or_else(|| self.agents.iter().find(|a| a.at == id))
+        {
             return Err(AgentError::Invalid(format!(
                 "hold {index} is held by agent '{}'",
                 a.name()
@@ -242,11 +245,16 @@ impl World {
     ///
     /// # Errors
     /// As [`World::add_obstacle`], and for an unknown index.
-    pub fn replace_obstacle(&mut self, index: usize, obstacle: ObstacleSpec) -> Result<(), AgentError> {
+    pub fn replace_obstacle(
+        &mut self,
+        index: usize,
+        obstacle: ObstacleSpec,
+    ) -> Result<(), AgentError> {
         let mut candidate = self.scenario.clone();
-        let slot = candidate.obstacles.get_mut(index).ok_or_else(|| {
-            AgentError::Invalid(format!("there is no obstacle {index}"))
-        })?;
+        let slot = candidate
+            .obstacles
+            .get_mut(index)
+            .ok_or_else(|| AgentError::Invalid(format!("there is no obstacle {index}")))?;
         *slot = obstacle;
         let planned = self.check_obstacles(&candidate, index)?;
         let changes = self.roadmap.replace_obstacle(index, planned)?;
@@ -370,9 +378,32 @@ fn hold_error(index: usize, e: planner::PlannerError) -> AgentError {
         planner::PlannerError::InsideObstacle { obstacle, .. } => {
             AgentError::Invalid(format!("hold {index} would lie inside obstacle {obstacle}"))
         }
-        planner::PlannerError::DuplicateHold { .. } => {
-            AgentError::Invalid(format!("hold {index} would be at the same place as another milestone"))
-        }
+        planner::PlannerError::DuplicateHold { .. } => AgentError::Invalid(format!(
+            "hold {index} would be at the same place as another milestone"
+        )),
         other => AgentError::Planner(other),
+    }
+}
+
+impl World {
+    /// Sets a climber's own colour (sRGB, 0 to 1); the drawn colour still fades with
+    /// energy.
+    ///
+    /// # Errors
+    /// [`AgentError::Invalid`] for a channel outside 0 to 1; [`AgentError::UnknownAgent`].
+    pub fn set_color(&mut self, agent: usize, color: [f32; 3]) -> Result<(), AgentError> {
+        if !color.iter().all(|c| (0.0..=1.0).contains(c)) {
+            return Err(AgentError::Invalid(format!(
+                "colour {color:?}: each channel must be 0 to 1"
+            )));
+        }
+        let a = self
+            .agents
+            .get_mut(agent)
+            .ok_or(AgentError::UnknownAgent(agent))?;
+        a.color = color;
+        a.spec.color = Some(color);
+        self.scenario.agents[agent].color = Some(color);
+        Ok(())
     }
 }

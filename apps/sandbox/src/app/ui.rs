@@ -1,0 +1,1351 @@
+//! The inspector and the wall view: everything the window shows, as one egui function
+//! over a [`Session`], so tests drive it without a window (egui_kittest).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use agents::{AgentSpec, BodySpec, HoldKind, HoldSpec, ObstacleSpec, Phase, Scenario, Tuning};
+use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2 as EVec2};
+use glam::Vec2;
+use ik::Solver;
+use render::{Camera, DrawOptions, Frame, Models};
+
+use super::session::Session;
+use super::sound::Audio;
+use super::view::GpuView;
+
+/// What a click or drag in the view does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tool {
+    /// Select and drag holds and obstacles; drag empty rock to pan.
+    Select,
+    /// Click to add a hold.
+    AddHold,
+    /// Drag from the centre to draw a circle obstacle.
+    Circle,
+    /// Drag from one end to the other to draw a segment obstacle.
+    Segment,
+}
+
+impl Tool {
+    const ALL: [(Tool, &'static str); 4] = [
+        (Tool::Select, "Select / move"),
+        (Tool::AddHold, "Add hold"),
+        (Tool::Circle, "Draw circle"),
+        (Tool::Segment, "Draw segment"),
+    ];
+}
+
+/// What is selected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selection {
+    /// Nothing.
+    None,
+    /// A scenario hold, by index.
+    Hold(usize),
+    /// An obstacle, by index.
+    Obstacle(usize),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Drag {
+    Pan,
+    Hold { index: usize, to: Vec2 },
+    Obstacle { index: usize, from: Vec2, to: Vec2 },
+    NewCircle { center: Vec2, to: Vec2 },
+    NewSegment { a: Vec2, b: Vec2 },
+}
+
+/// CPU time of the latest frame, split by stage, in milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrameTimes {
+    /// Stepping the world.
+    pub simulation: f32,
+    /// Building the UI (inspector, plots, view interaction).
+    pub ui: f32,
+    /// Reading the world into a frame and encoding the GPU work.
+    pub render: f32,
+}
+
+/// The whole window's state.
+pub struct SandboxUi {
+    /// The model.
+    pub session: Session,
+    /// The overlays.
+    pub draw: DrawOptions,
+    /// The view's camera.
+    pub camera: Camera,
+    framed: bool,
+    /// The active tool.
+    pub tool: Tool,
+    /// The selection.
+    pub selection: Selection,
+    /// The agent the camera follows.
+    pub follow: Option<usize>,
+    /// The wall file path field.
+    pub path_text: String,
+    /// Whether the help window is open.
+    pub help_open: bool,
+    /// Sound.
+    pub audio: Audio,
+    audio_said: bool,
+    drag: Option<Drag>,
+    /// Where the view was drawn in the latest frame.
+    pub view_rect: Rect,
+    new_body: usize,
+    pending: Scenario,
+    race_walls: Vec<PathBuf>,
+    race_pick: usize,
+    gpu: Option<GpuView>,
+    gpu_failed: bool,
+    models: Option<Models>,
+    /// The latest frame's CPU times.
+    pub times: FrameTimes,
+    /// 2-link configurations of the selected agent, for the configuration-space trail.
+    trail: Vec<[f64; 2]>,
+}
+
+impl std::fmt::Debug for SandboxUi {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SandboxUi")
+            .field("session", &self.session)
+            .finish_non_exhaustive()
+    }
+}
+
+const BODY_KINDS: [&str; 4] = ["Cartwheel", "Worm", "TwoArm", "FourLimb"];
+
+fn body_of(kind: usize) -> BodySpec {
+    match kind {
+        0 => BodySpec::Cartwheel {
+            links: vec![8.0, 8.0],
+        },
+        1 => BodySpec::Worm {
+            links: vec![4.0; 5],
+        },
+        2 => BodySpec::TwoArm {
+            arm: vec![10.0, 10.0],
+            neck_offset: 10.0,
+        },
+        _ => BodySpec::FourLimb {
+            arm: vec![10.0, 10.0],
+            leg: vec![10.0, 10.0],
+            body: 10.0,
+            neck_offset: 8.0,
+            leg_offset: (5.0, 5.0),
+        },
+    }
+}
+
+fn color(c: [f32; 3]) -> Color32 {
+    Color32::from_rgb(
+        (c[0] * 255.0) as u8,
+        (c[1] * 255.0) as u8,
+        (c[2] * 255.0) as u8,
+    )
+}
+
+/// The limbs' link lengths of a body, as editable lists (serial bodies: one list; two-arm:
+/// the arm; four-limb: arm and leg).
+fn limb_lists(body: &mut BodySpec) -> Vec<(&'static str, &mut Vec<f32>)> {
+    match body {
+        BodySpec::Cartwheel { links } | BodySpec::Worm { links } => vec![("links", links)],
+        BodySpec::TwoArm { arm, .. } => vec![("arm links", arm)],
+        BodySpec::FourLimb { arm, leg, .. } => vec![("arm links", arm), ("leg links", leg)],
+    }
+}
+
+impl SandboxUi {
+    /// The UI over a session, silent and without a GPU view until [`SandboxUi::with_gpu`].
+    #[must_use]
+    pub fn new(session: Session) -> Self {
+        let pending = session.world.scenario().clone();
+        let path_text = session
+            .path
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        let walls_dir = crate::shots::models_dir(None).join("../walls");
+        let mut race_walls: Vec<PathBuf> = std::fs::read_dir(&walls_dir)
+            .map(|d| {
+                d.filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+                    .collect()
+            })
+            .unwrap_or_default();
+        race_walls.sort();
+        let race_pick = race_walls
+            .iter()
+            .position(|p| p.ends_with("race.ron"))
+            .unwrap_or(0);
+        Self {
+            session,
+            draw: DrawOptions::default(),
+            camera: Camera::default(),
+            framed: false,
+            tool: Tool::Select,
+            selection: Selection::None,
+            follow: None,
+            path_text,
+            help_open: false,
+            audio: Audio::silent("sound is off"),
+            audio_said: true,
+            drag: None,
+            view_rect: Rect::NOTHING,
+            new_body: 3,
+            pending,
+            race_walls,
+            race_pick,
+            gpu: None,
+            gpu_failed: false,
+            models: None,
+            times: FrameTimes::default(),
+            trail: Vec::new(),
+        }
+    }
+
+    /// Draws the wall with the `render` crate through eframe's wgpu device.
+    #[must_use]
+    pub fn with_gpu(mut self, models: Models) -> Self {
+        self.models = Some(models);
+        self
+    }
+
+    /// Plays sounds on this output (says once if there is none).
+    #[must_use]
+    pub fn with_audio(mut self, audio: Audio) -> Self {
+        self.audio_said = audio.unavailable.is_none();
+        self.audio = audio;
+        self
+    }
+
+    fn after_world_change(&mut self) {
+        self.pending = self.session.world.scenario().clone();
+        self.trail.clear();
+        if let Selection::Hold(i) = self.selection
+            && i >= self.session.world.scenario().holds.len()
+        {
+            self.selection = Selection::None;
+        }
+        if let Selection::Obstacle(i) = self.selection
+            && i >= self.session.world.scenario().obstacles.len()
+        {
+            self.selection = Selection::None;
+        }
+    }
+
+    /// Shows the window's contents for one frame. `gpu` is eframe's wgpu state, if any.
+    pub fn show(&mut self, ui: &mut egui::Ui, gpu: Option<&egui_wgpu::RenderState>) {
+        let start = Instant::now();
+        let dt = ui.input(|i| i.stable_dt).min(0.1);
+        self.session.advance(dt);
+        self.audio.play(&self.session.events);
+        let _ = self.session.autosave(Instant::now());
+        if !self.audio_said {
+            self.audio_said = true;
+            if let Some(why) = self.audio.unavailable.clone() {
+                self.session.say(why, false);
+            }
+        }
+        let sim = start.elapsed();
+        self.shortcuts(ui);
+        egui::Panel::top("toolbar").show(ui, |ui| self.toolbar(ui));
+        egui::Panel::bottom("status").show(ui, |ui| self.status_line(ui));
+        egui::Panel::right("inspector")
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.inspector(ui));
+            });
+        let mut render_time = std::time::Duration::ZERO;
+        egui::CentralPanel::no_frame().show(ui, |ui| render_time = self.view(ui, gpu));
+        if self.help_open {
+            self.help(ui);
+        }
+        let total = start.elapsed();
+        self.times = FrameTimes {
+            simulation: sim.as_secs_f32() * 1e3,
+            render: render_time.as_secs_f32() * 1e3,
+            ui: (total - sim - render_time).as_secs_f32() * 1e3,
+        };
+    }
+
+    fn shortcuts(&mut self, ui: &egui::Ui) {
+        if ui.ctx().egui_wants_keyboard_input() {
+            return;
+        }
+        use egui::{Key, Modifiers};
+        let (
+            space,
+            step,
+            restart,
+            mute,
+            help,
+            faster,
+            slower,
+            del,
+            undo,
+            redo,
+            redo2,
+            save,
+            follow,
+        ) = ui.input_mut(|i| {
+            (
+                i.consume_key(Modifiers::NONE, Key::Space),
+                i.consume_key(Modifiers::NONE, Key::Period),
+                i.consume_key(Modifiers::NONE, Key::R),
+                i.consume_key(Modifiers::NONE, Key::M),
+                i.consume_key(Modifiers::NONE, Key::F1) || i.consume_key(Modifiers::NONE, Key::H),
+                i.consume_key(Modifiers::NONE, Key::Plus)
+                    || i.consume_key(Modifiers::NONE, Key::Equals),
+                i.consume_key(Modifiers::NONE, Key::Minus),
+                i.consume_key(Modifiers::NONE, Key::Delete),
+                i.consume_key(Modifiers::COMMAND, Key::Z),
+                i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z),
+                i.consume_key(Modifiers::COMMAND, Key::Y),
+                i.consume_key(Modifiers::COMMAND, Key::S),
+                i.consume_key(Modifiers::NONE, Key::F),
+            )
+        });
+        let tools = ui.input_mut(|i| {
+            [Key::Num1, Key::Num2, Key::Num3, Key::Num4].map(|k| i.consume_key(Modifiers::NONE, k))
+        });
+        if space {
+            self.session.playing = !self.session.playing;
+        }
+        if step {
+            self.session.playing = false;
+            self.session.single_step();
+        }
+        if restart {
+            self.session.restart();
+            self.after_world_change();
+        }
+        if mute {
+            self.audio.muted = !self.audio.muted;
+        }
+        if help {
+            self.help_open = !self.help_open;
+        }
+        if faster {
+            self.session.speed = (self.session.speed * 2.0).min(10.0);
+        }
+        if slower {
+            self.session.speed = (self.session.speed / 2.0).max(0.1);
+        }
+        if del {
+            self.delete_selection();
+        }
+        if redo || redo2 {
+            self.session.redo();
+            self.after_world_change();
+        } else if undo {
+            self.session.undo();
+            self.after_world_change();
+        }
+        if save {
+            self.save();
+        }
+        if follow {
+            self.follow = match self.follow {
+                Some(_) => None,
+                None => (!self.session.world.agents().is_empty()).then_some(0),
+            };
+        }
+        for (k, on) in tools.iter().enumerate() {
+            if *on {
+                self.tool = Tool::ALL[k].0;
+            }
+        }
+    }
+
+    fn save(&mut self) {
+        let typed = self.path_text.trim();
+        let path = (!typed.is_empty()).then(|| PathBuf::from(typed));
+        match self.session.save(path.as_deref()) {
+            Ok(p) => self.path_text = p.display().to_string(),
+            Err(e) => self.session.say(e, true),
+        }
+    }
+
+    fn open(&mut self) {
+        let typed = self.path_text.trim().to_owned();
+        if typed.is_empty() {
+            self.session
+                .say("type the path of a wall file to open", true);
+            return;
+        }
+        if self.session.open_in_place(std::path::Path::new(&typed)) {
+            self.framed = false;
+            self.selection = Selection::None;
+            self.after_world_change();
+        }
+    }
+
+    fn delete_selection(&mut self) {
+        match self.selection {
+            Selection::Hold(i) => {
+                if self.session.edit(|w| w.remove_hold(i)).is_some() {
+                    self.selection = Selection::None;
+                }
+            }
+            Selection::Obstacle(i) => {
+                if self.session.edit(|w| w.remove_obstacle(i)).is_some() {
+                    self.selection = Selection::None;
+                }
+            }
+            Selection::None => {}
+        }
+        self.after_world_change();
+    }
+
+    fn toolbar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            let dirty = if self.session.is_dirty() { " *" } else { "" };
+            ui.label(format!("wall{dirty}"));
+            ui.add(
+                egui::TextEdit::singleline(&mut self.path_text)
+                    .desired_width(220.0)
+                    .hint_text("path/to/wall.ron"),
+            );
+            if ui.button("Open").clicked() {
+                self.open();
+            }
+            if ui
+                .button("Save")
+                .on_hover_text("Ctrl+S; written to a temporary file, then renamed")
+                .clicked()
+            {
+                self.save();
+            }
+            ui.separator();
+            if ui
+                .add_enabled(self.session.can_undo(), egui::Button::new("Undo"))
+                .clicked()
+            {
+                self.session.undo();
+                self.after_world_change();
+            }
+            if ui
+                .add_enabled(self.session.can_redo(), egui::Button::new("Redo"))
+                .clicked()
+            {
+                self.session.redo();
+                self.after_world_change();
+            }
+            ui.separator();
+            let play = if self.session.playing {
+                "Pause"
+            } else {
+                "Play"
+            };
+            if ui.button(play).clicked() {
+                self.session.playing = !self.session.playing;
+            }
+            if ui.button("Step").clicked() {
+                self.session.playing = false;
+                self.session.single_step();
+            }
+            if ui.button("Restart").clicked() {
+                self.session.restart();
+                self.after_world_change();
+            }
+            ui.add(
+                egui::Slider::new(&mut self.session.speed, 0.1..=10.0)
+                    .logarithmic(true)
+                    .text("speed"),
+            );
+            let mut seed = self.session.seed;
+            if ui
+                .add(egui::DragValue::new(&mut seed).prefix("seed "))
+                .changed()
+            {
+                self.session.seed = seed;
+                self.session.restart();
+                self.after_world_change();
+            }
+            ui.separator();
+            ui.checkbox(&mut self.audio.muted, "mute");
+            if ui.button("Help").clicked() {
+                self.help_open = !self.help_open;
+            }
+        });
+    }
+
+    fn status_line(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let w = &self.session.world;
+            ui.label(format!("t = {:.1} s", w.time()));
+            ui.separator();
+            ui.label(format!(
+                "{} milestones, {} edges",
+                w.roadmap().milestone_count(),
+                w.roadmap().edge_count()
+            ));
+            ui.separator();
+            ui.label(format!(
+                "sim {:.1} ms · ui {:.1} ms · render {:.1} ms",
+                self.times.simulation, self.times.ui, self.times.render
+            ));
+            if let Some(s) = &self.session.status {
+                ui.separator();
+                let c = if s.error {
+                    Color32::from_rgb(255, 110, 90)
+                } else {
+                    ui.visuals().text_color()
+                };
+                ui.colored_label(c, &s.text);
+            }
+        });
+    }
+
+    fn inspector(&mut self, ui: &mut egui::Ui) {
+        egui::CollapsingHeader::new("Wall")
+            .default_open(true)
+            .show(ui, |ui| self.wall_panel(ui));
+        egui::CollapsingHeader::new("Agents")
+            .default_open(true)
+            .show(ui, |ui| self.agents_panel(ui));
+        egui::CollapsingHeader::new("Environment")
+            .default_open(true)
+            .show(ui, |ui| self.environment_panel(ui));
+        egui::CollapsingHeader::new("Overlays")
+            .default_open(false)
+            .show(ui, |ui| self.overlays_panel(ui));
+        egui::CollapsingHeader::new("Plots")
+            .default_open(true)
+            .show(ui, |ui| self.plots(ui));
+        egui::CollapsingHeader::new("Race")
+            .default_open(false)
+            .show(ui, |ui| self.race_panel(ui));
+    }
+
+    fn wall_panel(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            for (tool, name) in Tool::ALL {
+                ui.selectable_value(&mut self.tool, tool, name);
+            }
+        });
+        ui.label("Right-click a hold or obstacle to delete it; Delete removes the selection.");
+        match self.selection {
+            Selection::Hold(i) => {
+                let Some(hold) = self.session.world.scenario().holds.get(i).copied() else {
+                    return;
+                };
+                ui.label(format!(
+                    "hold {i} at ({:.1}, {:.1})",
+                    hold.pos.0, hold.pos.1
+                ));
+                ui.horizontal(|ui| {
+                    for (kind, name) in [
+                        (HoldKind::Normal, "normal"),
+                        (HoldKind::Slippery, "slippery"),
+                        (HoldKind::Finish, "finish"),
+                    ] {
+                        if ui.selectable_label(hold.kind == kind, name).clicked()
+                            && hold.kind != kind
+                        {
+                            self.session.edit(|w| w.set_hold_kind(i, kind));
+                        }
+                    }
+                });
+                if ui.button("Delete hold").clicked() {
+                    self.delete_selection();
+                }
+            }
+            Selection::Obstacle(i) => {
+                let Some(o) = self.session.world.scenario().obstacles.get(i).copied() else {
+                    return;
+                };
+                let mut margin = match o {
+                    ObstacleSpec::Segment { margin, .. } | ObstacleSpec::Circle { margin, .. } => {
+                        margin
+                    }
+                };
+                ui.label(format!("obstacle {i}"));
+                let r = ui.add(egui::Slider::new(&mut margin, 0.0..=10.0).text("margin"));
+                if r.drag_stopped() || (r.changed() && !r.dragged()) {
+                    let new = match o {
+                        ObstacleSpec::Segment { a, b, .. } => {
+                            ObstacleSpec::Segment { a, b, margin }
+                        }
+                        ObstacleSpec::Circle { center, radius, .. } => ObstacleSpec::Circle {
+                            center,
+                            radius,
+                            margin,
+                        },
+                    };
+                    self.session.edit(|w| w.replace_obstacle(i, new));
+                }
+                if ui.button("Delete obstacle").clicked() {
+                    self.delete_selection();
+                }
+            }
+            Selection::None => {
+                ui.label("Click a hold or obstacle to select it.");
+            }
+        }
+        self.after_world_change_light();
+    }
+
+    fn after_world_change_light(&mut self) {
+        if *self.session.world.scenario() != self.pending && self.drag.is_none() {
+            // Keep the environment fields in step with live edits.
+            let keep = (self.pending.roadmap, self.pending.slip_probability);
+            self.pending = self.session.world.scenario().clone();
+            (self.pending.roadmap, self.pending.slip_probability) = keep;
+        }
+    }
+
+    fn agents_panel(&mut self, ui: &mut egui::Ui) {
+        let n = self.session.world.agents().len();
+        let mut remove = None;
+        for i in 0..n {
+            let a = &self.session.world.agents()[i];
+            let (name, phase, solver, energy, max_energy, base) = (
+                a.name().to_owned(),
+                a.phase().clone(),
+                a.solver(),
+                a.energy(),
+                a.max_energy(),
+                a.spec().color.unwrap_or(a.color()),
+            );
+            let body = a.spec().body.clone();
+            ui.push_id(i, |ui| {
+                ui.group(|ui| {
+                    ui.horizontal(|ui| {
+                        let (rect, _) = ui.allocate_exact_size(EVec2::splat(12.0), Sense::hover());
+                        ui.painter().rect_filled(
+                            rect,
+                            2.0,
+                            color(self.session.world.agents()[i].color()),
+                        );
+                        ui.strong(&name);
+                        ui.label(format!("{} · {}", body.kind_name(), phase_name(&phase)));
+                    });
+                    // Solver: every solver the ik crate has.
+                    ui.horizontal_wrapped(|ui| {
+                        ui.label("solver");
+                        for s in Solver::ALL {
+                            if ui.selectable_label(solver == s, s.name()).clicked() && solver != s {
+                                self.session.edit(|w| w.set_solver(i, s));
+                            }
+                        }
+                    });
+                    // Link counts and lengths: the body rebuilds live.
+                    let mut edited = body.clone();
+                    let mut changed = false;
+                    for (label, links) in limb_lists(&mut edited) {
+                        ui.horizontal(|ui| {
+                            ui.label(format!("{label}: {}", links.len()));
+                            if ui.button("- link").clicked() && links.len() > 1 {
+                                links.pop();
+                                changed = true;
+                            }
+                            if ui.button("+ link").clicked()
+                                && links.len() < ik::batch::ChainBatch::MAX_LINKS
+                            {
+                                let last = links.last().copied().unwrap_or(5.0);
+                                links.push(last);
+                                changed = true;
+                            }
+                        });
+                        ui.horizontal_wrapped(|ui| {
+                            for (k, l) in links.iter_mut().enumerate() {
+                                let r = ui.add(
+                                    egui::DragValue::new(l)
+                                        .range(0.5..=40.0)
+                                        .speed(0.1)
+                                        .prefix(format!("{k}: ")),
+                                );
+                                if r.drag_stopped() || r.lost_focus() {
+                                    changed = true;
+                                }
+                            }
+                        });
+                    }
+                    if changed {
+                        self.session.edit(|w| w.set_body(i, edited));
+                    }
+                    // Energy: set it, watch it drain, see the rest.
+                    let mut e = energy;
+                    let r = ui.add(egui::Slider::new(&mut e, 0.0..=max_energy).text("energy"));
+                    if r.changed() {
+                        self.session.edit(|w| w.set_energy(i, e));
+                    }
+                    ui.add(egui::ProgressBar::new(energy / max_energy.max(1e-6)).text(
+                        if matches!(phase, Phase::Rest) {
+                            "resting"
+                        } else {
+                            ""
+                        },
+                    ));
+                    ui.horizontal(|ui| {
+                        let mut c = base;
+                        if ui.color_edit_button_rgb(&mut c).changed() {
+                            self.session.edit(|w| w.set_color(i, c));
+                        }
+                        ui.label("colour");
+                        if ui.button("Follow").clicked() {
+                            self.follow = Some(i);
+                        }
+                        if n > 1 && ui.button("Remove").clicked() {
+                            remove = Some(i);
+                        }
+                    });
+                });
+            });
+        }
+        if let Some(i) = remove {
+            let mut s = self.session.world.scenario().clone();
+            s.agents.remove(i);
+            if self.session.rebuild(s) {
+                self.follow = None;
+                self.after_world_change();
+            }
+        }
+        ui.horizontal(|ui| {
+            egui::ComboBox::from_id_salt("new body")
+                .selected_text(BODY_KINDS[self.new_body])
+                .show_ui(ui, |ui| {
+                    for (k, name) in BODY_KINDS.iter().enumerate() {
+                        ui.selectable_value(&mut self.new_body, k, *name);
+                    }
+                });
+            if ui.button("Add agent").clicked() {
+                self.add_agent();
+            }
+        });
+    }
+
+    fn add_agent(&mut self) {
+        let mut s = self.session.world.scenario().clone();
+        let Some(start) = s
+            .holds
+            .iter()
+            .filter(|h| h.kind == HoldKind::Normal)
+            .min_by(|a, b| a.pos.1.total_cmp(&b.pos.1))
+            .map(|h| h.pos)
+        else {
+            self.session
+                .say("add a normal hold for the new climber to start on", true);
+            return;
+        };
+        s.agents.push(AgentSpec {
+            name: format!("climber {}", s.agents.len() + 1),
+            body: body_of(self.new_body),
+            solver: "jacobian_transpose".into(),
+            start,
+            energy: 100.0,
+            color: None,
+            tuning: Tuning::default(),
+        });
+        if self.session.rebuild(s) {
+            self.after_world_change();
+        }
+    }
+
+    fn environment_panel(&mut self, ui: &mut egui::Ui) {
+        let wind = self.session.world.scenario().wind;
+        let (mut strength, mut direction) = {
+            let w = self.session.world.wind();
+            let _ = w;
+            (self.pending.wind.strength, self.pending.wind.direction)
+        };
+        let a = ui.add(egui::Slider::new(&mut strength, 0.0..=2.0).text("wind strength"));
+        let b = ui.add(
+            egui::Slider::new(&mut direction, -std::f32::consts::PI..=std::f32::consts::PI)
+                .text("wind direction"),
+        );
+        if a.changed() || b.changed() {
+            self.pending.wind.strength = strength;
+            self.pending.wind.direction = direction;
+            if let Err(e) = self.session.world.set_wind(strength, direction) {
+                self.session.say(e.to_string(), true);
+            }
+        }
+        let _ = wind;
+        ui.separator();
+        ui.label("Changes below restart the climb:");
+        ui.add(
+            egui::Slider::new(&mut self.pending.slip_probability, 0.0..=0.5)
+                .text("slip probability"),
+        );
+        let r = &mut self.pending.roadmap;
+        ui.add(egui::Slider::new(&mut r.samples, 0..=5000).text("samples"));
+        ui.add(egui::Slider::new(&mut r.min_edge, 0.0..=20.0).text("min edge"));
+        ui.add(egui::Slider::new(&mut r.max_edge, 1.0..=40.0).text("max edge"));
+        let mut margin = self
+            .pending
+            .obstacles
+            .iter()
+            .map(|o| match o {
+                ObstacleSpec::Segment { margin, .. } | ObstacleSpec::Circle { margin, .. } => {
+                    *margin
+                }
+            })
+            .fold(0.0f32, f32::max);
+        if !self.pending.obstacles.is_empty()
+            && ui
+                .add(egui::Slider::new(&mut margin, 0.0..=10.0).text("obstacle margin"))
+                .changed()
+        {
+            for o in &mut self.pending.obstacles {
+                match o {
+                    ObstacleSpec::Segment { margin: m, .. }
+                    | ObstacleSpec::Circle { margin: m, .. } => *m = margin,
+                }
+            }
+        }
+        if ui.button("Apply and restart").clicked() {
+            let mut s = self.session.world.scenario().clone();
+            s.slip_probability = self.pending.slip_probability;
+            s.roadmap = self.pending.roadmap;
+            s.obstacles.clone_from(&self.pending.obstacles);
+            s.wind = self.pending.wind;
+            if self.session.rebuild(s) {
+                self.after_world_change();
+            }
+        }
+    }
+
+    fn overlays_panel(&mut self, ui: &mut egui::Ui) {
+        let d = &mut self.draw;
+        ui.checkbox(&mut d.roadmap, "roadmap");
+        ui.checkbox(&mut d.paths, "planned paths");
+        ui.checkbox(&mut d.slip_paths, "path before and after a slip");
+        ui.checkbox(&mut d.margins, "obstacle margins");
+        ui.checkbox(&mut d.stick_figures, "stick figures");
+        ui.checkbox(&mut d.particles, "particles");
+        ui.checkbox(&mut d.waterfall, "waterfall");
+        ui.checkbox(&mut d.reveal_slippery, "reveal slippery holds");
+        ui.horizontal(|ui| {
+            ui.label("follow");
+            let names: Vec<String> = self
+                .session
+                .world
+                .agents()
+                .iter()
+                .map(|a| a.name().to_owned())
+                .collect();
+            egui::ComboBox::from_id_salt("follow")
+                .selected_text(
+                    self.follow
+                        .and_then(|i| names.get(i).cloned())
+                        .unwrap_or_else(|| "nobody".into()),
+                )
+                .show_ui(ui, |ui| {
+                    ui.selectable_value(&mut self.follow, None, "nobody");
+                    for (i, n) in names.iter().enumerate() {
+                        ui.selectable_value(&mut self.follow, Some(i), n);
+                    }
+                });
+            if ui.button("Frame the wall").clicked() {
+                self.framed = false;
+                self.follow = None;
+            }
+        });
+    }
+
+    fn plots(&mut self, ui: &mut egui::Ui) {
+        use egui_plot::{Line, Plot, PlotPoints, Points};
+        let world = &self.session.world;
+        if let Some((i, (now, goal))) = world
+            .agents()
+            .iter()
+            .enumerate()
+            .find_map(|(i, a)| a.configuration().map(|c| (i, c)))
+        {
+            let p = [f64::from(now[0]), f64::from(now[1])];
+            if self.trail.last() != Some(&p) {
+                self.trail.push(p);
+                if self.trail.len() > 400 {
+                    self.trail.remove(0);
+                }
+            }
+            ui.label(format!(
+                "configuration space of {} (θ₁, θ₂)",
+                world.agents()[i].name()
+            ));
+            let trail = self.trail.clone();
+            Plot::new("cspace")
+                .height(160.0)
+                .data_aspect(1.0)
+                .show(ui, |plot| {
+                    plot.line(Line::new("path", PlotPoints::from(trail)));
+                    plot.points(Points::new("now", PlotPoints::from(vec![p])).radius(4.0));
+                    if let Some(g) = goal {
+                        plot.points(
+                            Points::new(
+                                "goal",
+                                PlotPoints::from(vec![[f64::from(g[0]), f64::from(g[1])]]),
+                            )
+                            .radius(4.0)
+                            .shape(egui_plot::MarkerShape::Cross),
+                        );
+                    }
+                });
+        }
+        let series = &self.session.series;
+        ui.label("energy over time");
+        Plot::new("energy").height(110.0).show(ui, |plot| {
+            for (k, a) in world.agents().iter().enumerate().take(8) {
+                let pts: Vec<[f64; 2]> = series
+                    .iter()
+                    .filter_map(|s| s.energy.get(k).map(|e| [f64::from(s.time), f64::from(*e)]))
+                    .collect();
+                plot.line(Line::new(a.name().to_owned(), PlotPoints::from(pts)));
+            }
+        });
+        ui.label("IK residual over time");
+        Plot::new("residual").height(110.0).show(ui, |plot| {
+            for (k, a) in world.agents().iter().enumerate().take(8) {
+                let pts: Vec<[f64; 2]> = series
+                    .iter()
+                    .filter_map(|s| {
+                        s.residual
+                            .get(k)
+                            .map(|e| [f64::from(s.time), f64::from(*e)])
+                    })
+                    .collect();
+                plot.line(Line::new(a.name().to_owned(), PlotPoints::from(pts)));
+            }
+        });
+    }
+
+    fn race_panel(&mut self, ui: &mut egui::Ui) {
+        if !self.race_walls.is_empty() {
+            let names: Vec<String> = self
+                .race_walls
+                .iter()
+                .map(|p| {
+                    p.file_name()
+                        .map(|f| f.to_string_lossy().into_owned())
+                        .unwrap_or_default()
+                })
+                .collect();
+            egui::ComboBox::from_id_salt("race wall")
+                .selected_text(names.get(self.race_pick).cloned().unwrap_or_default())
+                .show_ui(ui, |ui| {
+                    for (k, n) in names.iter().enumerate() {
+                        ui.selectable_value(&mut self.race_pick, k, n);
+                    }
+                });
+            if ui.button("Start race").clicked()
+                && let Some(p) = self.race_walls.get(self.race_pick).cloned()
+            {
+                self.path_text = p.display().to_string();
+                self.open();
+                self.session.playing = true;
+            }
+        }
+        ui.label("Every climber starts together; add or remove agents above.");
+        let w = &self.session.world;
+        for (place, &i) in w.standings().iter().enumerate() {
+            let a = &w.agents()[i];
+            let t = a
+                .stats()
+                .finish_seconds
+                .map_or_else(|| phase_name(a.phase()).to_owned(), |t| format!("{t:.1} s"));
+            ui.label(format!("{}. {} — {t}", place + 1, a.name()));
+        }
+        if w.agents().len() > 1
+            && let Some(win) = w.winner()
+        {
+            ui.strong(format!("winner: {}", w.agents()[win].name()));
+        }
+    }
+
+    fn help(&mut self, ui: &mut egui::Ui) {
+        let mut open = self.help_open;
+        egui::Window::new("Help")
+            .open(&mut open)
+            .show(ui.ctx(), |ui| {
+                egui::Grid::new("keys").show(ui, |ui| {
+                    for (k, what) in [
+                        ("Space", "play / pause"),
+                        (".", "single step"),
+                        ("R", "restart"),
+                        ("+ / -", "faster / slower"),
+                        ("1 2 3 4", "select, add hold, circle, segment"),
+                        ("Delete", "delete the selected hold or obstacle"),
+                        ("Ctrl+Z / Ctrl+Y", "undo / redo"),
+                        ("Ctrl+S", "save"),
+                        ("F", "follow the first agent / stop"),
+                        ("M", "mute"),
+                        ("H or F1", "this help"),
+                        ("wheel / drag", "zoom about the cursor / pan"),
+                    ] {
+                        ui.monospace(k);
+                        ui.label(what);
+                        ui.end_row();
+                    }
+                });
+            });
+        self.help_open = open;
+    }
+
+    fn size_of(rect: Rect) -> [f32; 2] {
+        [rect.width().max(1.0), rect.height().max(1.0)]
+    }
+
+    fn to_world(&self, p: Pos2) -> Vec2 {
+        let r = self.view_rect;
+        self.camera
+            .screen_to_world(Vec2::new(p.x - r.min.x, p.y - r.min.y), Self::size_of(r))
+    }
+
+    fn to_screen(&self, p: Vec2) -> Pos2 {
+        let r = self.view_rect;
+        let s = self.camera.world_to_screen(p, Self::size_of(r));
+        Pos2::new(r.min.x + s.x, r.min.y + s.y)
+    }
+
+    fn hold_near(&self, p: Vec2) -> Option<usize> {
+        let r = (8.0 / self.camera.pixels_per_unit(Self::size_of(self.view_rect))).max(2.0);
+        self.session
+            .world
+            .scenario()
+            .holds
+            .iter()
+            .enumerate()
+            .map(|(i, h)| (i, Vec2::new(h.pos.0, h.pos.1).distance(p)))
+            .filter(|&(_, d)| d <= r)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    }
+
+    fn obstacle_near(&self, p: Vec2) -> Option<usize> {
+        self.session
+            .world
+            .roadmap()
+            .obstacles()
+            .iter()
+            .position(|o| o.distance_to_point(p) <= 1.0)
+    }
+
+    fn view(
+        &mut self,
+        ui: &mut egui::Ui,
+        gpu: Option<&egui_wgpu::RenderState>,
+    ) -> std::time::Duration {
+        let rect = ui.max_rect();
+        self.view_rect = rect;
+        let size = Self::size_of(rect);
+        if !self.framed {
+            let b = &self.session.world.scenario().bounds;
+            self.camera = Camera::framing(
+                Vec2::new(b.min.0, b.min.1),
+                Vec2::new(b.max.0, b.max.1),
+                size[0] / size[1],
+            );
+            self.framed = true;
+        }
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.interact(ui, &response);
+        if let Some(i) = self.follow
+            && let Some(a) = self.session.world.agents().get(i)
+        {
+            let b = a.body();
+            let c = b.limbs.first().map_or(b.neck, |l| l.chain.base());
+            let target = if b.limbs.len() > 1 { b.neck } else { c };
+            self.camera.follow(target, ui.input(|i| i.stable_dt));
+        }
+        let started = Instant::now();
+        let painter = ui.painter_at(rect);
+        let mut drew = false;
+        if let (Some(state), Some(models)) = (gpu, self.models.as_ref())
+            && !self.gpu_failed
+        {
+            if self.gpu.is_none() {
+                match GpuView::new(state, models) {
+                    Ok(v) => self.gpu = Some(v),
+                    Err(e) => {
+                        self.gpu_failed = true;
+                        self.session
+                            .say(format!("renderer: {e}; drawing a plain view"), true);
+                    }
+                }
+            }
+            if let Some(view) = self.gpu.as_mut() {
+                let ppp = ui.ctx().pixels_per_point();
+                let px = [(size[0] * ppp) as u32, (size[1] * ppp) as u32];
+                let frame = Frame::build(&self.session.world, &self.draw, &self.session.particles);
+                let id = view.paint(state, &frame, &self.camera, px);
+                painter.image(
+                    id,
+                    rect,
+                    Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)),
+                    Color32::WHITE,
+                );
+                drew = true;
+            }
+        }
+        if !drew {
+            self.plain_view(&painter);
+        }
+        self.overlay(&painter);
+        started.elapsed()
+    }
+
+    fn interact(&mut self, ui: &egui::Ui, response: &egui::Response) {
+        let size = Self::size_of(self.view_rect);
+        if response.hovered() {
+            let (scroll, pos) = ui.input(|i| (i.smooth_scroll_delta.y, i.pointer.hover_pos()));
+            if scroll != 0.0
+                && let Some(p) = pos
+            {
+                let r = self.view_rect;
+                self.camera.zoom_at(
+                    (scroll * 0.003).exp(),
+                    Vec2::new(p.x - r.min.x, p.y - r.min.y),
+                    size,
+                );
+            }
+        }
+        let pointer = response
+            .interact_pointer_pos()
+            .or_else(|| ui.input(|i| i.pointer.hover_pos()));
+        let Some(pos) = pointer else { return };
+        let w = self.to_world(pos);
+        if response.secondary_clicked() {
+            if let Some(i) = self.hold_near(w) {
+                self.selection = Selection::Hold(i);
+                self.delete_selection();
+            } else if let Some(i) = self.obstacle_near(w) {
+                self.selection = Selection::Obstacle(i);
+                self.delete_selection();
+            }
+            return;
+        }
+        if response.clicked() {
+            match self.tool {
+                Tool::AddHold => {
+                    if let Some(i) = self.session.edit(|world| {
+                        world.add_hold(HoldSpec {
+                            pos: (w.x, w.y),
+                            kind: HoldKind::Normal,
+                        })
+                    }) {
+                        self.selection = Selection::Hold(i);
+                    }
+                }
+                _ => {
+                    self.selection = self
+                        .hold_near(w)
+                        .map(Selection::Hold)
+                        .or_else(|| self.obstacle_near(w).map(Selection::Obstacle))
+                        .unwrap_or(Selection::None);
+                }
+            }
+            self.after_world_change();
+            return;
+        }
+        if response.drag_started() {
+            self.drag = Some(match self.tool {
+                Tool::Select | Tool::AddHold => {
+                    if let Some(i) = self.hold_near(w) {
+                        self.selection = Selection::Hold(i);
+                        Drag::Hold { index: i, to: w }
+                    } else if let Some(i) = self.obstacle_near(w) {
+                        self.selection = Selection::Obstacle(i);
+                        Drag::Obstacle {
+                            index: i,
+                            from: w,
+                            to: w,
+                        }
+                    } else {
+                        Drag::Pan
+                    }
+                }
+                Tool::Circle => Drag::NewCircle { center: w, to: w },
+                Tool::Segment => Drag::NewSegment { a: w, b: w },
+            });
+        }
+        if response.dragged() {
+            match &mut self.drag {
+                Some(Drag::Pan) => {
+                    let d = response.drag_delta();
+                    self.camera.pan_pixels(Vec2::new(d.x, d.y), size);
+                }
+                Some(
+                    Drag::Hold { to, .. }
+                    | Drag::Obstacle { to, .. }
+                    | Drag::NewCircle { to, .. }
+                    | Drag::NewSegment { b: to, .. },
+                ) => *to = w,
+                None => {}
+            }
+        }
+        if response.drag_stopped() {
+            match self.drag.take() {
+                Some(Drag::Hold { index, to }) => {
+                    self.session
+                        .edit(|world| world.move_hold(index, (to.x, to.y)));
+                }
+                Some(Drag::Obstacle { index, from, to }) => {
+                    let d = to - from;
+                    if let Some(o) = self.session.world.scenario().obstacles.get(index).copied() {
+                        let moved = match o {
+                            ObstacleSpec::Segment { a, b, margin } => ObstacleSpec::Segment {
+                                a: (a.0 + d.x, a.1 + d.y),
+                                b: (b.0 + d.x, b.1 + d.y),
+                                margin,
+                            },
+                            ObstacleSpec::Circle {
+                                center,
+                                radius,
+                                margin,
+                            } => ObstacleSpec::Circle {
+                                center: (center.0 + d.x, center.1 + d.y),
+                                radius,
+                                margin,
+                            },
+                        };
+                        self.session
+                            .edit(|world| world.replace_obstacle(index, moved));
+                    }
+                }
+                Some(Drag::NewCircle { center, to }) => {
+                    let radius = center.distance(to);
+                    if radius > 0.5 {
+                        if let Some(i) = self.session.edit(|world| {
+                            world.add_obstacle(ObstacleSpec::Circle {
+                                center: (center.x, center.y),
+                                radius,
+                                margin: 1.0,
+                            })
+                        }) {
+                            self.selection = Selection::Obstacle(i);
+                        }
+                    }
+                }
+                Some(Drag::NewSegment { a, b }) => {
+                    if a.distance(b) > 0.5 {
+                        if let Some(i) = self.session.edit(|world| {
+                            world.add_obstacle(ObstacleSpec::Segment {
+                                a: (a.x, a.y),
+                                b: (b.x, b.y),
+                                margin: 1.0,
+                            })
+                        }) {
+                            self.selection = Selection::Obstacle(i);
+                        }
+                    }
+                }
+                Some(Drag::Pan) | None => {}
+            }
+            self.after_world_change();
+        }
+    }
+
+    /// A plain view drawn with egui's painter, when there is no GPU renderer (tests).
+    fn plain_view(&self, painter: &egui::Painter) {
+        painter.rect_filled(self.view_rect, 0.0, Color32::from_rgb(60, 54, 48));
+        let k = self.camera.pixels_per_unit(Self::size_of(self.view_rect));
+        let w = &self.session.world;
+        for o in w.roadmap().obstacles() {
+            match o.shape {
+                planner::Shape::Segment { a, b } => {
+                    painter.line_segment(
+                        [self.to_screen(a), self.to_screen(b)],
+                        Stroke::new((1.2 * k).max(2.0), Color32::from_gray(25)),
+                    );
+                }
+                planner::Shape::Circle { center, radius } => {
+                    painter.circle_filled(
+                        self.to_screen(center),
+                        radius * k,
+                        Color32::from_gray(25),
+                    );
+                }
+            }
+        }
+        for m in w.roadmap().milestones() {
+            if let Some(p) = w.roadmap().position(m) {
+                let finish = m == w.finish();
+                let c = if finish {
+                    Color32::from_rgb(40, 215, 60)
+                } else {
+                    Color32::from_gray(150)
+                };
+                painter.circle_filled(self.to_screen(p), (1.2 * k).max(1.5), c);
+            }
+        }
+        for a in w.agents() {
+            let c = color(a.color());
+            for (p, q) in a.body().segments() {
+                painter.line_segment(
+                    [self.to_screen(p), self.to_screen(q)],
+                    Stroke::new((1.0 * k).max(2.0), c),
+                );
+            }
+        }
+    }
+
+    /// Selection and drag feedback, over either view.
+    fn overlay(&self, painter: &egui::Painter) {
+        let k = self.camera.pixels_per_unit(Self::size_of(self.view_rect));
+        let hi = Stroke::new(2.0, Color32::from_rgb(255, 230, 80));
+        match self.selection {
+            Selection::Hold(i) => {
+                if let Some(h) = self.session.world.scenario().holds.get(i) {
+                    painter.circle_stroke(
+                        self.to_screen(Vec2::new(h.pos.0, h.pos.1)),
+                        (2.4 * k).max(6.0),
+                        hi,
+                    );
+                }
+            }
+            Selection::Obstacle(i) => {
+                if let Some(o) = self.session.world.roadmap().obstacles().get(i) {
+                    let (lo, up) = o.bounds();
+                    painter.rect_stroke(
+                        Rect::from_two_pos(self.to_screen(lo), self.to_screen(up)),
+                        2.0,
+                        hi,
+                        egui::StrokeKind::Outside,
+                    );
+                }
+            }
+            Selection::None => {}
+        }
+        let ghost = Stroke::new(2.0, Color32::from_rgba_unmultiplied(255, 255, 255, 160));
+        match self.drag {
+            Some(Drag::Hold { to, .. }) => {
+                painter.circle_stroke(self.to_screen(to), (1.7 * k).max(5.0), ghost);
+            }
+            Some(Drag::Obstacle { index, from, to }) => {
+                if let Some(o) = self.session.world.roadmap().obstacles().get(index) {
+                    let (lo, up) = o.bounds();
+                    let d = to - from;
+                    painter.rect_stroke(
+                        Rect::from_two_pos(self.to_screen(lo + d), self.to_screen(up + d)),
+                        2.0,
+                        ghost,
+                        egui::StrokeKind::Outside,
+                    );
+                }
+            }
+            Some(Drag::NewCircle { center, to }) => {
+                painter.circle_stroke(self.to_screen(center), center.distance(to) * k, ghost);
+            }
+            Some(Drag::NewSegment { a, b }) => {
+                painter.line_segment([self.to_screen(a), self.to_screen(b)], ghost);
+            }
+            Some(Drag::Pan) | None => {}
+        }
+    }
+}
+
+fn phase_name(p: &Phase) -> &'static str {
+    match p {
+        Phase::Idle => "choosing",
+        Phase::Limb { .. } => "reaching",
+        Phase::Shift { .. } => "shifting",
+        Phase::Fall { .. } => "falling",
+        Phase::Rest => "resting",
+        Phase::Done => "finished",
+        Phase::Stuck => "stuck",
+    }
+}
