@@ -20,3 +20,13 @@ cargo bench --workspace --all-features --locked --no-run
 
 step "tests (the README's test command)"
 cargo test --workspace --all-features --locked
+
+step "the sandbox window under Xvfb (screenshot not blank)"
+if command -v xvfb-run >/dev/null 2>&1; then
+    cargo test -p sandbox --test window --locked -- --ignored
+elif [ "${REQUIRE_XVFB:-0}" = 1 ]; then
+    echo "xvfb-run is missing" >&2
+    exit 1
+else
+    echo "xvfb-run not installed: skipped here (.ci/run installs it)"
+fi

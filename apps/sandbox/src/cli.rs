@@ -235,7 +235,14 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
         }
         "render" => parse_render(it),
         "-h" | "--help" | "help" => Err(USAGE.to_owned()),
-        other if other.starts_with("--") || other.ends_with(".ron") => parse_window(args),
+        other
+            if other.starts_with("--")
+                || std::path::Path::new(other)
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("ron")) =>
+        {
+            parse_window(args)
+        }
         other => Err(format!("unknown command `{other}`\n{USAGE}")),
     }
 }

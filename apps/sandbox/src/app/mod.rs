@@ -70,7 +70,11 @@ impl std::fmt::Debug for SandboxApp {
 
 /// Writes an egui screenshot as a PNG.
 fn save_shot(path: &std::path::Path, image: &egui::ColorImage) -> Result<PathBuf, String> {
-    let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+    let rgba: Vec<u8> = image
+        .pixels
+        .iter()
+        .flat_map(egui::Color32::to_array)
+        .collect();
     let img = render::Image {
         width: image.size[0] as u32,
         height: image.size[1] as u32,

@@ -68,6 +68,7 @@ pub struct FrameTimes {
 }
 
 /// The whole window's state.
+#[allow(clippy::struct_excessive_bools)] // independent switches of the window
 pub struct SandboxUi {
     /// The model.
     pub session: Session,
@@ -266,15 +267,19 @@ impl SandboxUi {
         self.times = FrameTimes {
             simulation: sim.as_secs_f32() * 1e3,
             render: render_time.as_secs_f32() * 1e3,
-            ui: (total - sim - render_time).as_secs_f32() * 1e3,
+            ui: total
+                .saturating_sub(sim)
+                .saturating_sub(render_time)
+                .as_secs_f32()
+                * 1e3,
         };
     }
 
     fn shortcuts(&mut self, ui: &egui::Ui) {
+        use egui::{Key, Modifiers};
         if ui.ctx().egui_wants_keyboard_input() {
             return;
         }
-        use egui::{Key, Modifiers};
         let (
             space,
             step,
@@ -705,7 +710,7 @@ impl SandboxUi {
             }
         }
         ui.horizontal(|ui| {
-            egui::ComboBox::from_id_salt("new body")
+            egui::ComboBox::new("new body", "body kind")
                 .selected_text(BODY_KINDS[self.new_body])
                 .show_ui(ui, |ui| {
                     for (k, name) in BODY_KINDS.iter().enumerate() {
@@ -828,7 +833,7 @@ impl SandboxUi {
                 .iter()
                 .map(|a| a.name().to_owned())
                 .collect();
-            egui::ComboBox::from_id_salt("follow")
+            egui::ComboBox::new("follow", "camera target")
                 .selected_text(
                     self.follow
                         .and_then(|i| names.get(i).cloned())
@@ -924,7 +929,7 @@ impl SandboxUi {
                         .unwrap_or_default()
                 })
                 .collect();
-            egui::ComboBox::from_id_salt("race wall")
+            egui::ComboBox::new("race wall", "race wall")
                 .selected_text(names.get(self.race_pick).cloned().unwrap_or_default())
                 .show_ui(ui, |ui| {
                     for (k, n) in names.iter().enumerate() {
@@ -1208,29 +1213,27 @@ impl SandboxUi {
                 }
                 Some(Drag::NewCircle { center, to }) => {
                     let radius = center.distance(to);
-                    if radius > 0.5 {
-                        if let Some(i) = self.session.edit(|world| {
-                            world.add_obstacle(ObstacleSpec::Circle {
-                                center: (center.x, center.y),
-                                radius,
-                                margin: 1.0,
-                            })
-                        }) {
-                            self.selection = Selection::Obstacle(i);
-                        }
+                    let circle = ObstacleSpec::Circle {
+                        center: (center.x, center.y),
+                        radius,
+                        margin: 1.0,
+                    };
+                    if radius > 0.5
+                        && let Some(i) = self.session.edit(|world| world.add_obstacle(circle))
+                    {
+                        self.selection = Selection::Obstacle(i);
                     }
                 }
                 Some(Drag::NewSegment { a, b }) => {
-                    if a.distance(b) > 0.5 {
-                        if let Some(i) = self.session.edit(|world| {
-                            world.add_obstacle(ObstacleSpec::Segment {
-                                a: (a.x, a.y),
-                                b: (b.x, b.y),
-                                margin: 1.0,
-                            })
-                        }) {
-                            self.selection = Selection::Obstacle(i);
-                        }
+                    let segment = ObstacleSpec::Segment {
+                        a: (a.x, a.y),
+                        b: (b.x, b.y),
+                        margin: 1.0,
+                    };
+                    if a.distance(b) > 0.5
+                        && let Some(i) = self.session.edit(|world| world.add_obstacle(segment))
+                    {
+                        self.selection = Selection::Obstacle(i);
                     }
                 }
                 Some(Drag::Pan) | None => {}

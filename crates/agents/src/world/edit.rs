@@ -311,16 +311,18 @@ impl World {
     /// closed form needs 2-link limbs); [`AgentError::UnknownAgent`].
     pub fn set_solver(&mut self, agent: usize, solver: Solver) -> Result<(), AgentError> {
         let mut candidate = self.scenario.clone();
-        candidate
-            .agents
-            .get_mut(agent)
-            .ok_or(AgentError::UnknownAgent(agent))?
-            .solver = solver.id().to_owned();
+        solver.id().clone_into(
+            &mut candidate
+                .agents
+                .get_mut(agent)
+                .ok_or(AgentError::UnknownAgent(agent))?
+                .solver,
+        );
         candidate.validate()?;
         self.scenario = candidate;
         let a = &mut self.agents[agent];
         a.solver = solver;
-        a.spec.solver = solver.id().to_owned();
+        solver.id().clone_into(&mut a.spec.solver);
         Ok(())
     }
 

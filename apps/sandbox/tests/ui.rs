@@ -1,0 +1,232 @@
+//! The inspector driven as a user would, without a display (egui_kittest).
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use sandbox::app::session::Session;
+use sandbox::app::ui::SandboxUi;
+
+fn wall(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/walls")
+        .join(name)
+}
+
+fn harness(file: &str) -> Harness<'static, SandboxUi> {
+    let mut session = Session::open(&wall(file), 1).unwrap();
+    session.playing = false;
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1280.0, 900.0))
+        .build_ui_state(
+            |ui, state: &mut SandboxUi| state.show(ui, None),
+            SandboxUi::new(session),
+        );
+    h.run();
+    h
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stick-solo-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn click_in_view(h: &mut Harness<'static, SandboxUi>, at: egui::Pos2) {
+    h.hover_at(at);
+    h.run();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.run();
+    }
+}
+
+#[test]
+fn changing_the_link_count_rebuilds_the_body() {
+    let mut h = harness("worm.ron");
+    let links = |h: &Harness<'_, SandboxUi>| {
+        h.state().session.world.agents()[0].body().limbs[0]
+            .chain
+            .len()
+    };
+    let before = links(&h);
+    h.get_by_label("+ link").click();
+    h.run();
+    assert_eq!(links(&h), before + 1);
+    let agents::BodySpec::Worm { links: spec } = &h.state().session.world.scenario().agents[0].body
+    else {
+        panic!("a worm")
+    };
+    assert_eq!(spec.len(), before + 1, "the wall file's body follows");
+    h.get_by_label("- link").click();
+    h.run();
+    h.get_by_label("- link").click();
+    h.run();
+    assert_eq!(links(&h), before - 1);
+}
+
+#[test]
+fn switching_the_solver_takes_effect() {
+    let mut h = harness("two-arm.ron");
+    assert_ne!(
+        h.state().session.world.agents()[0].solver(),
+        ik::Solver::Ccd
+    );
+    h.get_by_label("CCD").click();
+    h.run();
+    assert_eq!(
+        h.state().session.world.agents()[0].solver(),
+        ik::Solver::Ccd
+    );
+    assert_eq!(h.state().session.world.scenario().agents[0].solver, "ccd");
+}
+
+#[test]
+fn dragging_energy_sets_it_and_a_tired_climber_rests() {
+    let mut h = harness("two-arm.ron");
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "energy")
+        .set_value_accesskit(3.0);
+    h.run();
+    let e = h.state().session.world.agents()[0].energy();
+    assert!((e - 3.0).abs() < 1e-3, "energy is {e}");
+    // Let it climb: at this energy it must rest soon.
+    h.state_mut().session.playing = true;
+    for _ in 0..600 {
+        h.step();
+        if h.state().session.world.agents()[0].stats().rests > 0 {
+            break;
+        }
+    }
+    assert!(
+        h.state().session.world.agents()[0].stats().rests > 0,
+        "it rested"
+    );
+}
+
+#[test]
+fn adding_a_hold_with_the_mouse_grows_the_roadmap_and_undo_takes_it_back() {
+    let mut h = harness("two-arm.ron");
+    let count = |h: &Harness<'_, SandboxUi>| h.state().session.world.roadmap().milestone_count();
+    let holds = |h: &Harness<'_, SandboxUi>| h.state().session.world.scenario().holds.len();
+    let (m0, h0) = (count(&h), holds(&h));
+    h.get_by_label("Add hold").click();
+    h.run();
+    let rect = h.state().view_rect;
+    let at = rect.center() + egui::vec2(13.0, -17.0);
+    let world_at = {
+        let s = h.state();
+        let r = s.view_rect;
+        s.camera.screen_to_world(
+            glam::Vec2::new(at.x - r.min.x, at.y - r.min.y),
+            [r.width(), r.height()],
+        )
+    };
+    click_in_view(&mut h, at);
+    assert_eq!(count(&h), m0 + 1, "a milestone was added");
+    assert_eq!(holds(&h), h0 + 1);
+    let new = *h.state().session.world.scenario().holds.last().unwrap();
+    assert!((new.pos.0 - world_at.x).abs() < 0.5 && (new.pos.1 - world_at.y).abs() < 0.5);
+    let id = h.state().session.world.hold_milestone(h0).unwrap();
+    assert!(
+        !h.state().session.world.roadmap().neighbors(id).is_empty(),
+        "it is connected"
+    );
+    assert!(h.state().session.is_dirty());
+    h.get_by_label("Undo").click();
+    h.run();
+    assert_eq!(holds(&h), h0);
+    h.get_by_label("Redo").click();
+    h.run();
+    assert_eq!(holds(&h), h0 + 1);
+}
+
+#[test]
+fn saving_and_reopening_a_wall_keeps_the_edit() {
+    let mut h = harness("default.ron");
+    let path = scratch("saved.ron");
+    h.state_mut().session.edit(|w| {
+        w.add_hold(agents::HoldSpec {
+            pos: (1.25, 2.5),
+            kind: agents::HoldKind::Normal,
+        })
+    });
+    h.run();
+    assert!(h.state().session.is_dirty());
+    h.state_mut().path_text = path.display().to_string();
+    h.get_by_label("Save").click();
+    h.run();
+    assert!(!h.state().session.is_dirty());
+    let saved = agents::Scenario::load(&path).unwrap();
+    assert_eq!(&saved, h.state().session.world.scenario());
+    // Edit again, then reopen the saved file: the unsaved edit is gone, the saved one kept.
+    h.state_mut().session.edit(|w| {
+        w.add_hold(agents::HoldSpec {
+            pos: (-3.0, 4.0),
+            kind: agents::HoldKind::Normal,
+        })
+    });
+    h.get_by_label("Open").click();
+    h.run();
+    assert_eq!(h.state().session.world.scenario(), &saved);
+    assert!(
+        h.state()
+            .session
+            .world
+            .scenario()
+            .holds
+            .iter()
+            .any(|x| x.pos == (1.25, 2.5))
+    );
+}
+
+#[test]
+fn a_broken_file_opens_as_an_error_message() {
+    let mut h = harness("default.ron");
+    let before = h.state().session.world.scenario().clone();
+    let path = scratch("broken.ron");
+    std::fs::write(
+        &path,
+        "(\n    version: 1,\n    name: \"oops\",\n    holds: [(pos: (0, 0)),\n",
+    )
+    .unwrap();
+    h.state_mut().path_text = path.display().to_string();
+    h.get_by_label("Open").click();
+    h.run();
+    let status = h.state().session.status.clone().unwrap();
+    assert!(status.error);
+    assert!(status.text.contains("broken.ron"), "{}", status.text);
+    assert_eq!(
+        h.state().session.world.scenario(),
+        &before,
+        "the open wall stays"
+    );
+    // The message is on screen.
+    let _ = h.get_by_label_contains("broken.ron");
+}
+
+#[test]
+fn shortcuts_play_step_and_open_the_help() {
+    let mut h = harness("default.ron");
+    assert!(!h.state().session.playing);
+    h.key_press(egui::Key::Space);
+    h.run();
+    assert!(h.state().session.playing);
+    h.key_press(egui::Key::Period);
+    h.run();
+    assert!(!h.state().session.playing);
+    let t = h.state().session.world.ticks();
+    h.key_press(egui::Key::Period);
+    h.run();
+    assert_eq!(h.state().session.world.ticks(), t + 1);
+    h.key_press(egui::Key::H);
+    h.run();
+    assert!(h.state().help_open);
+    let _ = h.get_by_label("play / pause");
+}
