@@ -1,7 +1,7 @@
 //! The command line.
 //!
 //! ```text
-//! sandbox [WALL] [--seed N] [--screenshot FILE --frames N] [--mute]
+//! sandbox [WALL] [--seed N] [--screenshot FILE --frames N] [--mute] [--crowd N]
 //! sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
 //! sandbox validate WALL
 //! sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
@@ -21,7 +21,7 @@ use agents::{Scenario, World};
 use crate::shots::{self, Output, RenderOptions};
 
 const USAGE: &str = "usage:
-  sandbox [WALL] [--seed N] [--screenshot FILE [--frames N]] [--mute]   (the window)
+  sandbox [WALL] [--seed N] [--screenshot FILE [--frames N]] [--mute] [--crowd N]   (the window)
   sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
   sandbox validate WALL
   sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
@@ -81,6 +81,17 @@ fn parse_window(args: &[String]) -> Result<Command, String> {
                     .ok_or_else(|| "`--frames` takes a whole number of at least 1".to_owned())?;
             }
             "--mute" => o.mute = true,
+            "--crowd" => {
+                o.crowd = Some(
+                    value("--crowd")?
+                        .parse()
+                        .ok()
+                        .filter(|n: &usize| (1..=100_000).contains(n))
+                        .ok_or_else(|| {
+                            "`--crowd` takes a number of climbers, 1 to 100000".to_owned()
+                        })?,
+                );
+            }
             flag if flag.starts_with("--") => {
                 return Err(format!("unknown option `{flag}`\n{USAGE}"));
             }

@@ -19,11 +19,12 @@ pub const MAX_SIDE: u32 = 8192;
 
 const COMMON: &str = include_str!("shaders/common.wgsl");
 /// The renderer's shaders, by file name (under `crates/render/src/shaders/`).
-pub const SHADERS: [(&str, &str); 4] = [
+pub const SHADERS: [(&str, &str); 5] = [
     ("wall.wgsl", include_str!("shaders/wall.wgsl")),
     ("capsule.wgsl", include_str!("shaders/capsule.wgsl")),
     ("part.wgsl", include_str!("shaders/part.wgsl")),
     ("particle.wgsl", include_str!("shaders/particle.wgsl")),
+    ("blit.wgsl", include_str!("shaders/blit.wgsl")),
 ];
 
 /// Parses and validates a shader (after the shared prelude) with naga, so a mistake is
@@ -69,6 +70,9 @@ struct Globals {
     _pad: [f32; 2],
     waterfall: [f32; 4],
 }
+
+/// What the cached wall depends on: the camera, the picture size, bounds and waterfall.
+type WallKey = [f32; 14];
 
 /// A growable GPU buffer of instances.
 struct Instances {
@@ -139,6 +143,11 @@ pub struct Renderer {
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     wall: wgpu::RenderPipeline,
+    blit: wgpu::RenderPipeline,
+    cache_layout: wgpu::BindGroupLayout,
+    /// The wall drawn once per view: texture, view, bind group, and what it shows.
+    wall_cache: Option<(wgpu::Texture, wgpu::TextureView, wgpu::BindGroup, WallKey)>,
+    wall_key: WallKey,
     capsules: wgpu::RenderPipeline,
     parts: wgpu::RenderPipeline,
     particles: wgpu::RenderPipeline,
@@ -169,6 +178,7 @@ fn pipeline(
     label: &str,
     buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
     format: wgpu::TextureFormat,
+    samples: u32,
 ) -> wgpu::RenderPipeline {
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(label),
@@ -182,7 +192,7 @@ fn pipeline(
         primitive: wgpu::PrimitiveState::default(),
         depth_stencil: None,
         multisample: wgpu::MultisampleState {
-            count: SAMPLE_COUNT,
+            count: samples,
             mask: !0,
             alpha_to_coverage_enabled: false,
         },
@@ -324,7 +334,34 @@ impl Renderer {
             step_mode: wgpu::VertexStepMode::Instance,
             attributes: &wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32, 2 => Float32, 3 => Uint32],
         };
-        let wall = pipeline(device, &layout, &module(0), "wall", &[], format);
+        let wall = pipeline(device, &layout, &module(0), "wall", &[], format, 1);
+        let cache_bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("wall cache"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let blit_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("wall blit"),
+            bind_group_layouts: &[Some(&bgl), Some(&cache_bgl)],
+            immediate_size: 0,
+        });
+        let blit = pipeline(
+            device,
+            &blit_layout,
+            &module(4),
+            "wall blit",
+            &[],
+            format,
+            SAMPLE_COUNT,
+        );
         let capsules = pipeline(
             device,
             &layout,
@@ -332,6 +369,7 @@ impl Renderer {
             "capsules",
             &[Some(capsule_layout)],
             format,
+            SAMPLE_COUNT,
         );
         let parts = pipeline(
             device,
@@ -340,6 +378,7 @@ impl Renderer {
             "parts",
             &[Some(vertex_layout), Some(part_layout)],
             format,
+            SAMPLE_COUNT,
         );
         let particles = pipeline(
             device,
@@ -348,6 +387,7 @@ impl Renderer {
             "particles",
             &[Some(particle_layout)],
             format,
+            SAMPLE_COUNT,
         );
         let meshes = Part::ALL
             .iter()
@@ -382,6 +422,10 @@ impl Renderer {
             globals,
             bind_group,
             wall,
+            blit,
+            cache_layout: cache_bgl,
+            wall_cache: None,
+            wall_key: [f32::NAN; 14],
             capsules,
             parts,
             particles,
@@ -439,6 +483,23 @@ impl Renderer {
             waterfall: frame.waterfall,
         };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        let w = frame.waterfall;
+        self.wall_key = [
+            camera.center.x,
+            camera.center.y,
+            camera.half_height,
+            sizef[0],
+            sizef[1],
+            frame.bounds.0.x,
+            frame.bounds.0.y,
+            frame.bounds.1.x,
+            frame.bounds.1.y,
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            0.0,
+        ];
         self.under.upload(device, queue, &frame.under);
         self.over.upload(device, queue, &frame.over);
         self.part_instances.upload(device, queue, &frame.parts);
@@ -478,7 +539,60 @@ impl Renderer {
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
             self.msaa = Some((texture, view, size));
         }
-        let Some((_, msaa, _)) = &self.msaa else {
+        // The rock only changes when the view does: draw it once into a cache.
+        if self
+            .wall_cache
+            .as_ref()
+            .is_none_or(|c| c.3 != self.wall_key)
+        {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("wall cache"),
+                size: wgpu::Extent3d {
+                    width: size[0],
+                    height: size[1],
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: self.format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("wall cache"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                pass.set_bind_group(0, &self.bind_group, &[]);
+                pass.set_pipeline(&self.wall);
+                pass.draw(0..3, 0..1);
+            }
+            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("wall cache"),
+                layout: &self.cache_layout,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                }],
+            });
+            self.wall_cache = Some((texture, view, bind, self.wall_key));
+        }
+        let (Some((_, msaa, _)), Some((_, _, cache, _))) = (&self.msaa, &self.wall_cache) else {
             return;
         };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -499,7 +613,8 @@ impl Renderer {
         });
         let mut stats = DrawStats::default();
         pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_pipeline(&self.wall);
+        pass.set_bind_group(1, cache, &[]);
+        pass.set_pipeline(&self.blit);
         pass.draw(0..3, 0..1);
         stats.draw_calls += 1;
         let capsules =

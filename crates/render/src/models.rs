@@ -288,6 +288,23 @@ pub fn write_glb(mesh: &Mesh, name: &str) -> Vec<u8> {
     out
 }
 
+/// A shaded fan: a lit centre and a darker rim along `outline` (one triangle per rim
+/// point), for parts drawn by the thousand.
+fn flat_fan(center: [f32; 2], outline: &[[f32; 2]]) -> Mesh {
+    let n = outline.len() as u32;
+    let mut mesh = Mesh::default();
+    mesh.positions.push(center);
+    mesh.shade.push(1.0);
+    for p in outline {
+        mesh.positions.push(*p);
+        mesh.shade.push(0.6);
+    }
+    for i in 0..n {
+        mesh.indices.extend_from_slice(&[0, 1 + i, 1 + (i + 1) % n]);
+    }
+    mesh
+}
+
 /// A shaded fan: a lit centre, a mid ring and a darker rim along `outline`.
 fn fan(center: [f32; 2], outline: &[[f32; 2]]) -> Mesh {
     let n = outline.len() as u32;
@@ -345,14 +362,15 @@ fn superellipse(center: [f32; 2], a: f32, b: f32, e: f32, n: usize) -> Vec<[f32;
 #[must_use]
 pub fn generate(part: Part) -> Mesh {
     match part {
-        Part::Link => fan([0.5, 0.0], &superellipse([0.5, 0.0], 0.5, 0.5, 3.5, 16)),
+        Part::Link => flat_fan([0.45, 0.12], &superellipse([0.5, 0.0], 0.5, 0.5, 3.5, 14)),
         Part::Torso => fan([0.5, 0.0], &superellipse([0.5, 0.0], 0.5, 0.5, 2.6, 20)),
-        Part::Head | Part::Joint => fan([0.0, 0.0], &superellipse([0.0, 0.0], 0.5, 0.5, 2.0, 18)),
-        Part::Hand => fan([0.0, 0.0], &superellipse([0.0, 0.0], 0.5, 0.42, 2.4, 10)),
-        Part::Foot => fan([0.1, 0.0], &superellipse([0.1, 0.0], 0.6, 0.28, 2.8, 12)),
+        Part::Head => fan([0.0, 0.0], &superellipse([0.0, 0.0], 0.5, 0.5, 2.0, 18)),
+        Part::Joint => flat_fan([-0.1, 0.1], &superellipse([0.0, 0.0], 0.5, 0.5, 2.0, 12)),
+        Part::Hand => flat_fan([-0.1, 0.1], &superellipse([0.0, 0.0], 0.5, 0.42, 2.4, 10)),
+        Part::Foot => flat_fan([0.0, 0.06], &superellipse([0.1, 0.0], 0.6, 0.28, 2.8, 12)),
         Part::Hold => {
             // An irregular stone: radii from a fixed sequence, so the file never changes.
-            let n = 10;
+            let n = 9;
             let outline: Vec<[f32; 2]> = (0..n)
                 .map(|i| {
                     let t = i as f32 / n as f32 * TAU;
@@ -361,7 +379,8 @@ pub fn generate(part: Part) -> Mesh {
                     [r * t.cos() * 1.1, r * t.sin() * 0.92]
                 })
                 .collect();
-            fan([0.0, 0.0], &outline)
+            // A light from the top left: the centre vertex sits up and to the left.
+            flat_fan([-0.08, 0.08], &outline)
         }
     }
 }

@@ -31,6 +31,8 @@ pub struct WindowOptions {
     pub mute: bool,
     /// Window size in points.
     pub size: [f32; 2],
+    /// Instead of a wall file: `Scenario::crowd` with this many climbers (for timing).
+    pub crowd: Option<usize>,
 }
 
 impl WindowOptions {
@@ -42,11 +44,15 @@ impl WindowOptions {
             seed: 1,
             screenshot: None,
             frames: 60,
+            crowd: None,
             mute: false,
             size: [1280.0, 800.0],
         }
     }
 }
+
+/// Frames before a `--screenshot` run starts timing.
+const WARM_UP: u32 = 10;
 
 type ShotResult = Arc<Mutex<Option<Result<PathBuf, String>>>>;
 
@@ -57,6 +63,7 @@ pub struct SandboxApp {
     frames: u32,
     requested: bool,
     closing: bool,
+    started: std::time::Instant,
     shot: ShotResult,
 }
 
@@ -88,6 +95,11 @@ impl eframe::App for SandboxApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.ui.show(ui, frame.wgpu_render_state());
         self.frames += 1;
+        if self.frames == WARM_UP {
+            // Time steady frames only: the first ones compile shaders and fill caches.
+            self.started = std::time::Instant::now();
+            self.ui.totals = Default::default();
+        }
         let ctx = ui.ctx().clone();
         if let Some((path, n)) = &self.screenshot {
             if self.frames >= *n && !self.requested {
@@ -104,7 +116,20 @@ impl eframe::App for SandboxApp {
             if let Some(r) = done.filter(|_| !self.closing) {
                 self.closing = true;
                 match r {
-                    Ok(p) => println!("{}: screenshot after {} frames", p.display(), self.frames),
+                    Ok(p) => {
+                        let (t, n) = self.ui.totals;
+                        let n = n.max(1) as f32;
+                        let steady = self.frames.saturating_sub(WARM_UP).max(1);
+                        let wall = self.started.elapsed().as_secs_f32() * 1e3 / steady as f32;
+                        println!("{}: screenshot after {} frames", p.display(), self.frames);
+                        println!(
+                            "frame {wall:.1} ms on average (CPU: simulation {:.2} ms, UI {:.2} ms, render {:.2} ms) with {} climbers",
+                            t.simulation / n,
+                            t.ui / n,
+                            t.render / n,
+                            self.ui.session.world.agents().len()
+                        );
+                    }
                     Err(e) => eprintln!("{e}"),
                 }
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -119,26 +144,36 @@ impl eframe::App for SandboxApp {
 /// # Errors
 /// A message: the wall does not load, the models are broken, or no window can be opened.
 pub fn run(options: &WindowOptions) -> Result<(), String> {
-    let session = Session::open(&options.wall, options.seed).map_err(|e| {
-        let m = e.to_string();
-        let w = options.wall.display().to_string();
-        if m.starts_with(&w) {
-            m
-        } else {
-            format!("{w}: {m}")
-        }
-    })?;
+    let session = match options.crowd {
+        Some(n) => Session::new(Scenario::crowd(n, false), None, options.seed)
+            .map_err(|e| e.to_string())?,
+        None => Session::open(&options.wall, options.seed).map_err(|e| {
+            let m = e.to_string();
+            let w = options.wall.display().to_string();
+            if m.starts_with(&w) {
+                m
+            } else {
+                format!("{w}: {m}")
+            }
+        })?,
+    };
     let models = Models::load(crate::shots::models_dir(None)).map_err(|e| e.to_string())?;
     let mut session = session;
+    let mut offer = None;
     if options.screenshot.is_none() {
-        session.autosave_path = Some(session::default_autosave_path());
+        let path = session::default_autosave_path();
+        offer = Scenario::load(&path)
+            .ok()
+            .filter(|s| s != session.world.scenario());
+        session.autosave_path = Some(path);
     }
     let audio = if options.mute || options.screenshot.is_some() {
         Audio::silent("sound is off")
     } else {
         Audio::open()
     };
-    let ui = SandboxUi::new(session).with_gpu(models).with_audio(audio);
+    let mut ui = SandboxUi::new(session).with_gpu(models).with_audio(audio);
+    ui.autosave_offer = offer;
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("stick-solo sandbox")
@@ -156,6 +191,7 @@ pub fn run(options: &WindowOptions) -> Result<(), String> {
         frames: 0,
         requested: false,
         closing: false,
+        started: std::time::Instant::now(),
         shot: shot.clone(),
     };
     eframe::run_native(

@@ -104,6 +104,12 @@ pub struct SandboxUi {
     pub times: FrameTimes,
     /// 2-link configurations of the selected agent, for the configuration-space trail.
     trail: Vec<[f64; 2]>,
+    /// The climber the inspector shows when there are many.
+    pub inspect: usize,
+    /// An autosaved wall left by an earlier run that differs from the one opened.
+    pub autosave_offer: Option<Scenario>,
+    /// Frame times summed since the start, and the count (for `--screenshot` runs).
+    pub totals: (FrameTimes, u32),
 }
 
 impl std::fmt::Debug for SandboxUi {
@@ -202,6 +208,9 @@ impl SandboxUi {
             models: None,
             times: FrameTimes::default(),
             trail: Vec::new(),
+            inspect: 0,
+            autosave_offer: None,
+            totals: (FrameTimes::default(), 0),
         }
     }
 
@@ -250,7 +259,10 @@ impl SandboxUi {
         }
         let sim = start.elapsed();
         self.shortcuts(ui);
-        egui::Panel::top("toolbar").show(ui, |ui| self.toolbar(ui));
+        egui::Panel::top("toolbar").show(ui, |ui| {
+            self.toolbar(ui);
+            self.autosave_banner(ui);
+        });
         egui::Panel::bottom("status").show(ui, |ui| self.status_line(ui));
         egui::Panel::right("inspector")
             .resizable(true)
@@ -273,6 +285,11 @@ impl SandboxUi {
                 .as_secs_f32()
                 * 1e3,
         };
+        let (t, n) = &mut self.totals;
+        t.simulation += self.times.simulation;
+        t.ui += self.times.ui;
+        t.render += self.times.render;
+        *n += 1;
     }
 
     fn shortcuts(&mut self, ui: &egui::Ui) {
@@ -477,6 +494,41 @@ impl SandboxUi {
         });
     }
 
+    fn autosave_banner(&mut self, ui: &mut egui::Ui) {
+        let Some(offer) = &self.autosave_offer else {
+            return;
+        };
+        let mut choice = None;
+        ui.horizontal(|ui| {
+            ui.colored_label(
+                Color32::from_rgb(255, 200, 90),
+                format!(
+                    "An autosaved wall \"{}\" from an earlier run is not the one opened.",
+                    offer.name
+                ),
+            );
+            if ui.button("Restore autosave").clicked() {
+                choice = Some(true);
+            }
+            if ui.button("Discard autosave").clicked() {
+                choice = Some(false);
+            }
+        });
+        match choice {
+            Some(true) => {
+                if let Some(s) = self.autosave_offer.take()
+                    && self.session.rebuild(s)
+                {
+                    self.session
+                        .say("restored the autosaved wall (save it to keep it)", false);
+                    self.after_world_change();
+                }
+            }
+            Some(false) => self.autosave_offer = None,
+            None => {}
+        }
+    }
+
     fn status_line(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
             let w = &self.session.world;
@@ -605,7 +657,18 @@ impl SandboxUi {
     fn agents_panel(&mut self, ui: &mut egui::Ui) {
         let n = self.session.world.agents().len();
         let mut remove = None;
-        for i in 0..n {
+        // A crowd is inspected one climber at a time.
+        let shown = if n <= 8 {
+            0..n
+        } else {
+            self.inspect = self.inspect.min(n - 1);
+            ui.horizontal(|ui| {
+                ui.label(format!("{n} climbers; inspect"));
+                ui.add(egui::DragValue::new(&mut self.inspect).range(0..=n - 1));
+            });
+            self.inspect..self.inspect + 1
+        };
+        for i in shown {
             let a = &self.session.world.agents()[i];
             let (name, phase, solver, energy, max_energy, base) = (
                 a.name().to_owned(),
