@@ -230,3 +230,113 @@ fn shortcuts_play_step_and_open_the_help() {
     assert!(h.state().help_open);
     let _ = h.get_by_label("play / pause");
 }
+
+#[test]
+fn drawing_a_circle_obstacle_with_the_mouse_cuts_roadmap_edges() {
+    let mut h = harness("two-arm.ron");
+    let edges = |h: &Harness<'_, SandboxUi>| h.state().session.world.roadmap().edge_count();
+    let before = edges(&h);
+    h.get_by_label("Draw circle").click();
+    h.run();
+    let c = h.state().view_rect.center() + egui::vec2(-120.0, 60.0);
+    h.drag_at(c);
+    h.run();
+    for k in 1..=6 {
+        h.hover_at(c + egui::vec2(5.0 * k as f32, 0.0));
+        h.run();
+    }
+    h.drop_at(c + egui::vec2(30.0, 0.0));
+    h.run();
+    let s = h.state();
+    assert_eq!(
+        s.session.world.scenario().obstacles.len(),
+        1,
+        "{:?}",
+        s.session.status
+    );
+    let agents::ObstacleSpec::Circle { radius, .. } = s.session.world.scenario().obstacles[0]
+    else {
+        panic!("a circle")
+    };
+    let k = s
+        .camera
+        .pixels_per_unit([s.view_rect.width(), s.view_rect.height()]);
+    assert!(
+        (radius - 30.0 / k).abs() < 0.5,
+        "radius {radius} for 30 px at {k} px per unit"
+    );
+    let _ = s;
+    assert!(edges(&h) < before, "edges through the circle are gone");
+    // Drag it elsewhere with the select tool: it moves, and the wall stays valid.
+    h.get_by_label("Select / move").click();
+    h.run();
+    let centre = h.state().session.world.scenario().obstacles[0];
+    h.drag_at(c);
+    h.run();
+    h.hover_at(c + egui::vec2(0.0, -40.0));
+    h.run();
+    h.drop_at(c + egui::vec2(0.0, -40.0));
+    h.run();
+    assert_ne!(
+        h.state().session.world.scenario().obstacles[0],
+        centre,
+        "it moved"
+    );
+    agents::Scenario::from_ron(
+        &h.state().session.world.scenario().to_ron().unwrap(),
+        "x.ron",
+    )
+    .unwrap();
+}
+
+#[test]
+fn an_autosave_is_written_and_can_be_restored() {
+    let path = scratch("autosave.ron");
+    let _ = std::fs::remove_file(&path);
+    let mut session = Session::open(&wall("default.ron"), 1).unwrap();
+    session.playing = false;
+    session.autosave_path = Some(path.clone());
+    assert!(
+        !session.autosave(std::time::Instant::now()),
+        "nothing to save before an edit"
+    );
+    session.edit(|w| {
+        w.add_hold(agents::HoldSpec {
+            pos: (5.5, 6.5),
+            kind: agents::HoldKind::Normal,
+        })
+    });
+    assert!(session.autosave(std::time::Instant::now()));
+    let saved = agents::Scenario::load(&path).unwrap();
+    assert_eq!(&saved, session.world.scenario());
+    // A new window on the original file offers the autosave back.
+    let mut ui = SandboxUi::new(Session::open(&wall("default.ron"), 1).unwrap());
+    ui.autosave_offer = Some(saved.clone());
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1280.0, 900.0))
+        .build_ui_state(|ui, state: &mut SandboxUi| state.show(ui, None), ui);
+    h.run();
+    h.get_by_label("Restore autosave").click();
+    h.run();
+    assert_eq!(h.state().session.world.scenario(), &saved);
+    assert!(h.state().session.is_dirty(), "restored but not yet saved");
+    assert!(h.state().autosave_offer.is_none());
+}
+
+#[test]
+fn without_an_audio_device_it_says_so_once() {
+    let session = Session::open(&wall("default.ron"), 1).unwrap();
+    let ui = SandboxUi::new(session).with_audio(sandbox::app::sound::Audio::silent(
+        "no audio device (test); running silently",
+    ));
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1280.0, 900.0))
+        .build_ui_state(|ui, state: &mut SandboxUi| state.show(ui, None), ui);
+    h.run();
+    let status = h.state().session.status.clone().unwrap();
+    assert!(status.text.contains("no audio device"), "{}", status.text);
+    assert!(!h.state().audio.is_audible());
+    h.state_mut().session.status = None;
+    h.run();
+    assert!(h.state().session.status.is_none(), "said once");
+}

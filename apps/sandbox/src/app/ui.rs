@@ -1210,6 +1210,10 @@ impl SandboxUi {
             return;
         }
         if response.drag_started() {
+            // Where the button went down, not where the drag was recognised.
+            let w = ui
+                .input(|i| i.pointer.press_origin())
+                .map_or(w, |p| self.to_world(p));
             self.drag = Some(match self.tool {
                 Tool::Select | Tool::AddHold => {
                     if let Some(i) = self.hold_near(w) {
