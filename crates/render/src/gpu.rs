@@ -72,7 +72,8 @@ struct Globals {
 }
 
 /// What the cached wall depends on: the camera, the picture size, bounds and waterfall.
-type WallKey = [f32; 14];
+/// Compared bit for bit: any change at all redraws the cache.
+type WallKey = [u32; 14];
 
 /// A growable GPU buffer of instances.
 struct Instances {
@@ -425,7 +426,7 @@ impl Renderer {
             blit,
             cache_layout: cache_bgl,
             wall_cache: None,
-            wall_key: [f32::NAN; 14],
+            wall_key: [u32::MAX; 14],
             capsules,
             parts,
             particles,
@@ -499,7 +500,8 @@ impl Renderer {
             w[2],
             w[3],
             0.0,
-        ];
+        ]
+        .map(f32::to_bits);
         self.under.upload(device, queue, &frame.under);
         self.over.upload(device, queue, &frame.over);
         self.part_instances.upload(device, queue, &frame.parts);
