@@ -23,7 +23,7 @@ cargo test --workspace --all-features --locked
 
 step "the sandbox window under Xvfb (screenshot not blank)"
 if command -v xvfb-run >/dev/null 2>&1; then
-    cargo test -p sandbox --test window --locked -- --ignored
+    cargo test -p sandbox --test window --all-features --locked -- --ignored
 elif [ "${REQUIRE_XVFB:-0}" = 1 ]; then
     echo "xvfb-run is missing" >&2
     exit 1
