@@ -340,3 +340,59 @@ fn without_an_audio_device_it_says_so_once() {
     h.run();
     assert!(h.state().session.status.is_none(), "said once");
 }
+
+fn slider_value(h: &Harness<'static, SandboxUi>, label: &str) -> f64 {
+    use egui_kittest::kittest::NodeT;
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, label)
+        .accesskit_node()
+        .numeric_value()
+        .unwrap()
+}
+
+#[test]
+fn wind_applies_live_and_restart_settings_wait_for_apply() {
+    let mut h = harness("two-arm-obstacles.ron");
+    let slider = egui::accesskit::Role::Slider;
+    h.get_by_role_and_label(slider, "wind strength")
+        .set_value_accesskit(1.25);
+    h.run();
+    h.run();
+    let wind = h.state().session.world.scenario().wind;
+    assert!(
+        (wind.strength - 1.25).abs() < 1e-6,
+        "the wind is set: {wind:?}"
+    );
+    let shown = slider_value(&h, "wind strength");
+    assert!(
+        (shown - 1.25).abs() < 1e-6,
+        "the slider keeps showing it: {shown}"
+    );
+
+    let before = h.state().session.world.scenario().obstacles.clone();
+    assert!(!before.is_empty());
+    h.get_by_role_and_label(slider, "obstacle margin")
+        .set_value_accesskit(2.5);
+    h.run();
+    h.run();
+    assert_eq!(
+        h.state().session.world.scenario().obstacles,
+        before,
+        "not until applied"
+    );
+    let shown = slider_value(&h, "obstacle margin");
+    assert!(
+        (shown - 2.5).abs() < 1e-6,
+        "the slider keeps the pending value: {shown}"
+    );
+    h.get_by_label("Apply and restart").click();
+    h.run();
+    let after = &h.state().session.world.scenario().obstacles;
+    assert!(
+        after.iter().all(|o| (o.margin() - 2.5).abs() < 1e-6),
+        "{after:?}"
+    );
+    assert!(
+        (h.state().session.world.scenario().wind.strength - 1.25).abs() < 1e-6,
+        "the wind survives the restart"
+    );
+}

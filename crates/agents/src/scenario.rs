@@ -73,6 +73,54 @@ pub enum ObstacleSpec {
     },
 }
 
+impl ObstacleSpec {
+    /// Its margin.
+    ///
+    /// ```
+    /// use agents::ObstacleSpec;
+    /// let c = ObstacleSpec::Circle { center: (0.0, 0.0), radius: 2.0, margin: 1.0 };
+    /// assert_eq!(c.with_margin(3.0).margin(), 3.0);
+    /// assert_eq!(c.translated((1.0, -1.0)), ObstacleSpec::Circle { center: (1.0, -1.0), radius: 2.0, margin: 1.0 });
+    /// ```
+    #[must_use]
+    pub fn margin(&self) -> f32 {
+        match *self {
+            Self::Segment { margin, .. } | Self::Circle { margin, .. } => margin,
+        }
+    }
+
+    /// The same shape with another margin.
+    #[must_use]
+    pub fn with_margin(mut self, margin: f32) -> Self {
+        match &mut self {
+            Self::Segment { margin: m, .. } | Self::Circle { margin: m, .. } => *m = margin,
+        }
+        self
+    }
+
+    /// The same obstacle moved by `d`.
+    #[must_use]
+    pub fn translated(self, d: Point) -> Self {
+        let shift = |p: Point| (p.0 + d.0, p.1 + d.1);
+        match self {
+            Self::Segment { a, b, margin } => Self::Segment {
+                a: shift(a),
+                b: shift(b),
+                margin,
+            },
+            Self::Circle {
+                center,
+                radius,
+                margin,
+            } => Self::Circle {
+                center: shift(center),
+                radius,
+                margin,
+            },
+        }
+    }
+}
+
 /// How the roadmap is made.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -275,8 +275,6 @@ pub struct World {
     events: Vec<Event>,
     occupancy: Vec<Option<usize>>,
     gusts: Vec<f32>,
-    wind_strength: f32,
-    wind_direction: f32,
     tracking: Tracking,
 }
 
@@ -452,8 +450,6 @@ impl World {
             });
         }
         let mut world = Self {
-            wind_strength: scenario.wind.strength,
-            wind_direction: scenario.wind.direction,
             occupancy: vec![None; roadmap.id_bound()],
             tracking: Tracking::default(),
             hold_ids: (0..scenario.holds.len() as u32).map(MilestoneId).collect(),
@@ -553,7 +549,8 @@ impl World {
         Ok(())
     }
 
-    /// Sets the wind's steady strength and direction (radians).
+    /// Sets the wind's steady strength and direction (radians), in the scenario too, so
+    /// the wall saves with it.
     ///
     /// # Errors
     /// [`AgentError::Invalid`] for a negative or non-finite value.
@@ -563,8 +560,8 @@ impl World {
                 "wind strength {strength} and direction {direction} must be finite, strength >= 0"
             )));
         }
-        self.wind_strength = strength;
-        self.wind_direction = direction;
+        self.scenario.wind.strength = strength;
+        self.scenario.wind.direction = direction;
         Ok(())
     }
 
@@ -580,8 +577,8 @@ impl World {
         );
         let smooth = f * f * (3.0 - 2.0 * f);
         let gust = a + (b - a) * smooth;
-        Vec2::from_angle(self.wind_direction)
-            * (self.wind_strength + self.scenario.wind.gusts * gust).max(0.0)
+        let w = &self.scenario.wind;
+        Vec2::from_angle(w.direction) * (w.strength + w.gusts * gust).max(0.0)
     }
 
     /// Takes the events emitted since the last call.

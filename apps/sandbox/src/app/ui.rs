@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use agents::{AgentSpec, BodySpec, HoldKind, HoldSpec, ObstacleSpec, Phase, Scenario, Tuning};
+use agents::{
+    AgentSpec, BodySpec, HoldKind, HoldSpec, ObstacleSpec, Phase, RoadmapSpec, Scenario, Tuning,
+};
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2 as EVec2};
 use glam::Vec2;
 use ik::Solver;
@@ -94,7 +96,7 @@ pub struct SandboxUi {
     /// Where the view was drawn in the latest frame.
     pub view_rect: Rect,
     new_body: usize,
-    pending: Scenario,
+    pending: Pending,
     race_walls: Vec<PathBuf>,
     race_pick: usize,
     gpu: Option<GpuView>,
@@ -117,6 +119,26 @@ impl std::fmt::Debug for SandboxUi {
         f.debug_struct("SandboxUi")
             .field("session", &self.session)
             .finish_non_exhaustive()
+    }
+}
+
+/// Settings that take effect only when the climb restarts ("Apply and restart"): the
+/// sliders edit these, and the scenario changes only when they are applied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pending {
+    slip_probability: f32,
+    roadmap: RoadmapSpec,
+    /// A margin for every obstacle, once the slider has moved.
+    margin: Option<f32>,
+}
+
+impl Pending {
+    fn of(s: &Scenario) -> Self {
+        Self {
+            slip_probability: s.slip_probability,
+            roadmap: s.roadmap,
+            margin: None,
+        }
     }
 }
 
@@ -166,7 +188,7 @@ impl SandboxUi {
     /// The UI over a session, silent and without a GPU view until [`SandboxUi::with_gpu`].
     #[must_use]
     pub fn new(session: Session) -> Self {
-        let pending = session.world.scenario().clone();
+        let pending = Pending::of(session.world.scenario());
         let path_text = session
             .path
             .as_ref()
@@ -230,7 +252,7 @@ impl SandboxUi {
     }
 
     fn after_world_change(&mut self) {
-        self.pending = self.session.world.scenario().clone();
+        self.pending = Pending::of(self.session.world.scenario());
         self.trail.clear();
         if let Selection::Hold(i) = self.selection
             && i >= self.session.world.scenario().holds.len()
@@ -614,24 +636,11 @@ impl SandboxUi {
                 let Some(o) = self.session.world.scenario().obstacles.get(i).copied() else {
                     return;
                 };
-                let mut margin = match o {
-                    ObstacleSpec::Segment { margin, .. } | ObstacleSpec::Circle { margin, .. } => {
-                        margin
-                    }
-                };
+                let mut margin = o.margin();
                 ui.label(format!("obstacle {i}"));
                 let r = ui.add(egui::Slider::new(&mut margin, 0.0..=10.0).text("margin"));
                 if r.drag_stopped() || (r.changed() && !r.dragged()) {
-                    let new = match o {
-                        ObstacleSpec::Segment { a, b, .. } => {
-                            ObstacleSpec::Segment { a, b, margin }
-                        }
-                        ObstacleSpec::Circle { center, radius, .. } => ObstacleSpec::Circle {
-                            center,
-                            radius,
-                            margin,
-                        },
-                    };
+                    let new = o.with_margin(margin);
                     self.session.edit(|w| w.replace_obstacle(i, new));
                 }
                 if ui.button("Delete obstacle").clicked() {
@@ -641,16 +650,6 @@ impl SandboxUi {
             Selection::None => {
                 ui.label("Click a hold or obstacle to select it.");
             }
-        }
-        self.after_world_change_light();
-    }
-
-    fn after_world_change_light(&mut self) {
-        if *self.session.world.scenario() != self.pending && self.drag.is_none() {
-            // Keep the environment fields in step with live edits.
-            let keep = (self.pending.roadmap, self.pending.slip_probability);
-            self.pending = self.session.world.scenario().clone();
-            (self.pending.roadmap, self.pending.slip_probability) = keep;
         }
     }
 
@@ -815,62 +814,48 @@ impl SandboxUi {
 
     fn environment_panel(&mut self, ui: &mut egui::Ui) {
         let wind = self.session.world.scenario().wind;
-        let (mut strength, mut direction) = {
-            let w = self.session.world.wind();
-            let _ = w;
-            (self.pending.wind.strength, self.pending.wind.direction)
-        };
+        let (mut strength, mut direction) = (wind.strength, wind.direction);
         let a = ui.add(egui::Slider::new(&mut strength, 0.0..=2.0).text("wind strength"));
         let b = ui.add(
             egui::Slider::new(&mut direction, -std::f32::consts::PI..=std::f32::consts::PI)
                 .text("wind direction"),
         );
-        if a.changed() || b.changed() {
-            self.pending.wind.strength = strength;
-            self.pending.wind.direction = direction;
-            if let Err(e) = self.session.world.set_wind(strength, direction) {
-                self.session.say(e.to_string(), true);
-            }
+        if (a.changed() || b.changed())
+            && let Err(e) = self.session.world.set_wind(strength, direction)
+        {
+            self.session.say(e.to_string(), true);
         }
-        let _ = wind;
         ui.separator();
         ui.label("Changes below restart the climb:");
-        ui.add(
-            egui::Slider::new(&mut self.pending.slip_probability, 0.0..=0.5)
-                .text("slip probability"),
-        );
-        let r = &mut self.pending.roadmap;
-        ui.add(egui::Slider::new(&mut r.samples, 0..=5000).text("samples"));
-        ui.add(egui::Slider::new(&mut r.min_edge, 0.0..=20.0).text("min edge"));
-        ui.add(egui::Slider::new(&mut r.max_edge, 1.0..=40.0).text("max edge"));
-        let mut margin = self
-            .pending
-            .obstacles
-            .iter()
-            .map(|o| match o {
-                ObstacleSpec::Segment { margin, .. } | ObstacleSpec::Circle { margin, .. } => {
-                    *margin
-                }
-            })
-            .fold(0.0f32, f32::max);
-        if !self.pending.obstacles.is_empty()
-            && ui
+        let p = &mut self.pending;
+        ui.add(egui::Slider::new(&mut p.slip_probability, 0.0..=0.5).text("slip probability"));
+        ui.add(egui::Slider::new(&mut p.roadmap.samples, 0..=5000).text("samples"));
+        ui.add(egui::Slider::new(&mut p.roadmap.min_edge, 0.0..=20.0).text("min edge"));
+        ui.add(egui::Slider::new(&mut p.roadmap.max_edge, 1.0..=40.0).text("max edge"));
+        let obstacles = &self.session.world.scenario().obstacles;
+        if !obstacles.is_empty() {
+            let mut margin = p.margin.unwrap_or_else(|| {
+                obstacles
+                    .iter()
+                    .map(ObstacleSpec::margin)
+                    .fold(0.0f32, f32::max)
+            });
+            if ui
                 .add(egui::Slider::new(&mut margin, 0.0..=10.0).text("obstacle margin"))
                 .changed()
-        {
-            for o in &mut self.pending.obstacles {
-                match o {
-                    ObstacleSpec::Segment { margin: m, .. }
-                    | ObstacleSpec::Circle { margin: m, .. } => *m = margin,
-                }
+            {
+                p.margin = Some(margin);
             }
         }
         if ui.button("Apply and restart").clicked() {
             let mut s = self.session.world.scenario().clone();
             s.slip_probability = self.pending.slip_probability;
             s.roadmap = self.pending.roadmap;
-            s.obstacles.clone_from(&self.pending.obstacles);
-            s.wind = self.pending.wind;
+            if let Some(m) = self.pending.margin {
+                for o in &mut s.obstacles {
+                    *o = o.with_margin(m);
+                }
+            }
             if self.session.rebuild(s) {
                 self.after_world_change();
             }
@@ -1258,22 +1243,7 @@ impl SandboxUi {
                 Some(Drag::Obstacle { index, from, to }) => {
                     let d = to - from;
                     if let Some(o) = self.session.world.scenario().obstacles.get(index).copied() {
-                        let moved = match o {
-                            ObstacleSpec::Segment { a, b, margin } => ObstacleSpec::Segment {
-                                a: (a.0 + d.x, a.1 + d.y),
-                                b: (b.0 + d.x, b.1 + d.y),
-                                margin,
-                            },
-                            ObstacleSpec::Circle {
-                                center,
-                                radius,
-                                margin,
-                            } => ObstacleSpec::Circle {
-                                center: (center.0 + d.x, center.1 + d.y),
-                                radius,
-                                margin,
-                            },
-                        };
+                        let moved = o.translated((d.x, d.y));
                         self.session
                             .edit(|world| world.replace_obstacle(index, moved));
                     }
