@@ -940,30 +940,8 @@ impl SandboxUi {
                 });
         }
         let series = &self.session.series;
-        ui.label("energy over time");
-        Plot::new("energy").height(110.0).show(ui, |plot| {
-            for (k, a) in world.agents().iter().enumerate().take(8) {
-                let pts: Vec<[f64; 2]> = series
-                    .iter()
-                    .filter_map(|s| s.energy.get(k).map(|e| [f64::from(s.time), f64::from(*e)]))
-                    .collect();
-                plot.line(Line::new(a.name().to_owned(), PlotPoints::from(pts)));
-            }
-        });
-        ui.label("IK residual over time");
-        Plot::new("residual").height(110.0).show(ui, |plot| {
-            for (k, a) in world.agents().iter().enumerate().take(8) {
-                let pts: Vec<[f64; 2]> = series
-                    .iter()
-                    .filter_map(|s| {
-                        s.residual
-                            .get(k)
-                            .map(|e| [f64::from(s.time), f64::from(*e)])
-                    })
-                    .collect();
-                plot.line(Line::new(a.name().to_owned(), PlotPoints::from(pts)));
-            }
-        });
+        time_plot(ui, "energy over time", world, series, |s| &s.energy);
+        time_plot(ui, "IK residual over time", world, series, |s| &s.residual);
     }
 
     fn race_panel(&mut self, ui: &mut egui::Ui) {
@@ -1376,6 +1354,27 @@ impl SandboxUi {
             Some(Drag::Pan) | None => {}
         }
     }
+}
+
+/// One line per climber (the first eight) of a per-agent series over simulated time.
+fn time_plot(
+    ui: &mut egui::Ui,
+    title: &str,
+    world: &agents::World,
+    series: &[super::session::Sample],
+    values: impl Fn(&super::session::Sample) -> &[f32],
+) {
+    use egui_plot::{Line, Plot, PlotPoints};
+    ui.label(title);
+    Plot::new(title).height(110.0).show(ui, |plot| {
+        for (k, a) in world.agents().iter().enumerate().take(8) {
+            let pts: Vec<[f64; 2]> = series
+                .iter()
+                .filter_map(|s| values(s).get(k).map(|v| [f64::from(s.time), f64::from(*v)]))
+                .collect();
+            plot.line(Line::new(a.name().to_owned(), PlotPoints::from(pts)));
+        }
+    });
 }
 
 fn phase_name(p: &Phase) -> &'static str {

@@ -7,9 +7,8 @@ struct VsOut {
 
 @vertex
 fn vs_main(@builtin(vertex_index) i: u32) -> VsOut {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
     var out: VsOut;
-    out.pos = vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+    out.pos = fullscreen(i);
     return out;
 }
 

@@ -26,3 +26,9 @@ fn clip(p: vec2<f32>) -> vec4<f32> {
 fn hash1(n: f32) -> f32 {
     return fract(sin(n * 12.9898 + 78.233) * 43758.5453);
 }
+
+// One triangle covering the screen, for full-screen passes.
+fn fullscreen(i: u32) -> vec4<f32> {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
