@@ -56,25 +56,29 @@ pub enum Command {
     Window(crate::app::WindowOptions),
 }
 
+/// The value that follows option `name`.
+fn value_of<'a>(it: &mut std::slice::Iter<'a, String>, name: &str) -> Result<&'a String, String> {
+    it.next()
+        .ok_or_else(|| format!("`{name}` needs a value\n{USAGE}"))
+}
+
+fn seed(v: &str) -> Result<u64, String> {
+    v.parse()
+        .map_err(|_| "`--seed` takes a whole number".to_owned())
+}
+
 fn parse_window(args: &[String]) -> Result<Command, String> {
     let mut o = crate::app::WindowOptions::new(crate::app::default_wall());
     let mut wall = None;
     let mut it = args.iter();
     while let Some(arg) = it.next() {
-        let mut value = |name: &str| {
-            it.next()
-                .cloned()
-                .ok_or_else(|| format!("`{name}` needs a value\n{USAGE}"))
-        };
         match arg.as_str() {
             "--seed" => {
-                o.seed = value("--seed")?
-                    .parse()
-                    .map_err(|_| "`--seed` takes a whole number".to_owned())?;
+                o.seed = seed(value_of(&mut it, "--seed")?)?;
             }
-            "--screenshot" => o.screenshot = Some(value("--screenshot")?.into()),
+            "--screenshot" => o.screenshot = Some(value_of(&mut it, "--screenshot")?.into()),
             "--frames" => {
-                o.frames = value("--frames")?
+                o.frames = value_of(&mut it, "--frames")?
                     .parse()
                     .ok()
                     .filter(|&n: &u32| n >= 1)
@@ -83,7 +87,7 @@ fn parse_window(args: &[String]) -> Result<Command, String> {
             "--mute" => o.mute = true,
             "--crowd" => {
                 o.crowd = Some(
-                    value("--crowd")?
+                    value_of(&mut it, "--crowd")?
                         .parse()
                         .ok()
                         .filter(|n: &usize| (1..=100_000).contains(n))
@@ -132,30 +136,26 @@ fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String>
         Ok(())
     };
     while let Some(arg) = it.next() {
-        let mut value = |name: &str| {
-            it.next()
-                .cloned()
-                .ok_or_else(|| format!("`{name}` needs a value\n{USAGE}"))
-        };
         match arg.as_str() {
-            "--out" => set_output(Output::Png(value("--out")?.into()), &mut output)?,
-            "--frames" => set_output(Output::Frames(value("--frames")?.into()), &mut output)?,
-            "--gif" => set_output(Output::Gif(value("--gif")?.into()), &mut output)?,
-            "--at" => o.at = number("--at", &value("--at")?)?,
-            "--size" => o.size = Some(shots::parse_size(&value("--size")?)?),
+            "--out" => set_output(Output::Png(value_of(&mut it, "--out")?.into()), &mut output)?,
+            "--frames" => set_output(
+                Output::Frames(value_of(&mut it, "--frames")?.into()),
+                &mut output,
+            )?,
+            "--gif" => set_output(Output::Gif(value_of(&mut it, "--gif")?.into()), &mut output)?,
+            "--at" => o.at = number("--at", value_of(&mut it, "--at")?)?,
+            "--size" => o.size = Some(shots::parse_size(value_of(&mut it, "--size")?)?),
             "--seed" => {
-                o.seed = value("--seed")?
-                    .parse()
-                    .map_err(|_| "`--seed` takes a whole number".to_owned())?;
+                o.seed = seed(value_of(&mut it, "--seed")?)?;
             }
             "--fps" => {
-                o.fps = number("--fps", &value("--fps")?)?;
+                o.fps = number("--fps", value_of(&mut it, "--fps")?)?;
                 if !(o.fps > 0.0 && o.fps <= 120.0) {
                     return Err("`--fps` must be above 0 and at most 120".into());
                 }
             }
-            "--seconds" => o.seconds = number("--seconds", &value("--seconds")?)?,
-            "--models" => o.models = Some(value("--models")?.into()),
+            "--seconds" => o.seconds = number("--seconds", value_of(&mut it, "--seconds")?)?,
+            "--models" => o.models = Some(value_of(&mut it, "--models")?.into()),
             "--roadmap" => o.draw.roadmap = true,
             "--margins" => o.draw.margins = true,
             "--stick" => o.draw.stick_figures = true,
@@ -211,18 +211,12 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
             };
             let mut wall = None;
             while let Some(arg) = it.next() {
-                let mut value = |name: &str| {
-                    it.next()
-                        .ok_or_else(|| format!("`{name}` needs a value\n{USAGE}"))
-                };
                 match arg.as_str() {
                     "--seed" => {
-                        options.seed = value("--seed")?
-                            .parse()
-                            .map_err(|_| "`--seed` takes a whole number".to_owned())?;
+                        options.seed = seed(value_of(&mut it, "--seed")?)?;
                     }
                     "--max-seconds" => {
-                        let t: f32 = value("--max-seconds")?
+                        let t: f32 = value_of(&mut it, "--max-seconds")?
                             .parse()
                             .map_err(|_| "`--max-seconds` takes a number".to_owned())?;
                         if !(t.is_finite() && t > 0.0) {
@@ -233,7 +227,7 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                         options.max_seconds = t;
                     }
                     "--json" => options.json = true,
-                    "--trace" => options.trace = Some(PathBuf::from(value("--trace")?)),
+                    "--trace" => options.trace = Some(PathBuf::from(value_of(&mut it, "--trace")?)),
                     flag if flag.starts_with("--") => {
                         return Err(format!("unknown option `{flag}`\n{USAGE}"));
                     }
