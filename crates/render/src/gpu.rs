@@ -124,6 +124,31 @@ struct GpuMesh {
     count: u32,
 }
 
+/// A 2D texture of one mip level to draw into.
+fn new_texture(
+    device: &wgpu::Device,
+    label: &str,
+    size: [u32; 2],
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: usage | wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    })
+}
+
 /// What the latest frame drew.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct DrawStats {
@@ -524,20 +549,14 @@ impl Renderer {
     ) {
         let size = [size[0].max(1), size[1].max(1)];
         if self.msaa.as_ref().is_none_or(|m| m.2 != size) {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("msaa"),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: SAMPLE_COUNT,
-                dimension: wgpu::TextureDimension::D2,
-                format: self.format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            });
+            let texture = new_texture(
+                device,
+                "msaa",
+                [size[0], size[1]],
+                self.format,
+                SAMPLE_COUNT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            );
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
             self.msaa = Some((texture, view, size));
         }
@@ -547,21 +566,14 @@ impl Renderer {
             .as_ref()
             .is_none_or(|c| c.3 != self.wall_key)
         {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("wall cache"),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: self.format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            });
+            let texture = new_texture(
+                device,
+                "wall cache",
+                [size[0], size[1]],
+                self.format,
+                1,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            );
             let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
             {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -803,20 +815,14 @@ impl Offscreen {
         let padded = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         if self.target.as_ref().is_none_or(|t| t.2 != size) {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("offscreen"),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: OFFSCREEN_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
+            let texture = new_texture(
+                device,
+                "offscreen",
+                [w, h],
+                OFFSCREEN_FORMAT,
+                1,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            );
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("readback"),
                 size: u64::from(padded) * u64::from(h),
