@@ -48,12 +48,21 @@ impl World {
         let bound = self.roadmap.id_bound();
         self.slippery.resize(bound, false);
         self.occupancy.resize(bound, None);
+        self.replan_each(|a, roadmap, _| Ok(a.planner.apply(roadmap, changes)?))
+    }
+
+    /// Replans every climber that is not done with `plan`, counts the replan, lets a stuck
+    /// climber go on if it has a route again, and says so in an event.
+    fn replan_each(
+        &mut self,
+        mut plan: impl FnMut(&mut Agent, &planner::Roadmap, MilestoneId) -> Result<(), AgentError>,
+    ) -> Result<(), AgentError> {
         for i in 0..self.agents.len() {
             let a = &mut self.agents[i];
             if matches!(a.phase, Phase::Done) {
                 continue;
             }
-            a.planner.apply(&self.roadmap, changes)?;
+            plan(a, &self.roadmap, self.finish)?;
             a.stats.replans += 1;
             if matches!(a.phase, Phase::Stuck) && self.roadmap.connected(a.at, self.finish) {
                 a.phase = Phase::Idle;
@@ -204,23 +213,16 @@ impl World {
         self.slippery[id.index()] = kind == HoldKind::Slippery;
         if kind == HoldKind::Finish {
             self.finish = id;
-            for i in 0..self.agents.len() {
-                let a = &mut self.agents[i];
-                if matches!(a.phase, Phase::Done) {
-                    continue;
-                }
-                a.planner = planner::DStarLite::new(&self.roadmap, a.at, id)?;
+            self.replan_each(|a, roadmap, finish| {
+                a.planner = planner::DStarLite::new(roadmap, a.at, finish)?;
                 for &s in &a.known_slippery {
-                    let _ = a.planner.block(&self.roadmap, s);
+                    let _ = a.planner.block(roadmap, s);
                 }
-                a.stats.replans += 1;
-                if !self.roadmap.connected(a.at, id) {
+                if !roadmap.connected(a.at, finish) {
                     a.phase = Phase::Stuck;
-                } else if matches!(a.phase, Phase::Stuck) {
-                    a.phase = Phase::Idle;
                 }
-                self.emit(i, EventKind::Replan);
-            }
+                Ok(())
+            })?;
         }
         Ok(())
     }
