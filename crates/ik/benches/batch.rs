@@ -1,11 +1,16 @@
 //! Batched IK against one chain at a time, on the same seeded 3-link chains.
 //!
 //! Groups:
-//! - `ik_batch/<solver>/<layout>/<chains>`: 10 iterations of `solver` on every chain (the
-//!   tolerance is too small to stop early, no restarts). `scalar` is [`Solver::solve`] one
-//!   chain after another; `soa` is [`ChainBatch::solve`] on one thread; `soa_parallel` is
-//!   [`ChainBatch::solve_parallel`] on every core. `k_crate/1000` is the `k` crate's Jacobian
-//!   solver on the same 1,000 chains and targets (10 tries each), an outside baseline.
+//! - `ik_batch/<solver>/<layout>/<chains>`: exactly 10 plain iterations of `solver` on every
+//!   chain. `scalar` is [`Solver::iterate`] one chain after another; `soa` is
+//!   [`ChainBatch::iterate`] on one thread; `soa_parallel` is [`ChainBatch::iterate_parallel`]
+//!   on every core. `k_crate/1000` is the `k` crate's Jacobian solver on the same 1,000
+//!   chains and targets (10 tries each), an outside baseline.
+//! - `ik_batch_driver/<solver>/<layout>/10000`: the full driver instead ([`Solver::solve`]
+//!   and [`ChainBatch::solve`], at most 10 iterations, no early stop, no restarts): what the
+//!   convergence tests, best-pose tracking and line searches cost.
+//! - `ik_frame/<solver>/10000_agents_x100`: 40,000 limbs (10,000 four-limb agents), 100 plain
+//!   iterations each, one thread: one frame's IK.
 //! - `ik_two_link/<layout>/<chains>`: the closed form on 2-link chains.
 //!
 //! Throughput is in limb-iterations (chains × iterations), so criterion's "elem/s" reads
@@ -25,7 +30,9 @@ use rand_pcg::Pcg64;
 const ITERATIONS: u32 = 10;
 const SIZES: [usize; 3] = [1_000, 10_000, 100_000];
 
-fn params() -> SolveParams {
+/// The driver's parameters for exactly 10 iterations: a tolerance too small to stop early,
+/// no restarts, no stall test.
+fn driver_params() -> SolveParams {
     SolveParams {
         max_iterations: ITERATIONS,
         tolerance: f32::MIN_POSITIVE,
@@ -71,19 +78,21 @@ fn batch_of(set: &[(Chain, Vec2)]) -> ChainBatch {
     batch
 }
 
+const SOLVERS: [Solver; 4] = [
+    Solver::Fabrik,
+    Solver::Ccd,
+    Solver::JacobianTranspose,
+    Solver::DampedLeastSquares,
+];
+
 fn bench_batch(c: &mut Criterion) {
     let mut group = c.benchmark_group("ik_batch");
     group
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2));
-    let params = params();
-    for solver in [
-        Solver::Fabrik,
-        Solver::Ccd,
-        Solver::JacobianTranspose,
-        Solver::DampedLeastSquares,
-    ] {
+    let params = SolveParams::default();
+    for solver in SOLVERS {
         for chains in SIZES {
             let set = cases(3, chains, 11);
             let batch = batch_of(&set);
@@ -94,7 +103,11 @@ fn bench_batch(c: &mut Criterion) {
                     || set.clone(),
                     |set| {
                         for (chain, target) in set.iter_mut() {
-                            black_box(solver.solve(chain, *target, &params).expect("valid"));
+                            black_box(
+                                solver
+                                    .iterate(chain, *target, ITERATIONS, &params)
+                                    .expect("valid"),
+                            );
                         }
                     },
                     BatchSize::LargeInput,
@@ -103,20 +116,86 @@ fn bench_batch(c: &mut Criterion) {
             group.bench_function(id("soa"), |b| {
                 b.iter_batched_ref(
                     || batch.clone(),
-                    |batch| batch.solve(solver, &params).expect("valid"),
+                    |batch| batch.iterate(solver, ITERATIONS, &params).expect("valid"),
                     BatchSize::LargeInput,
                 );
             });
             group.bench_function(id("soa_parallel"), |b| {
                 b.iter_batched_ref(
                     || batch.clone(),
-                    |batch| batch.solve_parallel(solver, &params).expect("valid"),
+                    |batch| {
+                        batch
+                            .iterate_parallel(solver, ITERATIONS, &params)
+                            .expect("valid");
+                    },
                     BatchSize::LargeInput,
                 );
             });
         }
     }
     bench_k_crate(&mut group);
+    group.finish();
+}
+
+/// The full driver (`solve` with at most 10 iterations: convergence and stall tests,
+/// best-pose tracking, line searches), one chain at a time and batched, at 10,000 chains.
+fn bench_driver(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ik_batch_driver");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    let params = driver_params();
+    let chains = 10_000;
+    let set = cases(3, chains, 11);
+    let batch = batch_of(&set);
+    group.throughput(Throughput::Elements(chains as u64 * u64::from(ITERATIONS)));
+    for solver in SOLVERS {
+        let id = |layout: &str| BenchmarkId::new(format!("{}/{layout}", solver.id()), chains);
+        group.bench_function(id("scalar"), |b| {
+            b.iter_batched_ref(
+                || set.clone(),
+                |set| {
+                    for (chain, target) in set.iter_mut() {
+                        black_box(solver.solve(chain, *target, &params).expect("valid"));
+                    }
+                },
+                BatchSize::LargeInput,
+            );
+        });
+        group.bench_function(id("soa"), |b| {
+            b.iter_batched_ref(
+                || batch.clone(),
+                |batch| batch.solve(solver, &params).expect("valid"),
+                BatchSize::LargeInput,
+            );
+        });
+    }
+    group.finish();
+}
+
+/// One frame of 10,000 four-limb agents: 40,000 3-link limbs, 100 plain iterations each, on
+/// one thread.
+fn bench_frame(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ik_frame");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    let params = SolveParams::default();
+    let limbs = 40_000;
+    let set = cases(3, limbs, 17);
+    let batch = batch_of(&set);
+    group.throughput(Throughput::Elements(limbs as u64 * 100));
+    for solver in SOLVERS {
+        group.bench_function(BenchmarkId::new(solver.id(), "10000_agents_x100"), |b| {
+            b.iter_batched_ref(
+                || batch.clone(),
+                |batch| batch.iterate(solver, 100, &params).expect("valid"),
+                BatchSize::LargeInput,
+            );
+        });
+    }
     group.finish();
 }
 
@@ -228,5 +307,11 @@ fn bench_two_link(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_batch, bench_two_link);
+criterion_group!(
+    benches,
+    bench_batch,
+    bench_driver,
+    bench_frame,
+    bench_two_link
+);
 criterion_main!(benches);

@@ -47,23 +47,43 @@ fn cases(links: usize, count: usize, limits: bool, seed: u64) -> Vec<Case> {
         .collect()
 }
 
-/// Solves `set` both ways; returns the worst end-effector gap over the reach and the worst
-/// angle gap, and checks every report field that must agree.
+/// Solves `set` both ways; returns the worst end-effector gap over the reach and the number
+/// of chains whose gap exceeds `1e-3`, and checks that limits hold.
 fn compare(solver: Solver, set: &[Case], params: &SolveParams) -> (f32, usize) {
+    compare_with(solver, set, params, None)
+}
+
+/// As [`compare`], with `Some(n)`: `n` plain iterations (`iterate`) instead of a solve.
+fn compare_with(
+    solver: Solver,
+    set: &[Case],
+    params: &SolveParams,
+    plain: Option<u32>,
+) -> (f32, usize) {
     let links = set[0].chain.len();
     let mut batch = ChainBatch::new(links).expect("valid link count");
     for case in set {
         batch.push(&case.chain, case.target).expect("valid chain");
     }
-    batch.solve(solver, params).expect("valid parameters");
+    match plain {
+        Some(n) => batch.iterate(solver, n, params),
+        None => batch.solve(solver, params),
+    }
+    .expect("valid parameters");
     let mut worst = 0.0_f32;
     let mut differ = 0;
     for (i, case) in set.iter().enumerate() {
         let mut chain = case.chain.clone();
-        solver
-            .solve(&mut chain, case.target, params)
-            .expect("valid input");
+        let want = match plain {
+            Some(n) => solver.iterate(&mut chain, case.target, n, params),
+            None => solver.solve(&mut chain, case.target, params),
+        }
+        .expect("valid input");
         let got = batch.report(i).expect("chain in batch");
+        if plain.is_some() && solver.is_iterative() {
+            assert_eq!(got.iterations, want.iterations);
+            assert_eq!((got.restarts, got.stalls), (0, 0));
+        }
         let gap = got.end.distance(chain.end_effector()) / chain.reach();
         // Joint limits hold.
         let angles = batch.angles(i).expect("chain in batch");
@@ -143,6 +163,75 @@ fn batch_matches_scalar_fixed_iterations() {
     }
 }
 
+/// The plain iterations (`iterate`) agree with the scalar ones within `1e-3` of the reach on
+/// every chain but 1% after 1 and 10 iterations, and after 60 for FABRIK and CCD. The
+/// Jacobian solvers with joint limits are the exception after 60 iterations: with no line
+/// search, a joint that rounding puts just inside its limit rather than on it keeps its
+/// column, the step changes, and the two runs part ways. Up to 6% of those chains differ
+/// (counted over all sizes together; 5% is the most seen).
+#[test]
+fn plain_iterations_match_scalar() {
+    let params = SolveParams::default();
+    for solver in Solver::ALL {
+        for links in [1, 2, 3, 4, 5, 7, 9] {
+            if !solver.fits(links) {
+                continue;
+            }
+            for limits in [false, true] {
+                for iterations in [1, 10, 60] {
+                    let (mut differ, mut total, mut worst) = (0, 0, 0.0_f32);
+                    for (k, &size) in SIZES.iter().enumerate() {
+                        let set = cases(links, size, limits, 31 * links as u64 + k as u64);
+                        let (w, d) = compare_with(solver, &set, &params, Some(iterations));
+                        differ += d;
+                        total += size;
+                        worst = worst.max(w);
+                    }
+                    let jacobian = matches!(
+                        solver,
+                        Solver::JacobianTranspose
+                            | Solver::PseudoInverse
+                            | Solver::DampedLeastSquares
+                    );
+                    let percent = if jacobian && limits && iterations > 10 {
+                        6
+                    } else {
+                        1
+                    };
+                    let what =
+                        format!("{links} links, limits {limits}, {iterations} plain iterations");
+                    assert_close(solver, &what, total, percent, (worst, differ));
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn plain_iterations_converge_on_reachable_targets() {
+    // Not a speed claim: the plain updates do reach, given enough iterations.
+    let params = SolveParams::default();
+    for solver in [Solver::Fabrik, Solver::Ccd, Solver::DampedLeastSquares] {
+        let set = cases(3, 200, false, 12);
+        let mut batch = ChainBatch::new(3).unwrap();
+        for case in &set {
+            batch.push(&case.chain, case.target).unwrap();
+        }
+        batch.iterate(solver, 100, &params).unwrap();
+        let reached = (0..set.len())
+            .filter(|&i| batch.report(i).unwrap().distance < 1e-2 * set[i].chain.reach())
+            .count();
+        let reachable = set
+            .iter()
+            .filter(|c| c.target.distance(c.chain.base()) < 0.99 * c.chain.reach())
+            .count();
+        assert!(
+            reached + 10 >= reachable,
+            "{solver}: {reached} of {reachable} reachable targets reached"
+        );
+    }
+}
+
 #[test]
 fn reports_match_the_scalar_solver() {
     // Iteration, restart and stall counts follow the same driver.
@@ -196,6 +285,22 @@ fn parallel_is_identical_whatever_the_thread_count() {
                     "{solver}, {threads} threads"
                 );
                 assert_eq!(copy.report(i), serial.report(i));
+            }
+            let mut plain = start.clone();
+            plain.iterate(solver, 25, &params).unwrap();
+            let mut copy = start.clone();
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| copy.iterate_parallel(solver, 25, &params).unwrap());
+            for i in 0..set.len() {
+                assert_eq!(
+                    copy.angles(i),
+                    plain.angles(i),
+                    "{solver} plain, {threads} threads"
+                );
+                assert_eq!(copy.report(i), plain.report(i));
             }
         }
     }

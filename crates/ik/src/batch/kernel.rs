@@ -17,16 +17,19 @@ use crate::{SolveParams, Solver};
 pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F, checked just above.
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX-512F and FMA, checked just above.
             #[allow(unsafe_code)]
             unsafe {
                 avx512::solve_slab(slab, layout, solver, params);
             }
             return;
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2, checked just above.
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA, checked just above.
             #[allow(unsafe_code)]
             unsafe {
                 avx2::solve_slab(slab, layout, solver, params);
@@ -37,6 +40,41 @@ pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params:
     portable::solve_slab(slab, layout, solver, params);
 }
 
+/// Runs `iterations` plain iterations (see [`Solver::iterate`](crate::Solver::iterate)) on
+/// every block of `slab`, picking the instruction set as [`solve_slab`] does. Not for the
+/// closed form (the caller solves it instead).
+pub(crate) fn iterate_slab(
+    slab: &mut [F],
+    layout: Layout,
+    solver: Solver,
+    iterations: u32,
+    params: &SolveParams,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX-512F and FMA, checked just above.
+            #[allow(unsafe_code)]
+            unsafe {
+                avx512::iterate_slab(slab, layout, solver, iterations, params);
+            }
+            return;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA, checked just above.
+            #[allow(unsafe_code)]
+            unsafe {
+                avx2::iterate_slab(slab, layout, solver, iterations, params);
+            }
+            return;
+        }
+    }
+    portable::iterate_slab(slab, layout, solver, iterations, params);
+}
+
 /// The kernels, instantiated once per instruction set: every function that is not inlined
 /// carries the module's target feature, so the whole solve compiles for it.
 macro_rules! kernels {
@@ -44,7 +82,7 @@ macro_rules! kernels {
         pub(super) mod $module {
         use super::$rsqrt as rsqrt;
         use crate::batch::Layout;
-        use crate::batch::lanes::{C, F, M, WIDTH, atan2, cos_sin};
+        use crate::batch::lanes::{C, F, M, WIDTH, atan2, cos_sin, cos_sin_small};
         use crate::solvers::{Links, drive};
         use crate::{JointLimit, SolveParams, Solver};
 
@@ -66,6 +104,28 @@ macro_rules! kernels {
             }
         }
 
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        pub(super) fn iterate_slab(
+            slab: &mut [F],
+            layout: Layout,
+            solver: Solver,
+            iterations: u32,
+            params: &SolveParams,
+        ) {
+            for block in slab.chunks_exact_mut(layout.stride()) {
+                match layout.n {
+                    1 => iterate_block::<1>(1, block, solver, iterations, params),
+                    2 => iterate_block::<2>(2, block, solver, iterations, params),
+                    3 => iterate_block::<3>(3, block, solver, iterations, params),
+                    4 => iterate_block::<4>(4, block, solver, iterations, params),
+                    5 => iterate_block::<5>(5, block, solver, iterations, params),
+                    6 => iterate_block::<6>(6, block, solver, iterations, params),
+                    n => iterate_block::<32>(n, block, solver, iterations, params),
+                }
+            }
+        }
+
         /// The per-lane parameters of the iterative driver.
         struct Driver {
             aim: C,
@@ -80,7 +140,10 @@ macro_rules! kernels {
             n: usize,
             lay: Layout,
             s: &'a [F],
-            limited: bool,
+            /// Whether some lane limits joint `j`: the limit tests are skipped for the others.
+            limited: [bool; CAP],
+            /// Whether every lane limits joint `j` to an arc of at most π.
+            narrow: [bool; CAP],
         }
 
         impl<const CAP: usize> Block<'_, CAP> {
@@ -89,24 +152,48 @@ macro_rules! kernels {
                 self.s[self.lay.length(j)]
             }
 
+            /// The link count: `CAP` itself for the small counts that get their own copy of the
+            /// kernels, so their loops over joints unroll completely.
+            #[inline(always)]
+            fn links(&self) -> usize {
+                if CAP <= 6 { CAP } else { self.n }
+            }
+
+            /// The sum of the link lengths.
+            #[inline(always)]
+            fn reach(&self) -> F {
+                let mut reach = F::ZERO;
+                for j in 0..self.links() {
+                    reach += self.length(j);
+                }
+                reach
+            }
+
             /// The scalar `constrain`: a limited joint's rotation moved to the nearer end of its arc
             /// when outside it; a free joint's left as it is.
             #[inline(always)]
             fn clamp(&self, j: usize, r: C) -> C {
-                if !self.limited {
-                    return r;
+                self.clamp_inside(j, r).0
+            }
+
+            /// [`clamp`](Self::clamp), and the lanes whose rotation was inside the arc (left
+            /// exactly as it was).
+            #[inline(always)]
+            fn clamp_inside(&self, j: usize, r: C) -> (C, M) {
+                if !self.limited[j] {
+                    return (r, M::TRUE);
                 }
                 let (lo, hi) = self.ends(j);
                 let inside = self.in_arc(j, r, F::ZERO);
                 // Outside: the nearer end (the scalar clamp splits the excluded arc in its middle).
                 let to_hi = r.dot(hi).ge(r.dot(lo));
-                C::select(inside, r, C::select(to_hi, hi, lo))
+                (C::select(inside, r, C::select(to_hi, hi, lo)), inside)
             }
 
             /// Whether the rotation lies in the joint's arc, within `1e-5` (the scalar `contains`).
             #[inline(always)]
             fn contains(&self, j: usize, r: C) -> M {
-                if !self.limited {
+                if !self.limited[j] {
                     return M::TRUE;
                 }
                 self.in_arc(j, r, F::splat(-1e-5))
@@ -127,10 +214,14 @@ macro_rules! kernels {
             /// either for a wider one; always for a free joint.
             #[inline(always)]
             fn in_arc(&self, j: usize, r: C, slack: F) -> M {
-                let mode = self.s[self.lay.mode(j)];
                 let (lo, hi) = self.ends(j);
                 let after_lo = lo.cross(r).ge(slack);
                 let before_hi = r.cross(hi).ge(slack);
+                if self.narrow[j] {
+                    // Every lane's arc is at most π: the common case, in two tests.
+                    return after_lo.and(before_hi);
+                }
+                let mode = self.s[self.lay.mode(j)];
                 mode.eq(F::ZERO)
                     .or(after_lo.and(before_hi))
                     .or(mode.eq(F::splat(2.0)).and(after_lo.or(before_hi)))
@@ -141,9 +232,9 @@ macro_rules! kernels {
             fn end(&self, r: &[C; CAP]) -> C {
                 let mut u = C::new(F::ONE, F::ZERO);
                 let mut p = C::new(F::ZERO, F::ZERO);
-                for (j, &rj) in r.iter().enumerate().take(self.n) {
+                for (j, &rj) in r.iter().enumerate().take(self.links()) {
                     u = u.mul(rj);
-                    p = p.add(u.scale(self.length(j)));
+                    p = u.scale_add(self.length(j), p);
                 }
                 p
             }
@@ -154,11 +245,11 @@ macro_rules! kernels {
             fn fk(&self, r: &[C; CAP], p: &mut [C; CAP], u: &mut [C; CAP]) -> C {
                 let mut dir = C::new(F::ONE, F::ZERO);
                 let mut pos = C::new(F::ZERO, F::ZERO);
-                for j in 0..self.n {
+                for j in 0..self.links() {
                     p[j] = pos;
                     dir = dir.mul(r[j]);
                     u[j] = dir;
-                    pos = pos.add(dir.scale(self.length(j)));
+                    pos = dir.scale_add(self.length(j), pos);
                 }
                 pos
             }
@@ -172,9 +263,9 @@ macro_rules! kernels {
                 let end = self.fk(r, &mut p, &mut u);
                 let e = aim.sub(end);
                 let lay = self.lay;
-                for j in 0..self.n {
+                for j in 0..self.links() {
                     let col = end.sub(p[j]).perp();
-                    cols[j] = if self.limited {
+                    cols[j] = if self.limited[j] {
                         let g = col.dot(e);
                         let (lo, hi) = self.ends(j);
                         let near = F::splat(1e-6);
@@ -212,7 +303,7 @@ macro_rules! kernels {
                 mut pending: M,
             ) -> (M, [C; CAP], C) {
                 let mut largest = F::ZERO;
-                for s in step.iter().take(self.n) {
+                for s in step.iter().take(self.links()) {
                     largest = largest.max(s.abs());
                 }
                 let mut scale = largest
@@ -227,13 +318,13 @@ macro_rules! kernels {
                         break;
                     }
                     let mut trial = *r;
-                    for j in 0..self.n {
+                    for j in 0..self.links() {
                         let turn = cos_sin(step[j] * scale);
                         trial[j] = self.clamp(j, r[j].mul(turn).renormalize());
                     }
                     let trial_end = self.end(&trial);
                     let better = pending.and(trial_end.sub(aim).norm_sq().lt(error_sq));
-                    for j in 0..self.n {
+                    for j in 0..self.links() {
                         out[j] = C::select(better, trial[j], out[j]);
                     }
                     out_end = C::select(better, trial_end, out_end);
@@ -279,19 +370,13 @@ macro_rules! kernels {
         $(#[target_feature(enable = $feature)])?
         #[inline]
         fn solve_block<const CAP: usize>(n: usize, s: &mut [F], solver: Solver, params: &SolveParams) {
-            let lay = Layout { n };
-            let limited = (0..n).any(|j| s[lay.mode(j)].0.iter().any(|&m| m != 0.0));
-            let mut r = [C::new(F::ONE, F::ZERO); CAP];
-            for (j, rj) in r.iter_mut().enumerate().take(n) {
-                *rj = C::new(s[lay.rot_re(j)], s[lay.rot_im(j)]);
-            }
-            let base = C::new(s[lay.base_x()], s[lay.base_y()]);
-            let target = C::new(s[lay.target_x()], s[lay.target_y()]).sub(base);
+            let (mut r, target, limited) = load::<CAP>(n, s);
             let block = Block::<CAP> {
                 n,
-                lay,
+                lay: Layout { n },
                 s: &*s,
-                limited,
+                limited: limited[0],
+                narrow: limited[1],
             };
             let mut counters = Counters::default();
             if solver == Solver::ClosedForm {
@@ -299,13 +384,96 @@ macro_rules! kernels {
             } else {
                 drive_block(&block, solver, &mut r, target, params, &mut counters);
             }
-            // Results back into the slab.
-            let end = block.end(&r);
-            let distance = end.sub(target).norm_sq().sqrt();
-            let mut reach = F::ZERO;
-            for j in 0..n {
-                reach += block.length(j);
+            store(n, s, &r, target, params, &counters);
+        }
+
+        /// `iterations` plain iterations of `solver` on one block (see `Solver::iterate`).
+        $(#[target_feature(enable = $feature)])?
+        #[inline]
+        fn iterate_block<const CAP: usize>(
+            n: usize,
+            s: &mut [F],
+            solver: Solver,
+            iterations: u32,
+            params: &SolveParams,
+        ) {
+            let (mut r, target, limited) = load::<CAP>(n, s);
+            let block = Block::<CAP> {
+                n,
+                lay: Layout { n },
+                s: &*s,
+                limited: limited[0],
+                narrow: limited[1],
+            };
+            let (aim, _) = aim_of(&block, solver, target);
+            match solver {
+                Solver::Fabrik => plain_fabrik(&block, &mut r, aim, iterations),
+                Solver::Ccd => {
+                    for _ in 0..iterations {
+                        plain_ccd(&block, &mut r, aim);
+                    }
+                }
+                _ => {
+                    let lambda_sq = match solver {
+                        Solver::JacobianTranspose => None,
+                        Solver::PseudoInverse => Some(F::ZERO),
+                        _ => {
+                            let lambda = F::splat(params.damping) * block.reach();
+                            Some(lambda * lambda)
+                        }
+                    };
+                    for _ in 0..iterations {
+                        plain_jacobian(&block, &mut r, aim, lambda_sq, F::splat(params.max_step));
+                    }
+                }
             }
+            let counters = Counters {
+                iterations: [iterations; WIDTH],
+                ..Counters::default()
+            };
+            store(n, s, &r, target, params, &counters);
+        }
+
+        /// A block's pose, its target relative to the base, which joints some lane limits, and
+        /// which every lane limits to an arc of at most π.
+        #[inline(always)]
+        fn load<const CAP: usize>(n: usize, s: &[F]) -> ([C; CAP], C, [[bool; CAP]; 2]) {
+            let lay = Layout { n };
+            let mut limited = [[false; CAP]; 2];
+            for j in 0..n {
+                limited[0][j] = s[lay.mode(j)].0.iter().any(|&m| m != 0.0);
+                // Modes are the exact values 0, 1 and 2.
+                limited[1][j] = s[lay.mode(j)].0.iter().all(|&m| m.to_bits() == 1.0_f32.to_bits());
+            }
+            let mut r = [C::new(F::ONE, F::ZERO); CAP];
+            for (j, rj) in r.iter_mut().enumerate().take(n) {
+                *rj = C::new(s[lay.rot_re(j)], s[lay.rot_im(j)]);
+            }
+            let base = C::new(s[lay.base_x()], s[lay.base_y()]);
+            let target = C::new(s[lay.target_x()], s[lay.target_y()]).sub(base);
+            (r, target, limited)
+        }
+
+        /// The results back into the slab: the pose, the distance to the target, and the report.
+        #[inline(always)]
+        fn store<const CAP: usize>(
+            n: usize,
+            s: &mut [F],
+            r: &[C; CAP],
+            target: C,
+            params: &SolveParams,
+            counters: &Counters,
+        ) {
+            let lay = Layout { n };
+            let mut u = C::new(F::ONE, F::ZERO);
+            let mut end = C::new(F::ZERO, F::ZERO);
+            let mut reach = F::ZERO;
+            for (j, &rj) in r.iter().enumerate().take(n) {
+                u = u.mul(rj);
+                end = u.scale_add(s[lay.length(j)], end);
+                reach += s[lay.length(j)];
+            }
+            let distance = end.sub(target).norm_sq().sqrt();
             let reached = distance.le(F::splat(params.tolerance) * reach);
             for (j, rj) in r.iter().enumerate().take(n) {
                 s[lay.rot_re(j)] = rj.re;
@@ -322,32 +490,16 @@ macro_rules! kernels {
             }
         }
 
-        #[derive(Default)]
-        struct Counters {
-            iterations: [u32; WIDTH],
-            restarts: [u32; WIDTH],
-            stalls: [u32; WIDTH],
-        }
-
-        /// The scalar `drive`: iterations, convergence, stall detection, restarts and the best pose.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn drive_block<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            solver: Solver,
-            r: &mut [C; CAP],
-            target: C,
-            params: &SolveParams,
-            counters: &mut Counters,
-        ) {
-            let n = b.n;
+        /// The scalar `aim_of`: where the solver aims, and the least distance to it without
+        /// limits.
+        #[inline(always)]
+        fn aim_of<const CAP: usize>(b: &Block<'_, CAP>, solver: Solver, target: C) -> (C, F) {
             let mut reach = F::ZERO;
             let mut longest = F::ZERO;
-            for j in 0..n {
+            for j in 0..b.links() {
                 reach += b.length(j);
                 longest = longest.max(b.length(j));
             }
-            let tolerance = F::splat(params.tolerance) * reach;
             let inner = (F::splat(2.0) * longest - reach).max(F::ZERO);
             let dist = target.norm_sq().sqrt();
             let jacobian_based = matches!(
@@ -369,6 +521,31 @@ macro_rules! kernels {
                 F::ZERO,
                 (dist - reach).max(inner - dist).max(F::ZERO),
             );
+            (aim, floor)
+        }
+
+        #[derive(Default)]
+        struct Counters {
+            iterations: [u32; WIDTH],
+            restarts: [u32; WIDTH],
+            stalls: [u32; WIDTH],
+        }
+
+        /// The scalar `drive`: iterations, convergence, stall detection, restarts and the best pose.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn drive_block<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            solver: Solver,
+            r: &mut [C; CAP],
+            target: C,
+            params: &SolveParams,
+            counters: &mut Counters,
+        ) {
+            let n = b.links();
+            let reach = b.reach();
+            let tolerance = F::splat(params.tolerance) * reach;
+            let (aim, floor) = aim_of(b, solver, target);
             let d = Driver {
                 aim,
                 floor,
@@ -492,7 +669,7 @@ macro_rules! kernels {
                     continue;
                 }
                 let mut state = 0x9E37_79B9_7F4A_7C15_u64.wrapping_mul(u64::from(attempts[lane]) + 1);
-                for (j, sj) in sampled.iter_mut().enumerate().take(b.n) {
+                for (j, sj) in sampled.iter_mut().enumerate().take(b.links()) {
                     let u = crate::solvers::split_mix(&mut state);
                     sj.0[lane] = if b.s[lay.mode(j)].0[lane] == 0.0 {
                         std::f32::consts::PI * (2.0 * u - 1.0)
@@ -507,7 +684,7 @@ macro_rules! kernels {
                 *f = if a == 0 { u32::MAX } else { 0 };
             }
             let first = M(first);
-            for j in 0..b.n {
+            for j in 0..b.links() {
                 let mirrored = if j == 0 {
                     axis2.mul_conj(r[0])
                 } else {
@@ -523,7 +700,7 @@ macro_rules! kernels {
         $(#[target_feature(enable = $feature)])?
         #[inline(never)]
         fn fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, active: M) -> C {
-            let n = b.n;
+            let n = b.links();
             let mut q = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = q;
             let end = b.fk(r, &mut q, &mut u);
@@ -537,7 +714,7 @@ macro_rules! kernels {
                 let inv = ok.select(rsqrt(len_sq), F::ZERO);
                 // Coincident points keep the link's current direction.
                 let dir = C::select(ok, dv.scale(inv), C::new(-u[j].re, -u[j].im));
-                q[j] = next.add(dir.scale(b.length(j)));
+                q[j] = dir.scale_add(b.length(j), next);
                 next = q[j];
             }
             // Forward: from the base outwards, in rotations.
@@ -556,9 +733,149 @@ macro_rules! kernels {
                 let same = clamped.re.eq(relative.re).and(clamped.im.eq(relative.im)).and(ok);
                 dir = C::select(same, unit, dir.mul(clamped));
                 r[j] = C::select(active, clamped, r[j]);
-                pos = pos.add(dir.scale(b.length(j)));
+                pos = dir.scale_add(b.length(j), pos);
             }
             C::select(active, pos, end)
+        }
+
+        /// `iterations` plain FABRIK passes (see `solvers::fabrik`). The joint positions and
+        /// link directions that one forward pass lays out are the next backward pass's input,
+        /// so forward kinematics runs once, and no lane is masked: every lane iterates.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn plain_fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, iterations: u32) {
+            let n = b.links();
+            let tiny = F::splat(f32::MIN_POSITIVE);
+            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+            let mut u = p;
+            b.fk(r, &mut p, &mut u);
+            for _ in 0..iterations {
+                // Backward, from the target; the base's dragged position is never used.
+                let mut q = p;
+                let mut next = aim;
+                for j in (1..n).rev() {
+                    let dv = p[j].sub(next);
+                    let len_sq = dv.norm_sq();
+                    // Coincident points keep the link's current direction.
+                    let dir = C::select(
+                        len_sq.gt(tiny),
+                        dv.scale(rsqrt(len_sq)),
+                        C::new(-u[j].re, -u[j].im),
+                    );
+                    q[j] = dir.scale_add(b.length(j), next);
+                    next = q[j];
+                }
+                // Forward, from the base, in rotations.
+                let mut pos = C::new(F::ZERO, F::ZERO);
+                let mut dir = C::new(F::ONE, F::ZERO);
+                for j in 0..n {
+                    let towards = if j + 1 < n { q[j + 1] } else { aim };
+                    let dv = towards.sub(pos);
+                    let len_sq = dv.norm_sq();
+                    let ok = len_sq.gt(tiny);
+                    let unit = dv.scale(rsqrt(len_sq));
+                    let relative = C::select(ok, unit.mul_conj(dir), r[j]);
+                    let (clamped, inside) = b.clamp_inside(j, relative);
+                    // Unclamped, the link points along `unit` exactly.
+                    dir = C::select(inside.and(ok), unit, dir.mul(clamped));
+                    r[j] = clamped;
+                    p[j] = pos;
+                    u[j] = dir;
+                    pos = dir.scale_add(b.length(j), pos);
+                }
+            }
+        }
+
+        /// One plain CCD sweep from the free end to the base (no pattern move).
+        $(#[target_feature(enable = $feature)])?
+        #[inline]
+        fn plain_ccd<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C) {
+            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+            let mut u = p;
+            let mut end = b.fk(r, &mut p, &mut u);
+            let tiny = F::splat(f32::MIN_POSITIVE);
+            for j in (0..b.links()).rev() {
+                let pivot = p[j];
+                let to_end = end.sub(pivot);
+                let to_target = aim.sub(pivot);
+                let ok = to_end.norm_sq().gt(tiny).and(to_target.norm_sq().gt(tiny));
+                // The turn that points the free end at the target: (dot, cross) normalised.
+                let w = C::new(to_end.dot(to_target), to_end.cross(to_target));
+                let w = w.scale(rsqrt(w.norm_sq()));
+                let old = r[j];
+                let turned = C::select(ok, b.clamp(j, old.mul(w).renormalize()), old);
+                r[j] = turned;
+                end = C::select(ok, pivot.add(turned.mul_conj(old).mul(to_end)), end);
+            }
+        }
+
+        /// One plain Jacobian step: `α Jᵀe` with Buss's `α` when `lambda_sq` is `None`, else
+        /// `Jᵀ(JJᵀ + λ²I)⁻¹e` towards at most a quarter of the reach ahead, falling back on the
+        /// transpose step where the matrix is singular; capped at `max_step` per joint, limits
+        /// applied, no line search.
+        $(#[target_feature(enable = $feature)])?
+        #[inline]
+        fn plain_jacobian<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            lambda_sq: Option<F>,
+            max_step: F,
+        ) {
+            let n = b.links();
+            let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
+            let (e, _) = b.jacobian(r, aim, &mut cols);
+            // The transpose step.
+            let mut step = [F::ZERO; CAP];
+            let mut jjte = C::new(F::ZERO, F::ZERO);
+            for j in 0..n {
+                step[j] = cols[j].dot(e);
+                jjte = cols[j].scale_add(step[j], jjte);
+            }
+            let denom = jjte.norm_sq();
+            let alpha = denom
+                .gt(F::splat(f32::MIN_POSITIVE))
+                .select(e.dot(jjte).div(denom), F::ZERO);
+            for s in step.iter_mut().take(n) {
+                *s = alpha * *s;
+            }
+            if let Some(lambda_sq) = lambda_sq {
+                let cap = F::splat(0.25) * b.reach();
+                let len_sq = e.norm_sq();
+                let e_aim = C::select(len_sq.gt(cap * cap), e.scale(cap * rsqrt(len_sq)), e);
+                let (mut a, mut bb, mut c) = (lambda_sq, F::ZERO, lambda_sq);
+                for col in cols.iter().take(n) {
+                    a = col.re.mul_add(col.re, a);
+                    bb = col.re.mul_add(col.im, bb);
+                    c = col.im.mul_add(col.im, c);
+                }
+                let det = a.mul_add(c, -(bb * bb));
+                let trace = a + c;
+                let regular = det
+                    .abs()
+                    .lt(F::splat(f32::INFINITY))
+                    .and(det.gt(F::splat(1e-7) * trace * trace));
+                let inv_det = F::ONE.div(det);
+                let w = C::new(
+                    c.mul_add(e_aim.re, -(bb * e_aim.im)) * inv_det,
+                    a.mul_add(e_aim.im, -(bb * e_aim.re)) * inv_det,
+                );
+                for j in 0..n {
+                    step[j] = regular.select(cols[j].dot(w), step[j]);
+                }
+            }
+            let mut largest = F::ZERO;
+            for s in step.iter().take(n) {
+                largest = largest.max(s.abs());
+            }
+            let scale = largest.gt(max_step).select(max_step.div(largest), F::ONE);
+            // Every turn is within ±max_step: the short polynomial does for up to π/4.
+            let small = max_step.0[0] <= std::f32::consts::FRAC_PI_4;
+            for j in 0..n {
+                let x = step[j] * scale;
+                let turn = if small { cos_sin_small(x) } else { cos_sin(x) };
+                r[j] = b.clamp(j, r[j].mul(turn).renormalize());
+            }
         }
 
         /// CCD: one sweep from the free end to the base, and after every second sweep a pattern
@@ -572,7 +889,7 @@ macro_rules! kernels {
             active: M,
             h: &mut History<CAP>,
         ) -> C {
-            let n = b.n;
+            let n = b.links();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
             let mut end = b.fk(r, &mut p, &mut u);
@@ -625,7 +942,7 @@ macro_rules! kernels {
             due: M,
             h: &History<CAP>,
         ) {
-            let n = b.n;
+            let n = b.links();
             let lay = b.lay;
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, _) = b.jacobian(r, aim, &mut cols);
@@ -645,7 +962,7 @@ macro_rules! kernels {
                 let to_angle = atan2(mid.cross(r[j]), mid.dot(r[j]));
                 let from_angle = atan2(mid.cross(from), mid.dot(from));
                 delta[j] = to_angle - from_angle;
-                jd = jd.add(cols[j].scale(delta[j]));
+                jd = cols[j].scale_add(delta[j], jd);
             }
             let denom = jd.norm_sq();
             let ok = due.and(denom.gt(F::splat(f32::MIN_POSITIVE)));
@@ -689,7 +1006,7 @@ macro_rules! kernels {
             active: M,
             h: &mut History<CAP>,
         ) -> C {
-            let n = b.n;
+            let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, end) = b.jacobian(r, d.aim, &mut cols);
             let mut g = [F::ZERO; CAP];
@@ -714,7 +1031,7 @@ macro_rules! kernels {
             let mut jd = C::new(F::ZERO, F::ZERO);
             for j in 0..n {
                 direction[j] = restart.select(g[j], g[j] + beta * h.direction[j]);
-                jd = jd.add(cols[j].scale(direction[j]));
+                jd = cols[j].scale_add(direction[j], jd);
             }
             let steps = restart.select(F::ZERO, h.steps) + F::ONE;
             let denom = jd.norm_sq();
@@ -752,7 +1069,7 @@ macro_rules! kernels {
             solver: Solver,
             active: M,
         ) -> C {
-            let n = b.n;
+            let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, end) = b.jacobian(r, d.aim, &mut cols);
             let error = e.norm_sq().sqrt();
@@ -800,7 +1117,7 @@ macro_rules! kernels {
                 let mut jjte = C::new(F::ZERO, F::ZERO);
                 for j in 0..n {
                     step[j] = cols[j].dot(e);
-                    jjte = jjte.add(cols[j].scale(step[j]));
+                    jjte = cols[j].scale_add(step[j], jjte);
                 }
                 let denom = jjte.norm_sq();
                 let alpha = denom
@@ -931,9 +1248,9 @@ macro_rules! kernels {
 
 kernels!(portable, rsqrt_exact);
 #[cfg(target_arch = "x86_64")]
-kernels!(avx2, rsqrt_exact, "avx2");
+kernels!(avx2, rsqrt_exact, "avx2,fma");
 #[cfg(target_arch = "x86_64")]
-kernels!(avx512, rsqrt_avx512, "avx512f");
+kernels!(avx512, rsqrt_avx512, "avx512f,fma");
 
 /// `1/√x`, correctly rounded.
 #[inline(always)]
@@ -950,21 +1267,21 @@ fn rsqrt_exact(x: F) -> F {
 #[allow(unsafe_code)]
 fn rsqrt_avx512(x: F) -> F {
     use std::arch::x86_64::{
-        _mm512_load_ps, _mm512_mul_ps, _mm512_rsqrt14_ps, _mm512_set1_ps, _mm512_store_ps,
-        _mm512_sub_ps,
+        _mm512_fnmadd_ps, _mm512_loadu_ps, _mm512_mul_ps, _mm512_rsqrt14_ps, _mm512_set1_ps,
+        _mm512_storeu_ps,
     };
     let mut out = F::ZERO;
-    // SAFETY: `F` is 16 `f32`s aligned to 64 bytes, exactly one aligned 512-bit load and
-    // store; the CPU has AVX-512F (this function's target feature, checked by the caller).
-    unsafe {
-        let v = _mm512_load_ps(x.0.as_ptr());
-        let y = _mm512_rsqrt14_ps(v);
-        let half_x = _mm512_mul_ps(v, _mm512_set1_ps(0.5));
-        let t = _mm512_sub_ps(
-            _mm512_set1_ps(1.5),
-            _mm512_mul_ps(half_x, _mm512_mul_ps(y, y)),
-        );
-        _mm512_store_ps(out.0.as_mut_ptr(), _mm512_mul_ps(y, t));
+    for (x, out) in x.0.chunks_exact(16).zip(out.0.chunks_exact_mut(16)) {
+        // SAFETY: each chunk is 16 `f32`s, one unaligned 512-bit load and store within it;
+        // the CPU has AVX-512F (this function's target feature, checked by the caller).
+        unsafe {
+            let v = _mm512_loadu_ps(x.as_ptr());
+            let y = _mm512_rsqrt14_ps(v);
+            // y (1.5 - 0.5 x y²), with the last two steps fused.
+            let half_x_y = _mm512_mul_ps(_mm512_mul_ps(v, _mm512_set1_ps(0.5)), y);
+            let t = _mm512_fnmadd_ps(half_x_y, y, _mm512_set1_ps(1.5));
+            _mm512_storeu_ps(out.as_mut_ptr(), _mm512_mul_ps(y, t));
+        }
     }
     out
 }

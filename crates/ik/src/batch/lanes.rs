@@ -3,8 +3,9 @@
 //! [`F`] is a plain array of [`WIDTH`] floats whose operators are written as loops over the
 //! lanes, so that the compiler turns each into one (AVX-512) or a few (AVX2, SSE2) vector
 //! instructions. Masks are [`M`], all-ones or all-zero bit patterns per lane, so that a
-//! select compiles to a blend. Nothing here fuses a multiply and an add, so the same
-//! operations give the same bits on every instruction set.
+//! select compiles to a blend. Products that feed a sum are fused ([`F::mul_add`]): one
+//! rounding fewer, and one instruction on the FMA paths; every path computes the same
+//! values, though the portable one does it more slowly.
 
 // The lane operations must inline into the kernels, which carry the target features; a
 // call per operation would undo the vectorisation.
@@ -14,8 +15,10 @@
 
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
-/// Chains per block: one per lane. 16 fills an AVX-512 register.
-pub const WIDTH: usize = 16;
+/// Chains per block: one per lane. 32 is two AVX-512 registers (four AVX2 ones): two
+/// independent chains of dependent operations, which hides the latency of each (one block
+/// of 16 leaves the FABRIK and CCD kernels waiting on their own results).
+pub const WIDTH: usize = 32;
 
 /// One float per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,6 +84,18 @@ impl F {
     #[inline(always)]
     pub fn div(self, other: Self) -> Self {
         lanewise!(self, other, |x, y| x / y)
+    }
+
+    /// `self * a + b` with one rounding. The kernels that carry FMA in their target
+    /// features (the AVX2 and AVX-512 paths) get one instruction; elsewhere it is the
+    /// library's `fmaf`, slower but the same value.
+    #[inline(always)]
+    pub fn mul_add(self, a: Self, b: Self) -> Self {
+        let mut out = [0.0; WIDTH];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.0[i].mul_add(a.0[i], b.0[i]);
+        }
+        Self(out)
     }
 
     /// The smaller of each pair (the second when either is NaN).
@@ -216,8 +231,8 @@ impl C {
     #[inline(always)]
     pub fn mul(self, o: Self) -> Self {
         Self {
-            re: self.re * o.re - self.im * o.im,
-            im: self.re * o.im + self.im * o.re,
+            re: self.re.mul_add(o.re, -(self.im * o.im)),
+            im: self.re.mul_add(o.im, self.im * o.re),
         }
     }
 
@@ -225,8 +240,8 @@ impl C {
     #[inline(always)]
     pub fn mul_conj(self, o: Self) -> Self {
         Self {
-            re: self.re * o.re + self.im * o.im,
-            im: self.im * o.re - self.re * o.im,
+            re: self.re.mul_add(o.re, self.im * o.im),
+            im: self.im.mul_add(o.re, -(self.re * o.im)),
         }
     }
 
@@ -243,6 +258,15 @@ impl C {
         Self {
             re: self.re * s,
             im: self.im * s,
+        }
+    }
+
+    /// `self * s + o`, fused.
+    #[inline(always)]
+    pub fn scale_add(self, s: F, o: Self) -> Self {
+        Self {
+            re: self.re.mul_add(s, o.re),
+            im: self.im.mul_add(s, o.im),
         }
     }
 
@@ -264,13 +288,13 @@ impl C {
 
     #[inline(always)]
     pub fn dot(self, o: Self) -> F {
-        self.re * o.re + self.im * o.im
+        self.re.mul_add(o.re, self.im * o.im)
     }
 
     /// `self × other` (the z of the 3D cross product).
     #[inline(always)]
     pub fn cross(self, o: Self) -> F {
-        self.re * o.im - self.im * o.re
+        self.re.mul_add(o.im, -(self.im * o.re))
     }
 
     /// The vector turned a quarter turn counter-clockwise.
@@ -347,6 +371,22 @@ pub fn cos_sin(x: F) -> C {
         re[i] = f32::from_bits(cv.to_bits() ^ cos_sign);
     }
     C::new(F(re), F(im))
+}
+
+/// `(cos x, sin x)` for `|x| <= π/4` only: [`cos_sin`]'s polynomials without the range
+/// reduction, for turns that are known to be small (a Jacobian step capped at `max_step`).
+#[inline(always)]
+pub fn cos_sin_small(r: F) -> C {
+    let z = r * r;
+    let s = (r * z).mul_add(
+        F::splat(-1.666_665_5e-1) + z * (F::splat(8.332_161e-3) + z * F::splat(-1.951_529_6e-4)),
+        r,
+    );
+    let c = (z * z).mul_add(
+        F::splat(4.166_664_6e-2) + z * (F::splat(-1.388_731_6e-3) + z * F::splat(2.443_315_7e-5)),
+        F::ONE - F::splat(0.5) * z,
+    );
+    C::new(c, s)
 }
 
 /// `atan2(y, x)` in `(-π, π]`, to within about 2e-7 rad; `atan2(0, 0) = 0`.

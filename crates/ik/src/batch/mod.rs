@@ -5,7 +5,14 @@
 //! chains of one link count in blocks of [`ChainBatch::LANES`] chains: every field of a
 //! block (lengths, pose, limits, base, target, results) is one array with a lane per chain,
 //! and the solvers run a whole block at a time with the block's state in registers, so each
-//! instruction works on 16 chains (one AVX-512 register, two AVX2 ones).
+//! instruction works on 16 chains (one AVX-512 register, two AVX2 ones) and every block is two
+//! such groups, whose independent arithmetic hides each other's latency.
+//!
+//! # Two entry points
+//! - [`ChainBatch::iterate`] runs a fixed number of plain iterations (the textbook update of
+//!   each solver, nothing else; see [`Solver::iterate`]): the real-time path, for a per-frame
+//!   budget, and the fast one.
+//! - [`ChainBatch::solve`] runs the whole robust driver of [`Solver::solve`].
 //!
 //! # The same answers as the scalar solvers
 //! [`ChainBatch::solve`] runs the same algorithm as [`Solver::solve`] on each chain: the same
@@ -396,6 +403,72 @@ impl ChainBatch {
         self.slab
             .par_chunks_mut(per_task)
             .for_each(|chunk| kernel::solve_slab(chunk, layout, solver, params));
+        Ok(())
+    }
+
+    /// Runs exactly `iterations` plain iterations of `solver` on every chain, one thread, from
+    /// the chains' current poses: the textbook update alone, with no convergence test,
+    /// restart, best-pose tracking or line search, for a fixed per-frame budget (see
+    /// [`Solver::iterate`], whose results these equal to rounding). This is the fast path:
+    /// every lane runs the same instructions, and FABRIK carries its joint positions from one
+    /// pass to the next. The closed form is solved as by [`solve`](Self::solve).
+    ///
+    /// # Errors
+    /// As [`solve`](Self::solve).
+    ///
+    /// ```
+    /// use ik::{Chain, SolveParams, Solver};
+    /// use ik::batch::ChainBatch;
+    /// use glam::Vec2;
+    ///
+    /// let mut batch = ChainBatch::new(3)?;
+    /// for k in 0..40 {
+    ///     let chain = Chain::straight(Vec2::new(k as f32, 0.0), &[1.0, 1.0, 1.0])?;
+    ///     batch.push(&chain, Vec2::new(k as f32 + 1.0, 1.5))?;
+    /// }
+    /// batch.iterate(Solver::Fabrik, 20, &SolveParams::default())?;
+    /// let mut chain = Chain::straight(Vec2::new(7.0, 0.0), &[1.0, 1.0, 1.0])?;
+    /// Solver::Fabrik.iterate(&mut chain, Vec2::new(8.0, 1.5), 20, &SolveParams::default())?;
+    /// assert!(batch.end_effector(7).unwrap().distance(chain.end_effector()) < 1e-4);
+    /// assert_eq!(batch.report(7).unwrap().iterations, 20);
+    /// # Ok::<(), ik::IkError>(())
+    /// ```
+    pub fn iterate(
+        &mut self,
+        solver: Solver,
+        iterations: u32,
+        params: &SolveParams,
+    ) -> Result<(), IkError> {
+        if solver == Solver::ClosedForm {
+            return self.solve(solver, params);
+        }
+        self.check(solver, params)?;
+        kernel::iterate_slab(&mut self.slab, self.layout, solver, iterations, params);
+        Ok(())
+    }
+
+    /// As [`iterate`](Self::iterate), with the blocks spread over rayon's thread pool; the
+    /// results are identical to `iterate`'s whatever the number of threads.
+    ///
+    /// # Errors
+    /// As [`solve`](Self::solve).
+    #[cfg(feature = "rayon")]
+    pub fn iterate_parallel(
+        &mut self,
+        solver: Solver,
+        iterations: u32,
+        params: &SolveParams,
+    ) -> Result<(), IkError> {
+        use rayon::prelude::*;
+        if solver == Solver::ClosedForm {
+            return self.solve_parallel(solver, params);
+        }
+        self.check(solver, params)?;
+        let layout = self.layout;
+        let per_task = 4 * layout.stride();
+        self.slab
+            .par_chunks_mut(per_task)
+            .for_each(|chunk| kernel::iterate_slab(chunk, layout, solver, iterations, params));
         Ok(())
     }
 

@@ -25,7 +25,7 @@ pub(crate) fn iterate(links: Links<'_>, angles: &mut [f32], target: Vec2, scratc
     pattern_move(links, angles, target, scratch);
 }
 
-fn sweep(links: Links<'_>, angles: &mut [f32], target: Vec2, scratch: &mut Scratch) {
+pub(crate) fn sweep(links: Links<'_>, angles: &mut [f32], target: Vec2, scratch: &mut Scratch) {
     fk_local(links.lengths, angles, &mut scratch.positions);
     let n = links.lengths.len();
     let mut end = scratch.positions[n];

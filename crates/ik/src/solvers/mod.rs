@@ -156,6 +156,67 @@ impl Solver {
         Ok(report)
     }
 
+    /// Runs exactly `iterations` plain iterations of the solver on `chain` towards `target`
+    /// (world coordinates) and leaves it in the last pose: the textbook update and nothing
+    /// else, for a fixed per-frame budget. There is no convergence test, no stall detection
+    /// or restart, no best-pose tracking and no line search:
+    ///
+    /// - FABRIK: one backward and forward pass per iteration;
+    /// - CCD: one sweep from the free end to the base (no pattern move);
+    /// - Jacobian transpose: the step `α Jᵀe` with Buss's `α`;
+    /// - damped least squares and pseudo-inverse: `Jᵀ(JJᵀ + λ²I)⁻¹e` (λ = 0 for the
+    ///   pseudo-inverse) towards at most a quarter of the reach ahead, or the transpose
+    ///   step where that matrix is singular.
+    ///
+    /// Every step is scaled so that no joint turns more than `params.max_step`, and every
+    /// joint is kept in its limits; the Jacobian solvers aim at the closest reachable point
+    /// as [`Solver::solve`] does. The closed form is not iterative: it is solved as by
+    /// [`Solver::solve`]. [`ChainBatch::iterate`](crate::batch::ChainBatch::iterate) runs the
+    /// same iterations on many chains at once.
+    ///
+    /// # Errors
+    /// As [`Solver::solve`].
+    ///
+    /// ```
+    /// use ik::{Chain, Solver, SolveParams};
+    /// use glam::Vec2;
+    /// let mut chain = Chain::straight(Vec2::ZERO, &[1.0, 1.0, 1.0]).unwrap();
+    /// let report = Solver::Fabrik.iterate(&mut chain, Vec2::new(1.0, 2.0), 20, &SolveParams::default()).unwrap();
+    /// assert_eq!(report.iterations, 20);
+    /// assert!(report.distance < 1e-3);
+    /// ```
+    pub fn iterate(
+        self,
+        chain: &mut Chain,
+        target: Vec2,
+        iterations: u32,
+        params: &SolveParams,
+    ) -> Result<SolveReport, IkError> {
+        if self == Self::ClosedForm {
+            return self.solve(chain, target, params);
+        }
+        validate_point(target, false)?;
+        params.validate()?;
+        let base = chain.base();
+        let local = target - base;
+        let (links, angles) = chain.split_mut();
+        let (aim, _) = aim_of(self, links, local);
+        let mut scratch = Scratch::default();
+        for _ in 0..iterations {
+            plain_iteration(self, links, angles, aim, params, &mut scratch);
+        }
+        let end = end_local(links.lengths, angles);
+        let distance = end.distance(local);
+        Ok(SolveReport {
+            iterations,
+            restarts: 0,
+            stalls: 0,
+            distance,
+            reached: distance <= params.tolerance * links.reach(),
+            end: end + base,
+        })
+    }
+
     /// One animation step towards `target`: solves a copy of the chain from its current
     /// pose, then moves the chain towards that solution at no more than `max_speed`
     /// rad/s for `dt` seconds (see [`Chain::step_towards`]). Returns the report of the
@@ -383,27 +444,8 @@ pub(crate) fn drive(
     target: Vec2,
     params: &SolveParams,
 ) -> SolveReport {
-    let reach = links.reach();
-    let tolerance = params.tolerance * reach;
-    let inner = inner_reach(links.lengths);
-    let r = target.length();
-    let jacobian_based = matches!(
-        solver,
-        Solver::JacobianTranspose | Solver::PseudoInverse | Solver::DampedLeastSquares
-    );
-    let inside = r <= reach && r >= inner;
-    let aim = if !jacobian_based || inside || r == 0.0 {
-        target
-    } else {
-        target * (reach.min(r.max(inner)) / r)
-    };
-    // The least possible distance to `aim` without joint limits; the solve is judged by its
-    // excess over it, so an unreachable target is done once the chain is stretched.
-    let floor = if aim == target {
-        (r - reach).max(inner - r).max(0.0)
-    } else {
-        0.0
-    };
+    let tolerance = params.tolerance * links.reach();
+    let (aim, floor) = aim_of(solver, links, target);
     let excess = |angles: &[f32]| end_local(links.lengths, angles).distance(aim) - floor;
     let mut scratch = Scratch::default();
     let mut best = angles.to_vec();
@@ -459,6 +501,77 @@ pub(crate) fn drive(
         distance,
         reached: distance <= tolerance,
         end,
+    }
+}
+
+/// Where a solver aims for `target`, and the least distance to it without joint limits.
+///
+/// For the Jacobian solvers, a target outside the annulus `[inner reach, reach]` is replaced
+/// by its projection onto the annulus (the floor is then 0); CCD and FABRIK aim at the target
+/// itself, whose floor is its distance outside the annulus.
+fn aim_of(solver: Solver, links: Links<'_>, target: Vec2) -> (Vec2, f32) {
+    let reach = links.reach();
+    let inner = inner_reach(links.lengths);
+    let r = target.length();
+    let jacobian_based = matches!(
+        solver,
+        Solver::JacobianTranspose | Solver::PseudoInverse | Solver::DampedLeastSquares
+    );
+    let inside = r <= reach && r >= inner;
+    if !jacobian_based || inside || r == 0.0 {
+        // The solve is judged by its excess over the floor, so an unreachable target is
+        // done once the chain is stretched.
+        (target, (r - reach).max(inner - r).max(0.0))
+    } else {
+        (target * (reach.min(r.max(inner)) / r), 0.0)
+    }
+}
+
+/// One plain iteration for [`Solver::iterate`]: the update alone (see there).
+fn plain_iteration(
+    solver: Solver,
+    links: Links<'_>,
+    angles: &mut [f32],
+    aim: Vec2,
+    params: &SolveParams,
+    scratch: &mut Scratch,
+) {
+    match solver {
+        Solver::Fabrik => fabrik::iterate(links, angles, aim, scratch),
+        Solver::Ccd => ccd::sweep(links, angles, aim, scratch),
+        Solver::JacobianTranspose => {
+            let e = jacobian(links, angles, aim, scratch);
+            transpose_step(e, scratch);
+            apply_plain_step(links, angles, params.max_step, scratch);
+        }
+        Solver::DampedLeastSquares | Solver::PseudoInverse | Solver::ClosedForm => {
+            let e = jacobian(links, angles, aim, scratch);
+            let reach = links.reach();
+            let lambda_sq = if solver == Solver::PseudoInverse {
+                0.0
+            } else {
+                (params.damping * reach).powi(2)
+            };
+            if !damped_step(e.clamp_length_max(0.25 * reach), lambda_sq, scratch) {
+                transpose_step(e, scratch);
+            }
+            apply_plain_step(links, angles, params.max_step, scratch);
+        }
+    }
+}
+
+/// Applies `scratch.step`, scaled so that no joint turns more than `max_step`, moving every
+/// angle into its limits (no line search).
+fn apply_plain_step(links: Links<'_>, angles: &mut [f32], max_step: f32, scratch: &Scratch) {
+    use crate::chain::constrain;
+    let largest = scratch.step.iter().fold(0.0_f32, |m, s| m.max(s.abs()));
+    let scale = if largest > max_step {
+        max_step / largest
+    } else {
+        1.0
+    };
+    for ((a, &s), &l) in angles.iter_mut().zip(&scratch.step).zip(links.limits) {
+        *a = constrain(l, *a + s * scale);
     }
 }
 
