@@ -343,6 +343,22 @@ fn bad_input_gives_the_scalar_errors() {
         .solve(&mut chain.clone(), Vec2::ONE, &bad)
         .unwrap_err();
     assert_eq!(batch.solve(Solver::Fabrik, &bad).unwrap_err(), scalar);
+    // The plain iterations check the same way.
+    let plain = Solver::Fabrik
+        .iterate(&mut chain.clone(), Vec2::ONE, 10, &bad)
+        .unwrap_err();
+    assert_eq!(plain, scalar);
+    assert_eq!(batch.iterate(Solver::Fabrik, 10, &bad).unwrap_err(), scalar);
+    assert!(matches!(
+        Solver::Ccd.iterate(&mut chain.clone(), Vec2::NAN, 10, &SolveParams::default()),
+        Err(IkError::NonFiniteTarget { .. })
+    ));
+    assert_eq!(
+        batch
+            .iterate(Solver::ClosedForm, 10, &SolveParams::default())
+            .unwrap_err(),
+        IkError::ClosedFormNeedsTwoLinks { links: 3 }
+    );
     assert!(batch.set_target(0, Vec2::INFINITY).is_err());
     assert_eq!(batch.set_target(5, Vec2::ONE), Ok(false));
     assert!(batch.report(1).is_none() && batch.angles(1).is_none());
@@ -354,6 +370,15 @@ fn bad_input_gives_the_scalar_errors() {
         assert!(
             !report.reached && (report.distance - 97.0).abs() < 1e-2,
             "{solver}: {report:?}"
+        );
+        assert!(batch.angles(0).unwrap().iter().all(|a| a.is_finite()));
+        // Plain iterations stretch it too (the Jacobian ones aim at the nearest reachable
+        // point), without NaN.
+        batch.iterate(solver, 200, &SolveParams::default()).unwrap();
+        let report = batch.report(0).unwrap();
+        assert!(
+            !report.reached && (report.distance - 97.0).abs() < 1e-2,
+            "{solver} plain: {report:?}"
         );
         assert!(batch.angles(0).unwrap().iter().all(|a| a.is_finite()));
     }
