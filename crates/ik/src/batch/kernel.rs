@@ -696,94 +696,84 @@ macro_rules! kernels {
             }
         }
 
-        /// FABRIK: one backward and forward pass (see `solvers::fabrik`). Returns the free end.
+        /// FABRIK: one backward and forward pass (see `solvers::fabrik`) for the lanes in
+        /// `active`. Returns the free end.
         $(#[target_feature(enable = $feature)])?
         #[inline(never)]
         fn fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, active: M) -> C {
+            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+            let mut u = p;
+            let end = b.fk(r, &mut p, &mut u);
+            let mut moved = *r;
+            let new_end = fabrik_pass(b, &mut moved, &mut p, &mut u, aim);
+            for j in 0..b.links() {
+                r[j] = C::select(active, moved[j], r[j]);
+            }
+            C::select(active, new_end, end)
+        }
+
+        /// `iterations` plain FABRIK passes. The joint positions and link directions that one
+        /// forward pass lays out are the next backward pass's input, so forward kinematics
+        /// runs once, and no lane is masked: every lane iterates.
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        fn plain_fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, iterations: u32) {
+            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+            let mut u = p;
+            b.fk(r, &mut p, &mut u);
+            for _ in 0..iterations {
+                fabrik_pass(b, r, &mut p, &mut u, aim);
+            }
+        }
+
+        /// One FABRIK pass (see `solvers::fabrik`) from the pose `r` whose joint positions are
+        /// `p` and link directions `u`; leaves the new pose, positions and directions there and
+        /// returns the free end.
+        $(#[target_feature(enable = $feature)])?
+        #[inline]
+        fn fabrik_pass<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            p: &mut [C; CAP],
+            u: &mut [C; CAP],
+            aim: C,
+        ) -> C {
             let n = b.links();
-            let mut q = [C::new(F::ZERO, F::ZERO); CAP];
-            let mut u = q;
-            let end = b.fk(r, &mut q, &mut u);
-            // Backward: from the target to the base; `q[j]` becomes the dragged position of
-            // joint j.
+            let tiny = F::splat(f32::MIN_POSITIVE);
+            // Backward, from the target; the base's dragged position is never used.
+            let mut q = *p;
             let mut next = aim;
-            for j in (0..n).rev() {
-                let dv = q[j].sub(next);
+            for j in (1..n).rev() {
+                let dv = p[j].sub(next);
                 let len_sq = dv.norm_sq();
-                let ok = len_sq.gt(F::splat(f32::MIN_POSITIVE));
-                let inv = ok.select(rsqrt(len_sq), F::ZERO);
                 // Coincident points keep the link's current direction.
-                let dir = C::select(ok, dv.scale(inv), C::new(-u[j].re, -u[j].im));
+                let dir = C::select(
+                    len_sq.gt(tiny),
+                    dv.scale(rsqrt(len_sq)),
+                    C::new(-u[j].re, -u[j].im),
+                );
                 q[j] = dir.scale_add(b.length(j), next);
                 next = q[j];
             }
-            // Forward: from the base outwards, in rotations.
+            // Forward, from the base, in rotations.
             let mut pos = C::new(F::ZERO, F::ZERO);
             let mut dir = C::new(F::ONE, F::ZERO);
             for j in 0..n {
                 let towards = if j + 1 < n { q[j + 1] } else { aim };
                 let dv = towards.sub(pos);
                 let len_sq = dv.norm_sq();
-                let ok = len_sq.gt(F::splat(f32::MIN_POSITIVE));
-                let inv = ok.select(rsqrt(len_sq), F::ZERO);
-                let unit = dv.scale(inv);
+                let ok = len_sq.gt(tiny);
+                let unit = dv.scale(rsqrt(len_sq));
                 let relative = C::select(ok, unit.mul_conj(dir), r[j]);
-                let clamped = b.clamp(j, relative);
+                let (clamped, inside) = b.clamp_inside(j, relative);
                 // Unclamped, the link points along `unit` exactly; no rounding builds up.
-                let same = clamped.re.eq(relative.re).and(clamped.im.eq(relative.im)).and(ok);
-                dir = C::select(same, unit, dir.mul(clamped));
-                r[j] = C::select(active, clamped, r[j]);
+                dir = C::select(inside.and(ok), unit, dir.mul(clamped));
+                r[j] = clamped;
+                p[j] = pos;
+                u[j] = dir;
                 pos = dir.scale_add(b.length(j), pos);
             }
-            C::select(active, pos, end)
-        }
-
-        /// `iterations` plain FABRIK passes (see `solvers::fabrik`). The joint positions and
-        /// link directions that one forward pass lays out are the next backward pass's input,
-        /// so forward kinematics runs once, and no lane is masked: every lane iterates.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn plain_fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, iterations: u32) {
-            let n = b.links();
-            let tiny = F::splat(f32::MIN_POSITIVE);
-            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
-            let mut u = p;
-            b.fk(r, &mut p, &mut u);
-            for _ in 0..iterations {
-                // Backward, from the target; the base's dragged position is never used.
-                let mut q = p;
-                let mut next = aim;
-                for j in (1..n).rev() {
-                    let dv = p[j].sub(next);
-                    let len_sq = dv.norm_sq();
-                    // Coincident points keep the link's current direction.
-                    let dir = C::select(
-                        len_sq.gt(tiny),
-                        dv.scale(rsqrt(len_sq)),
-                        C::new(-u[j].re, -u[j].im),
-                    );
-                    q[j] = dir.scale_add(b.length(j), next);
-                    next = q[j];
-                }
-                // Forward, from the base, in rotations.
-                let mut pos = C::new(F::ZERO, F::ZERO);
-                let mut dir = C::new(F::ONE, F::ZERO);
-                for j in 0..n {
-                    let towards = if j + 1 < n { q[j + 1] } else { aim };
-                    let dv = towards.sub(pos);
-                    let len_sq = dv.norm_sq();
-                    let ok = len_sq.gt(tiny);
-                    let unit = dv.scale(rsqrt(len_sq));
-                    let relative = C::select(ok, unit.mul_conj(dir), r[j]);
-                    let (clamped, inside) = b.clamp_inside(j, relative);
-                    // Unclamped, the link points along `unit` exactly.
-                    dir = C::select(inside.and(ok), unit, dir.mul(clamped));
-                    r[j] = clamped;
-                    p[j] = pos;
-                    u[j] = dir;
-                    pos = dir.scale_add(b.length(j), pos);
-                }
-            }
+            pos
         }
 
         /// One plain CCD sweep from the free end to the base (no pattern move).
