@@ -55,12 +55,11 @@ struct IndexedHeap {
 
 const ARITY: usize = 4;
 
+/// Heap order: by key, then by node id so that ties break the same way every run. Keys are
+/// never NaN (costs and the heuristic are finite or infinite), so plain comparisons do.
+#[inline]
 fn before(a: (Key, u32), b: (Key, u32)) -> bool {
-    match a.0.0.total_cmp(&b.0.0).then(a.0.1.total_cmp(&b.0.1)) {
-        std::cmp::Ordering::Less => true,
-        std::cmp::Ordering::Greater => false,
-        std::cmp::Ordering::Equal => a.1 < b.1,
-    }
+    a.0.0 < b.0.0 || (a.0.0 == b.0.0 && (a.0.1 < b.0.1 || (a.0.1 == b.0.1 && a.1 < b.1)))
 }
 
 impl IndexedHeap {
@@ -445,18 +444,6 @@ impl DStarLite {
         self.compute(roadmap);
     }
 
-    fn g_of(&self, id: MilestoneId) -> f64 {
-        self.nodes.get(id.index()).map_or(f64::INFINITY, |n| n.g)
-    }
-
-    fn cost(&self, a: MilestoneId, b: MilestoneId, cost: f64) -> f64 {
-        if self.is_blocked(a) || self.is_blocked(b) {
-            f64::INFINITY
-        } else {
-            cost
-        }
-    }
-
     fn heuristic(&self, a: MilestoneId, b: MilestoneId) -> f64 {
         self.scale
             * f64::from(
@@ -485,30 +472,42 @@ impl DStarLite {
         if u != self.goal {
             self.nodes[u.index()].rhs = self.best_successor(roadmap, u);
         }
-        self.enqueue(roadmap, u);
+        self.enqueue(u);
     }
 
     fn best_successor(&self, roadmap: &Roadmap, u: MilestoneId) -> f64 {
+        if self.nodes[u.index()].blocked {
+            return f64::INFINITY;
+        }
         let mut best = f64::INFINITY;
         for e in roadmap.neighbors(u) {
-            best = best.min(self.cost(u, e.to, f64::from(e.cost)) + self.g_of(e.to));
+            let to = &self.nodes[e.to.index()];
+            if !to.blocked {
+                best = best.min(f64::from(e.cost) + to.g);
+            }
         }
         best
     }
 
     /// Puts `u` in the queue with its current key if it is inconsistent, else takes it out.
-    fn enqueue(&mut self, roadmap: &Roadmap, u: MilestoneId) {
-        if self.nodes[u.index()].g != self.nodes[u.index()].rhs && roadmap.contains(u) {
+    /// `u` must be a live milestone, or a removed one with no edges left (whose `rhs` is
+    /// then infinite: once expanded it is consistent and leaves the queue).
+    fn enqueue(&mut self, u: MilestoneId) {
+        if self.nodes[u.index()].g == self.nodes[u.index()].rhs {
+            self.queue.remove(u.0);
+        } else {
             let key = self.key(u);
             self.push(u, key);
-        } else {
-            self.queue.remove(u.0);
         }
     }
 
     /// ComputeShortestPath of the optimised D* Lite (the paper's Figure 4): a predecessor's
     /// `rhs` is lowered in O(1) when `u` becomes consistent, and recomputed over its
     /// successors only when it depended on `u`'s old value.
+    ///
+    /// A predecessor whose `rhs` did not change is not requeued: its queued key is then
+    /// one computed earlier with a smaller `k_m`, a lower bound of its current key, which
+    /// the loop's `k_old < k_new` test already handles (the lazy keys the paper relies on).
     fn compute(&mut self, roadmap: &Roadmap) {
         loop {
             let start_key = self.key(self.start);
@@ -525,35 +524,40 @@ impl DStarLite {
             }
             self.queue.remove(u.0);
             let ui = u.index();
-            if self.nodes[ui].g > self.nodes[ui].rhs {
-                self.nodes[ui].g = self.nodes[ui].rhs;
-                let gu = self.nodes[ui].g;
+            let Node {
+                g, rhs, blocked, ..
+            } = self.nodes[ui];
+            if g > rhs {
+                self.nodes[ui].g = rhs;
+                if blocked {
+                    // Every edge into a blocked milestone costs infinity.
+                    continue;
+                }
                 for e in roadmap.neighbors(u) {
                     let p = e.to;
-                    if p != self.goal {
-                        let via = self.cost(p, u, f64::from(e.cost)) + gu;
-                        if via < self.nodes[p.index()].rhs {
-                            self.nodes[p.index()].rhs = via;
-                        }
+                    let node = &mut self.nodes[p.index()];
+                    let via = f64::from(e.cost) + rhs;
+                    if p != self.goal && !node.blocked && via < node.rhs {
+                        node.rhs = via;
+                        self.enqueue(p);
                     }
-                    self.enqueue(roadmap, p);
                 }
             } else {
-                let g_old = self.nodes[ui].g;
                 self.nodes[ui].g = f64::INFINITY;
-                for e in roadmap.neighbors(u) {
-                    let p = e.to;
-                    if p != self.goal
-                        && self.nodes[p.index()].rhs == self.cost(p, u, f64::from(e.cost)) + g_old
-                    {
-                        self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
+                if !blocked {
+                    for e in roadmap.neighbors(u) {
+                        let p = e.to;
+                        let node = self.nodes[p.index()];
+                        if p != self.goal && !node.blocked && node.rhs == f64::from(e.cost) + g {
+                            self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
+                            self.enqueue(p);
+                        }
                     }
-                    self.enqueue(roadmap, p);
                 }
                 if u != self.goal {
                     self.nodes[ui].rhs = self.best_successor(roadmap, u);
                 }
-                self.enqueue(roadmap, u);
+                self.enqueue(u);
             }
         }
     }

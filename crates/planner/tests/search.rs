@@ -63,7 +63,7 @@ fn astar_is_exact_with_custom_costs() {
 }
 
 /// Follows the D* Lite path, blocking a hold ahead every few moves and editing the wall
-/// now and then; after every change the repaired path must cost what A* from scratch
+/// now and then (obstacles and holds added, holds removed and moved); after every change the repaired path must cost what A* from scratch
 /// finds on the changed roadmap with the same holds blocked.
 #[test]
 fn dstar_lite_matches_astar_after_moves_blocks_and_edits() {
@@ -147,6 +147,21 @@ fn dstar_lite_matches_astar_after_moves_blocks_and_edits() {
                     if let Ok((_, changes)) = roadmap.add_milestone(q) {
                         planner.apply(&roadmap, &changes).unwrap();
                     }
+                }
+                // Wall edit: the hold two moves ahead is taken off the wall, or moved.
+                1 if p.milestones[2] != goal => {
+                    let ahead = p.milestones[2];
+                    let changes = if step % 10 == 1 {
+                        roadmap.remove_milestone(ahead).unwrap()
+                    } else {
+                        let q = roadmap.position(ahead).unwrap()
+                            + Vec2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+                        match roadmap.move_milestone(ahead, q) {
+                            Ok(changes) => changes,
+                            Err(_) => continue,
+                        }
+                    };
+                    planner.apply(&roadmap, &changes).unwrap();
                 }
                 // A fall: jump to a random milestone nearby, off the path.
                 3 if step % 15 == 3 => {
