@@ -381,6 +381,28 @@ impl Obstacles {
         found
     }
 
+    /// How far `p` is from the nearest inflated obstacle, up to `cap` (or the broad
+    /// phase's cell size, whichever is less, so that the query stays within a few cells):
+    /// the cap when none is nearer, zero or less inside one. Distances are 1-Lipschitz, so
+    /// a segment `p`-`q` with `clearance(p) + clearance(q) > |p - q|` is clear of every
+    /// obstacle: the roadmap build uses this to skip most exact edge tests.
+    #[must_use]
+    pub(crate) fn clearance(&self, p: Vec2, cap: f32) -> f32 {
+        let cap = if self.list.is_empty() {
+            cap
+        } else {
+            cap.min(self.grid.cell)
+        };
+        let mut best = cap;
+        let reach = Vec2::splat(cap);
+        self.any_near(p - reach, p + reach, |i| {
+            let o = &self.list[i];
+            best = best.min(o.distance_to_point(p) - o.margin);
+            false
+        });
+        best
+    }
+
     /// Whether the segment `p`-`q` comes within the margin of any obstacle.
     #[must_use]
     pub fn blocks(&self, p: Vec2, q: Vec2) -> bool {

@@ -220,6 +220,19 @@ fn point(p: Vec2) -> Point2<f64> {
     Point2::new(f64::from(p.x), f64::from(p.y))
 }
 
+/// The inverse of [`point`] (exact for the points it made).
+#[expect(clippy::cast_possible_truncation, reason = "the f64 came from an f32")]
+fn vec2(p: Point2<f64>) -> Vec2 {
+    Vec2::new(p.x as f32, p.y as f32)
+}
+
+/// An edge as the build finds it: both ends and the cost.
+type FoundEdge = (MilestoneId, MilestoneId, f32);
+
+/// Walls with at least this many milestones build their radius index and clearances on a
+/// second thread while spade triangulates.
+const PARALLEL_BUILD: usize = 4096;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Slot {
     position: Vec2,
@@ -250,9 +263,11 @@ pub struct Roadmap {
     obstacles: Obstacles,
     triangulation: DelaunayTriangulation<Vertex>,
     slots: Vec<Option<Slot>>,
+    /// Each milestone's edges as edits change them. A fresh build leaves this empty and
+    /// the flat arrays below hold the edges; the first edit fills it from them.
     adjacency: Vec<Vec<Edge>>,
-    /// `adjacency` flattened for searches: milestone `i`'s edges are
-    /// `csr_edges[csr_offsets[i]..csr_offsets[i + 1]]`.
+    /// The edges flattened for searches (rebuilt after each edit): milestone `i`'s edges
+    /// are `csr_edges[csr_offsets[i]..csr_offsets[i + 1]]`.
     csr_offsets: Vec<u32>,
     csr_edges: Vec<Edge>,
     component: Vec<u32>,
@@ -272,12 +287,9 @@ impl PartialEq for Roadmap {
                 a.map(|s| (s.position, s.inside_obstacle))
                     == b.map(|s| (s.position, s.inside_obstacle))
             })
-            && self.adjacency.len() == other.adjacency.len()
-            && self
-                .adjacency
-                .iter()
-                .zip(&other.adjacency)
-                .all(|(a, b)| sorted(a) == sorted(b))
+            && (0..self.slots.len() as u32)
+                .map(MilestoneId)
+                .all(|id| sorted(self.adj(id)) == sorted(other.adj(id)))
     }
 }
 
@@ -322,6 +334,28 @@ impl Buckets {
             rows,
             cells: vec![Vec::new(); (cols * rows) as usize],
         }
+    }
+
+    /// A grid over `points`, holding each as the milestone of its index.
+    fn filled(cell: f32, points: &[Vec2]) -> Self {
+        let mut grid = Self::new(cell, points);
+        let cells: Vec<usize> = points.iter().map(|&p| grid.index_of(p)).collect();
+        let mut count = vec![0usize; grid.cells.len()];
+        for &c in &cells {
+            count[c] += 1;
+        }
+        for (bucket, &n) in grid.cells.iter_mut().zip(&count) {
+            bucket.reserve_exact(n);
+        }
+        for (i, &c) in cells.iter().enumerate() {
+            grid.cells[c].push(MilestoneId(i as u32));
+        }
+        grid
+    }
+
+    fn index_of(&self, p: Vec2) -> usize {
+        let (c, r) = self.cell_of(p);
+        (r * self.cols + c) as usize
     }
 
     fn cell_of(&self, p: Vec2) -> (i32, i32) {
@@ -481,11 +515,38 @@ impl Roadmap {
                 id: MilestoneId(i as u32),
             })
             .collect();
-        let triangulation = DelaunayTriangulation::<Vertex>::bulk_load(vertices).map_err(|_| {
-            PlannerError::NonFinite {
-                what: "milestone",
-                point: Vec2::NAN,
-            }
+        // The triangulation is the longest step. The radius index and each milestone's
+        // clearance from the obstacles need only the positions, so on a large wall a
+        // second thread computes them meanwhile; the result is the same either way.
+        let cap = 0.5 * params.max_edge;
+        let side = || {
+            let buckets = Buckets::filled(params.max_edge, &positions);
+            let clearance: Vec<f32> = positions
+                .iter()
+                .map(|&p| obstacles.clearance(p, cap))
+                .collect();
+            (buckets, clearance)
+        };
+        let parallel = positions.len() >= PARALLEL_BUILD
+            && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
+        let (triangulation, (buckets, clearance)) = if parallel {
+            std::thread::scope(|scope| {
+                let helper = std::thread::Builder::new().spawn_scoped(scope, side);
+                let triangulation = DelaunayTriangulation::<Vertex>::bulk_load(vertices);
+                let side = match helper {
+                    Ok(handle) => handle
+                        .join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+                    Err(_) => side(),
+                };
+                (triangulation, side)
+            })
+        } else {
+            (DelaunayTriangulation::<Vertex>::bulk_load(vertices), side())
+        };
+        let triangulation = triangulation.map_err(|_| PlannerError::NonFinite {
+            what: "milestone",
+            point: Vec2::NAN,
         })?;
         let mut slots: Vec<Option<Slot>> = vec![None; positions.len()];
         for v in triangulation.vertices() {
@@ -496,9 +557,25 @@ impl Roadmap {
                 inside_obstacle: false,
             });
         }
-        let adjacency = vec![Vec::new(); positions.len()];
-        let mut roadmap = Self::from_parts(params, obstacles, triangulation, slots, adjacency);
-        roadmap.connect_all()?;
+        let mut roadmap = Self {
+            params,
+            obstacles,
+            triangulation,
+            slots,
+            adjacency: Vec::new(),
+            csr_offsets: Vec::new(),
+            csr_edges: Vec::new(),
+            component: Vec::new(),
+            buckets,
+            cost_fn: length_cost,
+            min_cost_ratio: 1.0,
+        };
+        if roadmap.slots.iter().any(Option::is_none) {
+            // spade merged an exact duplicate (sampling with no spacing): index only the
+            // live milestones.
+            roadmap.rebuild_buckets();
+        }
+        roadmap.connect_built(&clearance, parallel)?;
         roadmap.update_components();
         Ok(roadmap)
     }
@@ -533,8 +610,7 @@ impl Roadmap {
     fn connect_all(&mut self) -> Result<(), PlannerError> {
         // Delaunay edges are unique, so they are collected first and laid out with exact
         // capacities; extra edges then go through the checked path.
-        let mut found: Vec<(MilestoneId, MilestoneId, f32)> =
-            Vec::with_capacity(3 * self.slots.len());
+        let mut found: Vec<FoundEdge> = Vec::with_capacity(3 * self.slots.len());
         for e in self.triangulation.undirected_edges() {
             let [a, b] = e.vertices();
             let (a, b) = (a.data().id, b.data().id);
@@ -542,6 +618,138 @@ impl Roadmap {
                 found.push((a, b, cost));
             }
         }
+        self.lay_out(found)?;
+        self.refresh_cost_ratio();
+        Ok(())
+    }
+
+    /// [`Roadmap::connect_all`] for a fresh build, where no milestone is covered: an edge
+    /// whose ends' clearances (`clearance[id]`, from [`Obstacles::clearance`]) add up to
+    /// more than its length is clear without the exact obstacle test. On a large wall the
+    /// two halves of the edge list are checked on two threads. The edges, their order and
+    /// the cost ratio are the same as `connect_all`'s.
+    fn connect_built(&mut self, clearance: &[f32], parallel: bool) -> Result<(), PlannerError> {
+        let count = self.triangulation.num_undirected_edges();
+        let (found, ratio) = if parallel {
+            let half = count / 2;
+            let this = &*self;
+            let (first, second) = std::thread::scope(|scope| {
+                let helper = std::thread::Builder::new()
+                    .spawn_scoped(scope, || this.check_delaunay_edges(half..count, clearance));
+                let first = this.check_delaunay_edges(0..half, clearance);
+                let second = match helper {
+                    Ok(handle) => handle
+                        .join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+                    Err(_) => this.check_delaunay_edges(half..count, clearance),
+                };
+                (first, second)
+            });
+            let ((mut found, a), (rest, b)) = (first?, second?);
+            found.extend(rest);
+            (found, a.min(b))
+        } else {
+            self.check_delaunay_edges(0..count, clearance)?
+        };
+        self.min_cost_ratio = ratio;
+        if self.params.extra_edges {
+            self.lay_out(found)?;
+            self.refresh_cost_ratio();
+        } else {
+            self.lay_out_flat(&found);
+        }
+        Ok(())
+    }
+
+    /// The valid Delaunay edges among the undirected edges `range` (by spade's index),
+    /// in order, with the least cost-to-length ratio among them.
+    fn check_delaunay_edges(
+        &self,
+        range: std::ops::Range<usize>,
+        clearance: &[f32],
+    ) -> Result<(Vec<FoundEdge>, f32), PlannerError> {
+        let mut found = Vec::with_capacity(range.len());
+        let (min, max) = (self.params.min_edge, self.params.max_edge);
+        let mut ratio = 1.0_f32;
+        let edges = self.triangulation.undirected_edges();
+        for e in edges.skip(range.start).take(range.len()) {
+            let [va, vb] = e.vertices();
+            let (a, b) = (va.data().id, vb.data().id);
+            // Exact: the f64 positions were made from these f32 ones.
+            let (pa, pb) = (vec2(va.data().position), vec2(vb.data().position));
+            let length = pa.distance(pb);
+            if length < min || length > max {
+                continue;
+            }
+            // Rounding in the distances is far below this slack, so the shortcut never
+            // passes an edge that the exact test would block.
+            let slack = 1e-5 * (1.0 + pa.abs().max(pb.abs()).max_element());
+            if clearance[a.index()] + clearance[b.index()] <= length + slack
+                && self.obstacles.blocks(pa, pb)
+            {
+                continue;
+            }
+            let cost = (self.cost_fn)(pa, pb);
+            if !(cost.is_finite() && cost >= 0.0) {
+                return Err(PlannerError::InvalidEdgeCost {
+                    from: a,
+                    to: b,
+                    cost,
+                });
+            }
+            if length > 0.0 {
+                ratio = ratio.min(cost / length);
+            }
+            found.push((a, b, cost));
+        }
+        Ok((found, ratio))
+    }
+
+    /// Stores the edges `found` straight into the flat arrays, in the order
+    /// [`Roadmap::lay_out`] and [`Roadmap::rebuild_csr`] would give, and leaves the
+    /// adjacency lists empty until an edit needs them.
+    fn lay_out_flat(&mut self, found: &[FoundEdge]) {
+        let n = self.slots.len();
+        self.adjacency = Vec::new();
+        let mut offsets = vec![0u32; n + 1];
+        for &(a, b, _) in found {
+            offsets[a.index() + 1] += 1;
+            offsets[b.index() + 1] += 1;
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut cursor: Vec<u32> = offsets[..n].to_vec();
+        let placeholder = Edge {
+            to: MilestoneId(0),
+            cost: 0.0,
+        };
+        let mut edges = vec![placeholder; 2 * found.len()];
+        for &(a, b, cost) in found {
+            edges[cursor[a.index()] as usize] = Edge { to: b, cost };
+            cursor[a.index()] += 1;
+            edges[cursor[b.index()] as usize] = Edge { to: a, cost };
+            cursor[b.index()] += 1;
+        }
+        self.csr_offsets = offsets;
+        self.csr_edges = edges;
+    }
+
+    /// The adjacency lists for an edit, filled from the flat arrays if a fresh build left
+    /// them empty.
+    fn lists(&mut self) -> &mut Vec<Vec<Edge>> {
+        if self.adjacency.is_empty() {
+            self.adjacency = (0..self.slots.len() as u32)
+                .map(|i| self.neighbors(MilestoneId(i)).to_vec())
+                .collect();
+        }
+        &mut self.adjacency
+    }
+
+    /// Stores the Delaunay edges `found` as the adjacency lists, then adds the extra edges
+    /// if the parameters ask for them.
+    fn lay_out(&mut self, found: Vec<FoundEdge>) -> Result<(), PlannerError> {
+        self.adjacency.resize_with(self.slots.len(), Vec::new);
         let mut degree = vec![0usize; self.slots.len()];
         for &(a, b, _) in &found {
             degree[a.index()] += 1;
@@ -567,7 +775,6 @@ impl Roadmap {
                 }
             }
         }
-        self.refresh_cost_ratio();
         Ok(())
     }
 
@@ -607,8 +814,9 @@ impl Roadmap {
         let Some(cost) = self.valid_edge(a, b)? else {
             return Ok(false);
         };
-        self.adjacency[a.index()].push(Edge { to: b, cost });
-        self.adjacency[b.index()].push(Edge { to: a, cost });
+        let lists = self.lists();
+        lists[a.index()].push(Edge { to: b, cost });
+        lists[b.index()].push(Edge { to: a, cost });
         if let (Some(pa), Some(pb)) = (self.position(a), self.position(b)) {
             let length = pa.distance(pb);
             if length > 0.0 {
@@ -619,11 +827,16 @@ impl Roadmap {
     }
 
     fn disconnect(&mut self, a: MilestoneId, b: MilestoneId) {
-        self.adjacency[a.index()].retain(|e| e.to != b);
-        self.adjacency[b.index()].retain(|e| e.to != a);
+        let lists = self.lists();
+        lists[a.index()].retain(|e| e.to != b);
+        lists[b.index()].retain(|e| e.to != a);
     }
 
     fn rebuild_csr(&mut self) {
+        if self.adjacency.is_empty() {
+            // The flat arrays are still the fresh build's.
+            return;
+        }
         self.csr_offsets.clear();
         self.csr_edges.clear();
         self.csr_offsets.reserve(self.adjacency.len() + 1);
@@ -636,11 +849,11 @@ impl Roadmap {
 
     fn refresh_cost_ratio(&mut self) {
         let mut ratio = 1.0_f32;
-        for (i, adj) in self.adjacency.iter().enumerate() {
+        for i in 0..self.slots.len() {
             let Some(pa) = self.position(MilestoneId(i as u32)) else {
                 continue;
             };
-            for e in adj {
+            for e in self.adj(MilestoneId(i as u32)) {
                 if let Some(pb) = self.position(e.to) {
                     let length = pa.distance(pb);
                     if length > 0.0 {
@@ -684,7 +897,8 @@ impl Roadmap {
             self.component[start] = next;
             stack.push(start);
             while let Some(u) = stack.pop() {
-                for e in &self.adjacency[u] {
+                let (from, to) = (self.csr_offsets[u], self.csr_offsets[u + 1]);
+                for e in &self.csr_edges[from as usize..to as usize] {
                     let v = e.to.index();
                     if self.component[v] == u32::MAX {
                         self.component[v] = next;
@@ -737,7 +951,10 @@ impl Roadmap {
     /// Number of (undirected) edges.
     #[must_use]
     pub fn edge_count(&self) -> usize {
-        self.adjacency.iter().map(Vec::len).sum::<usize>() / 2
+        (0..self.slots.len() as u32)
+            .map(|i| self.adj(MilestoneId(i)).len())
+            .sum::<usize>()
+            / 2
     }
 
     /// Every live milestone id, in increasing order.
@@ -783,7 +1000,11 @@ impl Roadmap {
 
     /// The edges of a milestone as edits see them (current during an edit).
     fn adj(&self, id: MilestoneId) -> &[Edge] {
-        self.adjacency.get(id.index()).map_or(&[], Vec::as_slice)
+        if self.adjacency.is_empty() {
+            self.neighbors(id)
+        } else {
+            self.adjacency.get(id.index()).map_or(&[], Vec::as_slice)
+        }
     }
 
     /// Whether an edge joins `a` and `b`.
@@ -800,9 +1021,10 @@ impl Roadmap {
 
     /// Every edge once, as `(a, b, cost)` with `a < b`.
     pub fn edges(&self) -> impl Iterator<Item = (MilestoneId, MilestoneId, f32)> + '_ {
-        self.adjacency.iter().enumerate().flat_map(|(i, adj)| {
-            let a = MilestoneId(i as u32);
-            adj.iter()
+        (0..self.slots.len() as u32).flat_map(|i| {
+            let a = MilestoneId(i);
+            self.adj(a)
+                .iter()
                 .filter(move |e| e.to > a)
                 .map(move |e| (a, e.to, e.cost))
         })
@@ -906,7 +1128,7 @@ impl Roadmap {
     pub fn set_cost_fn(&mut self, cost_fn: CostFn) -> Result<Changes, PlannerError> {
         let old = self.cost_fn;
         self.cost_fn = cost_fn;
-        let mut new_adjacency = self.adjacency.clone();
+        let mut new_adjacency = self.lists().clone();
         for (i, adj) in new_adjacency.iter_mut().enumerate() {
             let a = MilestoneId(i as u32);
             let Some(pa) = self.position(a) else { continue };
@@ -954,7 +1176,7 @@ impl Roadmap {
             });
         }
         for (x, y) in [(a, b), (b, a)] {
-            for e in &mut self.adjacency[x.index()] {
+            for e in &mut self.lists()[x.index()] {
                 if e.to == y {
                     e.cost = cost;
                 }
@@ -1035,7 +1257,7 @@ impl Roadmap {
             })?;
         if id.index() >= self.slots.len() {
             self.slots.resize(id.index() + 1, None);
-            self.adjacency.resize(id.index() + 1, Vec::new());
+            self.lists().resize(id.index() + 1, Vec::new());
         }
         self.slots[id.index()] = Some(Slot {
             position: p,
@@ -1052,7 +1274,7 @@ impl Roadmap {
         // extra edge that the reach still allows).
         let ring: Vec<MilestoneId> = self.ring(handle);
         for &a in &ring {
-            let stale: Vec<MilestoneId> = self.adjacency[a.index()]
+            let stale: Vec<MilestoneId> = self.lists()[a.index()]
                 .iter()
                 .map(|e| e.to)
                 .filter(|b| ring.contains(b) && *b > a)
@@ -1114,13 +1336,13 @@ impl Roadmap {
         let slot = self.slot(id).ok_or(PlannerError::UnknownMilestone(id))?;
         let ring = self.ring(slot.handle);
         let mut changes = Changes {
-            edges: self.adjacency[id.index()]
+            edges: self.lists()[id.index()]
                 .iter()
                 .map(|e| (id, e.to))
                 .collect(),
             milestones: vec![id],
         };
-        for e in std::mem::take(&mut self.adjacency[id.index()]) {
+        for e in std::mem::take(&mut self.lists()[id.index()]) {
             self.adjacency[e.to.index()].retain(|x| x.to != id);
         }
         self.triangulation.remove(slot.handle);
@@ -1197,6 +1419,7 @@ impl Roadmap {
     /// Covers the milestones inside a newly placed obstacle and drops the edges it blocks.
     fn apply_new_obstacle(&mut self, obstacle: Obstacle) -> Changes {
         let mut changes = Changes::default();
+        self.lists();
         let ids: Vec<MilestoneId> = self.milestones().collect();
         for a in ids {
             let Some(pa) = self.position(a) else { continue };
@@ -1206,7 +1429,8 @@ impl Roadmap {
                 }
                 changes.milestones.push(a);
             }
-            let blocked: Vec<MilestoneId> = self.adjacency[a.index()]
+            let blocked: Vec<MilestoneId> = self
+                .adj(a)
                 .iter()
                 .map(|e| e.to)
                 .filter(|&b| b > a && self.position(b).is_some_and(|pb| obstacle.blocks(pa, pb)))

@@ -37,6 +37,36 @@ fn edges_respect_length_range_and_margins() {
     }
 }
 
+/// Walls of 4096 milestones and more check their edges on two threads, with a clearance
+/// shortcut, and keep them in flat arrays until the first edit: the edges must still be
+/// exactly the valid Delaunay edges, before and after edits.
+#[test]
+fn large_walls_build_the_same_edges() {
+    let wall = random_wall(5, 6000, 120);
+    let params = RoadmapParams {
+        min_edge: 0.5,
+        max_edge: 6.0,
+        extra_edges: false,
+    };
+    let mut roadmap = Roadmap::build(&wall, params).unwrap();
+    assert!(roadmap.milestone_count() > 5000);
+    assert_eq!(roadmap.check_invariants(), None);
+    let obstacles = roadmap.obstacles().to_vec();
+    for (a, b, _) in roadmap.edges() {
+        let (pa, pb) = (roadmap.position(a).unwrap(), roadmap.position(b).unwrap());
+        assert!(obstacles.iter().all(|o| !o.blocks(pa, pb)), "edge {a}-{b}");
+    }
+    let first = roadmap.milestones().nth(10).unwrap();
+    let edges_before = roadmap.edge_count();
+    roadmap.remove_milestone(first).unwrap();
+    assert!(roadmap.edge_count() < edges_before);
+    assert_eq!(roadmap.check_invariants(), None);
+    let second = roadmap.milestones().nth(20).unwrap();
+    let to = roadmap.position(second).unwrap() + Vec2::new(0.3, -0.2);
+    roadmap.move_milestone(second, to).unwrap();
+    assert_eq!(roadmap.check_invariants(), None);
+}
+
 #[test]
 fn extra_edges_add_every_feasible_move() {
     let base = random_roadmap(2, 800, 10, false);
