@@ -226,6 +226,48 @@ fn vec2(p: Point2<f64>) -> Vec2 {
     Vec2::new(p.x as f32, p.y as f32)
 }
 
+/// Puts `vertices` in the order spade's bulk load sorts them into, so that its own sort
+/// finds them sorted in one pass: it orders by squared distance from the mean position,
+/// farthest first, then by `x` and `y`, and computes the distance in every comparison,
+/// which here is done once per vertex. The mean depends on the summation order, so the
+/// sort is repeated until the mean of the sorted vertices is the one they are sorted by
+/// (at once, in practice). The triangulation is the same whatever order spade gets;
+/// this only saves time.
+fn presort_for_spade(vertices: &mut [Vertex]) {
+    // spade's arithmetic, operation for operation.
+    let mean = |vertices: &[Vertex]| {
+        let (mut x, mut y) = (0.0_f64, 0.0_f64);
+        for v in vertices {
+            x += v.position.x;
+            y += v.position.y;
+        }
+        let scale = 1.0 / vertices.len() as f64;
+        (x * scale, y * scale)
+    };
+    // A total order on floats that agrees with `<` for all but -0.0 and 0.0.
+    let ordered = |f: f64| {
+        let bits = f.to_bits();
+        if bits >> 63 == 1 {
+            !bits
+        } else {
+            bits | 1 << 63
+        }
+    };
+    let mut center = mean(vertices);
+    for _ in 0..4 {
+        vertices.sort_by_cached_key(|v| {
+            let (dx, dy) = (center.0 - v.position.x, center.1 - v.position.y);
+            let d2 = dx * dx + dy * dy;
+            (!d2.to_bits(), ordered(v.position.x), ordered(v.position.y))
+        });
+        let again = mean(vertices);
+        if again == center {
+            break;
+        }
+        center = again;
+    }
+}
+
 /// An edge as the build finds it: both ends and the cost.
 type FoundEdge = (MilestoneId, MilestoneId, f32);
 
@@ -507,7 +549,7 @@ impl Roadmap {
         if positions.is_empty() {
             return Err(PlannerError::EmptyWall);
         }
-        let vertices: Vec<Vertex> = positions
+        let mut vertices: Vec<Vertex> = positions
             .iter()
             .enumerate()
             .map(|(i, &p)| Vertex {
@@ -515,6 +557,7 @@ impl Roadmap {
                 id: MilestoneId(i as u32),
             })
             .collect();
+        presort_for_spade(&mut vertices);
         // The triangulation is the longest step. The radius index and each milestone's
         // clearance from the obstacles need only the positions, so on a large wall a
         // second thread computes them meanwhile; the result is the same either way.
@@ -1738,6 +1781,47 @@ mod serde_impl {
             roadmap.refresh_cost_ratio();
             roadmap.update_components();
             Ok(roadmap)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The presort must leave the vertices in spade's own bulk-load order (its key, with
+    /// the mean it computes), or spade sorts them again.
+    #[test]
+    fn presort_matches_spades_order() {
+        let mut rng = Pcg64::seed_from_u64(3);
+        for n in [1, 2, 3, 50, 5000] {
+            let mut vertices: Vec<Vertex> = (0..n)
+                .map(|i| Vertex {
+                    position: point(Vec2::new(
+                        rng.random_range(-100.0..100.0),
+                        rng.random_range(-30.0..70.0),
+                    )),
+                    id: MilestoneId(i),
+                })
+                .collect();
+            presort_for_spade(&mut vertices);
+            let (mut x, mut y) = (0.0_f64, 0.0_f64);
+            for v in &vertices {
+                x += v.position.x;
+                y += v.position.y;
+            }
+            let scale = 1.0 / f64::from(n);
+            let center = Point2::new(x * scale, y * scale);
+            let key = |v: &Vertex| {
+                let d2 = center.distance_2(v.position);
+                (std::cmp::Reverse(d2), v.position.x, v.position.y)
+            };
+            assert!(
+                vertices.is_sorted_by(|a, b| key(a)
+                    .partial_cmp(&key(b))
+                    .is_some_and(std::cmp::Ordering::is_le)),
+                "{n} vertices"
+            );
         }
     }
 }
