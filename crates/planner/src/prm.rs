@@ -1610,9 +1610,89 @@ impl Roadmap {
     }
 }
 
-/// Seeded rejection sampling with a minimum spacing, outside obstacles.
-fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>) {
+/// The candidate points of a sampling, in order: the same seeded stream for the sampler and
+/// for the thread that tests them against the obstacles ahead of it.
+fn candidates(sampling: &Sampling) -> impl Iterator<Item = Vec2> {
     let mut rng = Pcg64::seed_from_u64(sampling.seed);
+    let (lo, hi) = (sampling.min, sampling.max);
+    std::iter::repeat_with(move || {
+        Vec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y))
+    })
+}
+
+/// The most candidates a sampling tries.
+fn max_tries(sampling: &Sampling) -> usize {
+    30 * sampling.count.max(1)
+}
+
+/// Candidates tested against the obstacles per message, when a second thread does it.
+const SAMPLE_CHUNK: usize = 1024;
+
+/// Seeded rejection sampling with a minimum spacing, outside obstacles. On a large wall a
+/// second thread tests the candidates against the obstacles ahead of the spacing test
+/// here; which candidates are kept is the same either way.
+fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>) {
+    let parallel = sampling.count >= PARALLEL_BUILD
+        && !obstacles.is_empty()
+        && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
+    if !parallel {
+        sample_with(sampling, positions, |p, needed| {
+            needed && obstacles.containing(p).is_some()
+        });
+        return;
+    }
+    std::thread::scope(|scope| {
+        let (send, receive) = std::sync::mpsc::sync_channel::<Vec<bool>>(4);
+        let tester = std::thread::Builder::new().spawn_scoped(scope, move || {
+            let mut stream = candidates(sampling).take(max_tries(sampling));
+            loop {
+                let chunk: Vec<bool> = stream
+                    .by_ref()
+                    .take(SAMPLE_CHUNK)
+                    .map(|p| obstacles.containing(p).is_some())
+                    .collect();
+                // Stops when the stream ends or the sampler has hung up.
+                if chunk.is_empty() || send.send(chunk).is_err() {
+                    break;
+                }
+            }
+        });
+        if tester.is_err() {
+            // No thread to be had: test each candidate here.
+            sample_with(sampling, positions, |p, needed| {
+                needed && obstacles.containing(p).is_some()
+            });
+            return;
+        }
+        let (mut chunk, mut at, mut piped) = (Vec::new(), 0, true);
+        sample_with(sampling, positions, |p, needed| {
+            if piped && at == chunk.len() {
+                // The tester sends every candidate the sampler can ask for, unless it
+                // failed: then the rest are tested here.
+                match receive.recv() {
+                    Ok(next) if !next.is_empty() => (chunk, at) = (next, 0),
+                    _ => piped = false,
+                }
+            }
+            if !piped {
+                return needed && obstacles.containing(p).is_some();
+            }
+            at += 1;
+            chunk[at - 1]
+        });
+        // Hang up, so that the tester stops.
+        drop(receive);
+    });
+}
+
+/// The sampler: `inside(p, needed)` is asked about every candidate in order and says
+/// whether `p` is inside an obstacle (it may answer `false` when `needed` is `false`:
+/// the spacing test has rejected `p` already).
+fn sample_with(
+    sampling: &Sampling,
+    positions: &mut Vec<Vec2>,
+    mut inside: impl FnMut(Vec2, bool) -> bool,
+) {
     let spacing = sampling.min_spacing;
     // One point per cell where the region allows; holds outside the region, and any that
     // share a cell, go to a coarse list grid, as does everything for very fine spacings.
@@ -1630,33 +1710,21 @@ fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>)
     }
     let mut near = Vec::new();
     let target = positions.len() + sampling.count;
-    let mut tries = 0usize;
-    while positions.len() < target && tries < 30 * sampling.count.max(1) {
-        tries += 1;
-        let p = Vec2::new(
-            rng.random_range(sampling.min.x..sampling.max.x),
-            rng.random_range(sampling.min.y..sampling.max.y),
-        );
-        if spacing > 0.0 {
-            if fine
-                .as_ref()
-                .is_some_and(|g| !g.clear(p, spacing, positions))
-            {
-                continue;
-            }
-            if let Some(c) = &coarse {
-                c.near(p, spacing, &mut near);
-                if near
-                    .iter()
-                    .any(|id| positions[id.index()].distance(p) < spacing)
-                {
-                    continue;
-                }
-            }
-        } else if positions.last() == Some(&p) {
-            continue;
+    for p in candidates(sampling).take(max_tries(sampling)) {
+        if positions.len() >= target {
+            break;
         }
-        if obstacles.containing(p).is_some() {
+        let spaced = if spacing > 0.0 {
+            fine.as_ref().is_none_or(|g| g.clear(p, spacing, positions))
+                && coarse.as_ref().is_none_or(|c| {
+                    c.near(p, spacing, &mut near);
+                    near.iter()
+                        .all(|id| positions[id.index()].distance(p) >= spacing)
+                })
+        } else {
+            positions.last() != Some(&p)
+        };
+        if inside(p, spaced) || !spaced {
             continue;
         }
         let i = positions.len();
@@ -1788,6 +1856,37 @@ mod serde_impl {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// On a large wall a second thread tests the candidates against the obstacles; the
+    /// points kept must be the ones the one-thread sampler keeps.
+    #[test]
+    fn piped_sampling_keeps_the_same_points() {
+        let mut rng = Pcg64::seed_from_u64(9);
+        let list: Vec<Obstacle> = (0..200)
+            .map(|_| {
+                let c = Vec2::new(rng.random_range(-90.0..90.0), rng.random_range(-90.0..90.0));
+                Obstacle::circle(c, rng.random_range(1.0..6.0), 0.5).unwrap()
+            })
+            .collect();
+        let obstacles = Obstacles::new(list).unwrap();
+        for count in [PARALLEL_BUILD, 3 * PARALLEL_BUILD + 17] {
+            let sampling = Sampling {
+                count,
+                min: Vec2::splat(-100.0),
+                max: Vec2::splat(100.0),
+                min_spacing: 0.8,
+                seed: count as u64,
+            };
+            let holds = vec![Vec2::new(1.0, 2.0), Vec2::new(150.0, 0.0)];
+            let (mut piped, mut alone) = (holds.clone(), holds);
+            sample(&sampling, &obstacles, &mut piped);
+            sample_with(&sampling, &mut alone, |p, needed| {
+                needed && obstacles.containing(p).is_some()
+            });
+            assert!(piped.len() > count / 2);
+            assert_eq!(piped, alone);
+        }
+    }
 
     /// The presort must leave the vertices in spade's own bulk-load order (its key, with
     /// the mean it computes), or spade sorts them again.
