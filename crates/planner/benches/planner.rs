@@ -9,7 +9,12 @@
 //! - `search/dstar_repair/<n>` vs `search/astar_replan/<n>`: after the milestone three moves
 //!   ahead on the path is blocked, repair with D* Lite and take the next hop (what a
 //!   climber does) vs A* from scratch; `search/dstar_repair_full_path/<n>` reads the whole
-//!   repaired path as well;
+//!   repaired path as well. The planner is cloned just before each repair, so that it is
+//!   in cache as the climber's own planner is after its last move (A* likewise reuses
+//!   warm memory from one run to the next);
+//! - `search/dstar_repair_cold/<n>`: the same repair on a planner that has dropped out of
+//!   the caches (hundreds of clones are made before the timed repairs, as happens when
+//!   thousands of climbers each keep a planner): what cache misses add.
 //! - `climb/dstar_lite/<n>` vs `climb/astar/<n>`: a whole climb corner to corner, one move
 //!   at a time, with the next hold slippery every fifth move: all the replanning, D* Lite
 //!   against A* from scratch after each slip.
@@ -122,16 +127,21 @@ fn bench_search(c: &mut Criterion) {
         let planned = DStarLite::new(&roadmap, start, goal).expect("known ids");
         let blocked = path.milestones[3];
         // What a climber does after a slip: repair, then take the next hop.
-        group.bench_with_input(BenchmarkId::new("dstar_repair", n), &roadmap, |b, r| {
-            b.iter_batched_ref(
-                || planned.clone(),
-                |p| {
-                    p.block(r, blocked).expect("known id");
-                    black_box(p.next_milestone(r))
-                },
-                BatchSize::LargeInput,
-            );
-        });
+        for (name, size) in [
+            ("dstar_repair", BatchSize::PerIteration),
+            ("dstar_repair_cold", BatchSize::LargeInput),
+        ] {
+            group.bench_with_input(BenchmarkId::new(name, n), &roadmap, |b, r| {
+                b.iter_batched_ref(
+                    || planned.clone(),
+                    |p| {
+                        p.block(r, blocked).expect("known id");
+                        black_box(p.next_milestone(r))
+                    },
+                    size,
+                );
+            });
+        }
         // The same, reading the whole repaired path.
         group.bench_with_input(
             BenchmarkId::new("dstar_repair_full_path", n),
@@ -143,7 +153,7 @@ fn bench_search(c: &mut Criterion) {
                         p.block(r, blocked).expect("known id");
                         black_box(p.path(r))
                     },
-                    BatchSize::LargeInput,
+                    BatchSize::PerIteration,
                 );
             },
         );

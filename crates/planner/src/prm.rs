@@ -233,7 +233,7 @@ fn vec2(p: Point2<f64>) -> Vec2 {
 /// sort is repeated until the mean of the sorted vertices is the one they are sorted by
 /// (at once, in practice). The triangulation is the same whatever order spade gets;
 /// this only saves time.
-fn presort_for_spade(vertices: &mut [Vertex]) {
+fn presort_for_spade(vertices: &mut Vec<Vertex>) {
     // spade's arithmetic, operation for operation.
     let mean = |vertices: &[Vertex]| {
         let (mut x, mut y) = (0.0_f64, 0.0_f64);
@@ -254,12 +254,17 @@ fn presort_for_spade(vertices: &mut [Vertex]) {
         }
     };
     let mut center = mean(vertices);
+    let mut keyed: Vec<(u64, u64, u64, u32)> = Vec::with_capacity(vertices.len());
     for _ in 0..4 {
-        vertices.sort_by_cached_key(|v| {
+        keyed.clear();
+        keyed.extend(vertices.iter().enumerate().map(|(i, v)| {
             let (dx, dy) = (center.0 - v.position.x, center.1 - v.position.y);
             let d2 = dx * dx + dy * dy;
-            (!d2.to_bits(), ordered(v.position.x), ordered(v.position.y))
-        });
+            let (x, y) = (ordered(v.position.x), ordered(v.position.y));
+            (!d2.to_bits(), x, y, i as u32)
+        }));
+        keyed.sort_unstable();
+        *vertices = keyed.iter().map(|k| vertices[k.3 as usize]).collect();
         let again = mean(vertices);
         if again == center {
             break;
