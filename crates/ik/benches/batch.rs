@@ -11,7 +11,10 @@
 //!   convergence tests, best-pose tracking and line searches cost.
 //! - `ik_frame/<solver>/10000_agents_x100`: 40,000 limbs (10,000 four-limb agents), 100 plain
 //!   iterations each, one thread: one frame's IK.
-//! - `ik_two_link/<layout>/<chains>`: the closed form on 2-link chains.
+//! - `ik_two_link/<layout>/<chains>`: the closed form on 2-link chains: `scalar` is
+//!   [`Solver::ClosedForm`] one chain at a time, `soa` and `soa_parallel` the positions-only
+//!   [`TwoLinkBatch`] (no limits), and `chain_batch` [`ChainBatch::solve`] with the closed
+//!   form (limits, elbow choice, reports).
 //!
 //! Throughput is in limb-iterations (chains × iterations), so criterion's "elem/s" reads
 //! as the inverse of the time per limb-iteration. Each solve starts from the same poses:
@@ -22,7 +25,7 @@ use std::time::Duration;
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec2;
-use ik::batch::ChainBatch;
+use ik::batch::{ChainBatch, TwoLinkBatch};
 use ik::{Chain, JointLimit, SolveParams, Solver};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
@@ -296,7 +299,19 @@ fn bench_two_link(c: &mut Criterion) {
                 BatchSize::LargeInput,
             );
         });
+        let mut limbs = TwoLinkBatch::with_capacity(chains);
+        for (chain, target) in &set {
+            limbs.push(chain, *target).expect("valid");
+        }
+        // The solve overwrites the positions it reads nothing back from (but for a target
+        // on the base, never drawn here), so no fresh copy is needed per run.
         group.bench_function(BenchmarkId::new("soa", chains), |b| {
+            b.iter(|| limbs.solve(params.elbow));
+        });
+        group.bench_function(BenchmarkId::new("soa_parallel", chains), |b| {
+            b.iter(|| limbs.solve_parallel(params.elbow));
+        });
+        group.bench_function(BenchmarkId::new("chain_batch", chains), |b| {
             b.iter_batched_ref(
                 || batch.clone(),
                 |batch| batch.solve(Solver::ClosedForm, &params).expect("valid"),

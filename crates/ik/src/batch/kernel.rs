@@ -75,6 +75,34 @@ pub(crate) fn iterate_slab(
     portable::iterate_slab(slab, layout, solver, iterations, params);
 }
 
+/// Solves every compact two-link block of `slab` (see [`super::TwoLinkBatch`]) in closed
+/// form, picking the instruction set as [`solve_slab`] does.
+pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX-512F and FMA, checked just above.
+            #[allow(unsafe_code)]
+            unsafe {
+                avx512::two_link_slab(slab, positive);
+            }
+            return;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA, checked just above.
+            #[allow(unsafe_code)]
+            unsafe {
+                avx2::two_link_slab(slab, positive);
+            }
+            return;
+        }
+    }
+    portable::two_link_slab(slab, positive);
+}
+
 /// The kernels, instantiated once per instruction set: every function that is not inlined
 /// carries the module's target feature, so the whole solve compiles for it.
 macro_rules! kernels {
@@ -101,6 +129,62 @@ macro_rules! kernels {
                     6 => solve_block::<6>(6, block, solver, params),
                     n => solve_block::<32>(n, block, solver, params),
                 }
+            }
+        }
+
+        /// The closed form on compact two-link blocks: positions from a reciprocal square
+        /// root per length, no divide and no trigonometry (see `TwoLinkBatch`).
+        $(#[target_feature(enable = $feature)])?
+        #[inline(never)]
+        pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
+            use crate::batch::two_link::field;
+            for b in slab.chunks_exact_mut(field::STRIDE) {
+                let base = C::new(b[field::BASE_X], b[field::BASE_Y]);
+                let (l1, l2) = (b[field::UPPER], b[field::LOWER]);
+                let target = C::new(b[field::TARGET_X], b[field::TARGET_Y]);
+                let to = target.sub(base);
+                let d2 = to.norm_sq();
+                let (outer, inner) = (l1 + l2, (l1 - l2).abs());
+                // The scalar test `|to| <= 1e-6 (l1 + l2)`, squared.
+                let tiny = F::splat(1e-6) * outer;
+                let degenerate = d2.le(tiny * tiny);
+                let inv_d = rsqrt(degenerate.select(F::ONE, d2));
+                let d = d2 * inv_d;
+                let inv_l1 = rsqrt(l1 * l1);
+                // The heading: towards the target, or along the first link when the target
+                // sits on the base (the direction is undefined there).
+                let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]).sub(base);
+                let heading = C::select(degenerate, first.scale(inv_l1), to.scale(inv_d));
+                // The distance the pose reaches: the target's, clamped to the annulus.
+                let too_far = d.gt(outer);
+                let too_near = d.lt(inner);
+                let clamped = too_far.or(too_near);
+                let dc = d.max(inner).min(outer);
+                // Law of cosines at the base: cos = (d² + l1² - l2²) / (2 l1 d) in reach.
+                // Out of reach it is exactly ±1 (stretched, or folded with the longer link
+                // first or second); computing it there would leave a rounding error that
+                // the sine, √(1 - cos²), magnifies.
+                let cos = (d2 + l1.mul_add(l1, -(l2 * l2))) * inv_d * (F::splat(0.5) * inv_l1);
+                let folded = l1.lt(l2).select(F::splat(-1.0), F::ONE);
+                let cos = too_far.select(
+                    F::ONE,
+                    too_near.select(folded, cos.min(F::ONE).max(F::splat(-1.0))),
+                );
+                let s2 = cos.mul_add(-cos, F::ONE).max(F::ZERO);
+                let some = s2.gt(F::ZERO);
+                let sin = some.select(s2 * rsqrt(some.select(s2, F::ONE)), F::ZERO);
+                // Positive turns clockwise from the heading (`θ₁ = heading - inner`).
+                let turn = C::new(cos, if positive { -sin } else { sin });
+                let upper = heading.mul(turn);
+                let mut elbow = upper.scale_add(l1, base);
+                let mut end = C::select(clamped, heading.scale_add(dc, base), target);
+                // On the base: keep the first link, fold the second back.
+                elbow = C::select(degenerate, heading.scale_add(l1, base), elbow);
+                end = C::select(degenerate, heading.scale_add(l1 - l2, base), end);
+                b[field::ELBOW_X] = elbow.re;
+                b[field::ELBOW_Y] = elbow.im;
+                b[field::END_X] = end.re;
+                b[field::END_Y] = end.im;
             }
         }
 

@@ -31,7 +31,8 @@
 //! without AVX-512 agree to rounding (about `1e-7` relative), not bit for bit.
 //!
 //! The closed form gives positions with no trigonometry at all: angles are only computed
-//! (one `atan2` per joint) when asked for with [`ChainBatch::angles`].
+//! (one `atan2` per joint) when asked for with [`ChainBatch::angles`]. Limbs that need no
+//! angles and no limits go faster still in a [`TwoLinkBatch`], which holds positions only.
 //!
 //! # Example
 //! ```
@@ -62,6 +63,9 @@ use crate::{Chain, IkError, JointLimit, SolveParams, SolveReport, Solver};
 
 mod kernel;
 mod lanes;
+pub mod two_link;
+
+pub use two_link::TwoLinkBatch;
 
 use lanes::{F, WIDTH};
 

@@ -1,0 +1,149 @@
+//! The positions-only closed form against the scalar closed form.
+#![allow(clippy::unwrap_used)] // Test tables; a failure names its case.
+
+use glam::Vec2;
+use ik::batch::TwoLinkBatch;
+use ik::{Chain, Elbow, IkError, SolveParams, Solver};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+
+/// Seeded two-link limbs and targets of every kind: in reach, too far, too near (inside the
+/// inner radius), on the base, and with equal links.
+fn cases(count: usize, seed: u64) -> Vec<(Chain, Vec2)> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..count)
+        .map(|k| {
+            let l1 = rng.random_range(0.5..2.0);
+            let l2 = if k % 7 == 3 {
+                l1
+            } else {
+                rng.random_range(0.5..2.0)
+            };
+            let base = Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+            let angles = [rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)];
+            let chain = Chain::new(base, &[l1, l2], &angles).unwrap();
+            let heading = Vec2::from_angle(rng.random_range(-3.0..3.0));
+            let (inner, outer) = ((l1 - l2).abs(), l1 + l2);
+            let distance = match k % 5 {
+                0 => outer * rng.random_range(1.01..2.0),
+                1 => inner * rng.random_range(0.0..0.99),
+                2 if k % 3 == 0 => 0.0,
+                _ => rng.random_range(inner + 0.01..outer - 0.01),
+            };
+            (chain, base + heading * distance)
+        })
+        .collect()
+}
+
+#[test]
+fn positions_match_the_scalar_closed_form() {
+    for count in [1, 31, 33, 100, 1000] {
+        let set = cases(count, count as u64);
+        for elbow in [Elbow::Positive, Elbow::Negative] {
+            let mut batch = TwoLinkBatch::new();
+            for (chain, target) in &set {
+                batch.push(chain, *target).unwrap();
+            }
+            batch.solve(elbow);
+            let params = SolveParams {
+                elbow,
+                ..SolveParams::default()
+            };
+            for (i, (chain, target)) in set.iter().enumerate() {
+                let mut scalar = chain.clone();
+                Solver::ClosedForm
+                    .solve(&mut scalar, *target, &params)
+                    .unwrap();
+                let joints = scalar.joint_positions();
+                let tolerance = 1e-4 * scalar.reach();
+                let (e, f) = (batch.elbow(i).unwrap(), batch.end(i).unwrap());
+                assert!(
+                    e.distance(joints[1]) < tolerance && f.distance(joints[2]) < tolerance,
+                    "limb {i} of {count}, {elbow:?}: batch {e} {f}, scalar {} {}",
+                    joints[1],
+                    joints[2]
+                );
+                // The elbow is a link length from the base, and the end one from the elbow.
+                let lengths = chain.lengths();
+                assert!((e.distance(chain.base()) - lengths[0]).abs() < tolerance);
+                assert!((f.distance(e) - lengths[1]).abs() < tolerance);
+            }
+        }
+    }
+}
+
+#[test]
+fn parallel_gives_the_same_bits() {
+    let set = cases(5000, 9);
+    let mut serial = TwoLinkBatch::with_capacity(set.len());
+    for (chain, target) in &set {
+        serial.push(chain, *target).unwrap();
+    }
+    let start = serial.clone();
+    serial.solve(Elbow::Negative);
+    for threads in [1, 2, 3] {
+        let mut copy = start.clone();
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| copy.solve_parallel(Elbow::Negative));
+        for i in 0..set.len() {
+            assert_eq!(copy.elbow(i), serial.elbow(i));
+            assert_eq!(copy.end(i), serial.end(i));
+        }
+    }
+}
+
+#[test]
+fn moving_bases_and_targets() {
+    let arm = Chain::straight(Vec2::ZERO, &[1.0, 1.0]).unwrap();
+    let mut batch = TwoLinkBatch::new();
+    batch.push(&arm, Vec2::new(1.0, 1.0)).unwrap();
+    batch.solve(Elbow::Positive);
+    assert!(batch.end(0).unwrap().distance(Vec2::new(1.0, 1.0)) < 1e-6);
+    batch.set_base(0, Vec2::new(10.0, 0.0)).unwrap();
+    batch.set_target(0, Vec2::new(10.0, 2.0)).unwrap();
+    assert_eq!(batch.base(0), Some(Vec2::new(10.0, 0.0)));
+    assert_eq!(batch.target(0), Some(Vec2::new(10.0, 2.0)));
+    batch.solve(Elbow::Positive);
+    // Straight up: both links along +y.
+    assert!(batch.elbow(0).unwrap().distance(Vec2::new(10.0, 1.0)) < 1e-5);
+    assert!(batch.end(0).unwrap().distance(Vec2::new(10.0, 2.0)) < 1e-5);
+    // A target on the base keeps the first link where it was and folds the second back.
+    batch.set_target(0, Vec2::new(10.0, 0.0)).unwrap();
+    batch.solve(Elbow::Positive);
+    assert!(batch.elbow(0).unwrap().distance(Vec2::new(10.0, 1.0)) < 1e-5);
+    assert!(batch.end(0).unwrap().distance(Vec2::new(10.0, 0.0)) < 1e-5);
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let mut batch = TwoLinkBatch::new();
+    let three = Chain::straight(Vec2::ZERO, &[1.0, 1.0, 1.0]).unwrap();
+    assert_eq!(
+        batch.push(&three, Vec2::ONE),
+        Err(IkError::ClosedFormNeedsTwoLinks { links: 3 })
+    );
+    let arm = Chain::straight(Vec2::ZERO, &[1.0, 1.0]).unwrap();
+    assert!(matches!(
+        batch.push(&arm, Vec2::new(f32::NAN, 0.0)),
+        Err(IkError::NonFiniteTarget { .. })
+    ));
+    assert!(batch.is_empty());
+    batch.push(&arm, Vec2::ONE).unwrap();
+    assert!(matches!(
+        batch.set_target(0, Vec2::new(0.0, f32::INFINITY)),
+        Err(IkError::NonFiniteTarget { .. })
+    ));
+    assert!(matches!(
+        batch.set_base(0, Vec2::NAN),
+        Err(IkError::NonFiniteBase { .. })
+    ));
+    assert!(matches!(
+        batch.set_target(1, Vec2::ONE),
+        Err(IkError::CountMismatch { .. })
+    ));
+    assert_eq!(batch.elbow(1), None);
+    assert_eq!(batch.len(), 1);
+}
