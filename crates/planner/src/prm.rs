@@ -510,6 +510,14 @@ impl Roadmap {
     /// Builds the roadmap of a wall: holds and sampled milestones, Delaunay candidate
     /// edges filtered by length and obstacles, and connected components.
     ///
+    /// # Performance
+    /// About 8 to 12 ms for 10,000 milestones and 450 obstacles on two cores (see
+    /// `BENCHMARKS.md`), most of it spade's triangulation. On walls of 4,096 milestones or
+    /// more, and when the machine has a second core, a scoped second thread tests the
+    /// sampling candidates against the obstacles, computes each milestone's clearance and
+    /// the radius index during the triangulation, and checks half of the edges. The
+    /// roadmap is the same, bit for bit, with one thread or two.
+    ///
     /// # Errors
     /// [`PlannerError::NonFinite`] for a bad hold, [`PlannerError::HoldInsideObstacle`],
     /// [`PlannerError::DuplicateHold`], [`PlannerError::EmptyWall`], and the parameter,
