@@ -273,6 +273,40 @@ fn presort_for_spade(vertices: &mut Vec<Vertex>) {
     }
 }
 
+/// Runs `here` on this thread and `helper` on a scoped second one at the same time when
+/// `parallel` holds, else (or when no thread can be had) one after the other, here; a panic
+/// in the helper resumes here.
+fn alongside<A, B: Send>(
+    parallel: bool,
+    here: impl FnOnce() -> A,
+    helper: impl Fn() -> B + Sync,
+) -> (A, B) {
+    if !parallel {
+        return (here(), helper());
+    }
+    std::thread::scope(|scope| {
+        let spawned = std::thread::Builder::new().spawn_scoped(scope, &helper);
+        let a = here();
+        let b = match spawned {
+            Ok(handle) => handle
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            Err(_) => helper(),
+        };
+        (a, b)
+    })
+}
+
+/// `cost` for the edge `from`-`to` if it is finite and non-negative, else
+/// [`PlannerError::InvalidEdgeCost`].
+fn check_cost(from: MilestoneId, to: MilestoneId, cost: f32) -> Result<f32, PlannerError> {
+    if cost.is_finite() && cost >= 0.0 {
+        Ok(cost)
+    } else {
+        Err(PlannerError::InvalidEdgeCost { from, to, cost })
+    }
+}
+
 /// An edge as the build finds it: both ends and the cost.
 type FoundEdge = (MilestoneId, MilestoneId, f32);
 
@@ -585,21 +619,11 @@ impl Roadmap {
         };
         let parallel = positions.len() >= PARALLEL_BUILD
             && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
-        let (triangulation, (buckets, clearance)) = if parallel {
-            std::thread::scope(|scope| {
-                let helper = std::thread::Builder::new().spawn_scoped(scope, side);
-                let triangulation = DelaunayTriangulation::<Vertex>::bulk_load(vertices);
-                let side = match helper {
-                    Ok(handle) => handle
-                        .join()
-                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
-                    Err(_) => side(),
-                };
-                (triangulation, side)
-            })
-        } else {
-            (DelaunayTriangulation::<Vertex>::bulk_load(vertices), side())
-        };
+        let (triangulation, (buckets, clearance)) = alongside(
+            parallel,
+            || DelaunayTriangulation::<Vertex>::bulk_load(vertices),
+            side,
+        );
         let triangulation = triangulation.map_err(|_| PlannerError::NonFinite {
             what: "milestone",
             point: Vec2::NAN,
@@ -638,6 +662,7 @@ impl Roadmap {
 
     /// A roadmap from its stored parts; the radius index is built here, the edge array and
     /// components by [`Roadmap::update_components`], the cost ratio by the caller.
+    #[cfg(feature = "serde")]
     fn from_parts(
         params: RoadmapParams,
         obstacles: Obstacles,
@@ -689,18 +714,11 @@ impl Roadmap {
         let (found, ratio) = if parallel {
             let half = count / 2;
             let this = &*self;
-            let (first, second) = std::thread::scope(|scope| {
-                let helper = std::thread::Builder::new()
-                    .spawn_scoped(scope, || this.check_delaunay_edges(half..count, clearance));
-                let first = this.check_delaunay_edges(0..half, clearance);
-                let second = match helper {
-                    Ok(handle) => handle
-                        .join()
-                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
-                    Err(_) => this.check_delaunay_edges(half..count, clearance),
-                };
-                (first, second)
-            });
+            let (first, second) = alongside(
+                true,
+                || this.check_delaunay_edges(0..half, clearance),
+                || this.check_delaunay_edges(half..count, clearance),
+            );
             let ((mut found, a), (rest, b)) = (first?, second?);
             found.extend(rest);
             (found, a.min(b))
@@ -745,14 +763,7 @@ impl Roadmap {
             {
                 continue;
             }
-            let cost = (self.cost_fn)(pa, pb);
-            if !(cost.is_finite() && cost >= 0.0) {
-                return Err(PlannerError::InvalidEdgeCost {
-                    from: a,
-                    to: b,
-                    cost,
-                });
-            }
+            let cost = self.checked_cost(a, b, pa, pb)?;
             if length > 0.0 {
                 ratio = ratio.min(cost / length);
             }
@@ -851,15 +862,18 @@ impl Roadmap {
         {
             return Ok(None);
         }
-        let cost = (self.cost_fn)(pa, pb);
-        if !(cost.is_finite() && cost >= 0.0) {
-            return Err(PlannerError::InvalidEdgeCost {
-                from: a,
-                to: b,
-                cost,
-            });
-        }
-        Ok(Some(cost))
+        self.checked_cost(a, b, pa, pb).map(Some)
+    }
+
+    /// The cost function's cost of the edge `a`-`b` (at `pa`, `pb`), checked.
+    fn checked_cost(
+        &self,
+        a: MilestoneId,
+        b: MilestoneId,
+        pa: Vec2,
+        pb: Vec2,
+    ) -> Result<f32, PlannerError> {
+        check_cost(a, b, (self.cost_fn)(pa, pb))
     }
 
     /// Adds the edge `a`-`b` if it is valid and new; returns whether it was added.
@@ -1190,16 +1204,13 @@ impl Roadmap {
             let Some(pa) = self.position(a) else { continue };
             for e in adj.iter_mut() {
                 let pb = self.position(e.to).unwrap_or(pa);
-                let cost = cost_fn(pa, pb);
-                if !(cost.is_finite() && cost >= 0.0) {
-                    self.cost_fn = old;
-                    return Err(PlannerError::InvalidEdgeCost {
-                        from: a,
-                        to: e.to,
-                        cost,
-                    });
+                match check_cost(a, e.to, cost_fn(pa, pb)) {
+                    Ok(cost) => e.cost = cost,
+                    Err(error) => {
+                        self.cost_fn = old;
+                        return Err(error);
+                    }
                 }
-                e.cost = cost;
             }
         }
         self.adjacency = new_adjacency;
@@ -1224,13 +1235,7 @@ impl Roadmap {
         if !self.has_edge(a, b) {
             return Err(PlannerError::NoSuchEdge(a, b));
         }
-        if !(cost.is_finite() && cost >= 0.0) {
-            return Err(PlannerError::InvalidEdgeCost {
-                from: a,
-                to: b,
-                cost,
-            });
-        }
+        check_cost(a, b, cost)?;
         for (x, y) in [(a, b), (b, a)] {
             for e in &mut self.lists()[x.index()] {
                 if e.to == y {
