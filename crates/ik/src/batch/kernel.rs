@@ -883,6 +883,26 @@ macro_rules! kernels {
             }
         }
 
+        /// The Jacobian-transpose step `α Jᵀe` over the first `n` columns, with Buss's
+        /// `α = ⟨e, JJᵀe⟩ / |JJᵀe|²` (zero where `JJᵀe` vanishes).
+        #[inline(always)]
+        fn transpose_step<const CAP: usize>(cols: &[C; CAP], e: C, n: usize) -> [F; CAP] {
+            let mut step = [F::ZERO; CAP];
+            let mut jjte = C::new(F::ZERO, F::ZERO);
+            for j in 0..n {
+                step[j] = cols[j].dot(e);
+                jjte = cols[j].scale_add(step[j], jjte);
+            }
+            let denom = jjte.norm_sq();
+            let alpha = denom
+                .gt(F::splat(f32::MIN_POSITIVE))
+                .select(e.dot(jjte).div(denom), F::ZERO);
+            for s in step.iter_mut().take(n) {
+                *s = alpha * *s;
+            }
+            step
+        }
+
         /// One plain Jacobian step: `α Jᵀe` with Buss's `α` when `lambda_sq` is `None`, else
         /// `Jᵀ(JJᵀ + λ²I)⁻¹e` towards at most a quarter of the reach ahead, falling back on the
         /// transpose step where the matrix is singular; capped at `max_step` per joint, limits
@@ -899,20 +919,7 @@ macro_rules! kernels {
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, _) = b.jacobian(r, aim, &mut cols);
-            // The transpose step.
-            let mut step = [F::ZERO; CAP];
-            let mut jjte = C::new(F::ZERO, F::ZERO);
-            for j in 0..n {
-                step[j] = cols[j].dot(e);
-                jjte = cols[j].scale_add(step[j], jjte);
-            }
-            let denom = jjte.norm_sq();
-            let alpha = denom
-                .gt(F::splat(f32::MIN_POSITIVE))
-                .select(e.dot(jjte).div(denom), F::ZERO);
-            for s in step.iter_mut().take(n) {
-                *s = alpha * *s;
-            }
+            let mut step = transpose_step(&cols, e, n);
             if let Some(lambda_sq) = lambda_sq {
                 let cap = F::splat(0.25) * b.reach();
                 let len_sq = e.norm_sq();
@@ -1188,18 +1195,7 @@ macro_rules! kernels {
                 active.and(moved.not())
             };
             if transpose.any() {
-                let mut jjte = C::new(F::ZERO, F::ZERO);
-                for j in 0..n {
-                    step[j] = cols[j].dot(e);
-                    jjte = cols[j].scale_add(step[j], jjte);
-                }
-                let denom = jjte.norm_sq();
-                let alpha = denom
-                    .gt(F::splat(f32::MIN_POSITIVE))
-                    .select(e.dot(jjte).div(denom), F::ZERO);
-                for s in step.iter_mut().take(n) {
-                    *s = alpha * *s;
-                }
+                let step = transpose_step(&cols, e, n);
                 let (moved2, new2, end2) = b.apply_step(r, end, &step, d.aim, error, max_step, transpose);
                 let take = if pseudo {
                     // Keep the pseudo-inverse pose when it moved and is no worse.
