@@ -254,23 +254,46 @@ fn presort_for_spade(vertices: &mut Vec<Vertex>) {
         }
     };
     let mut center = mean(vertices);
-    let mut keyed: Vec<(u64, u64, u64, u32)> = Vec::with_capacity(vertices.len());
+    // Sorted by the distance alone, a short key; runs of equal distances (rare) are then
+    // put in order by position.
+    let mut keyed: Vec<(u64, u32)> = Vec::with_capacity(vertices.len());
     for _ in 0..4 {
         keyed.clear();
         keyed.extend(vertices.iter().enumerate().map(|(i, v)| {
             let (dx, dy) = (center.0 - v.position.x, center.1 - v.position.y);
             let d2 = dx * dx + dy * dy;
-            let (x, y) = (ordered(v.position.x), ordered(v.position.y));
-            (!d2.to_bits(), x, y, i as u32)
+            (!d2.to_bits(), i as u32)
         }));
         keyed.sort_unstable();
-        *vertices = keyed.iter().map(|k| vertices[k.3 as usize]).collect();
+        let position = |k: &(u64, u32)| {
+            let p = vertices[k.1 as usize].position;
+            (ordered(p.x), ordered(p.y), k.1)
+        };
+        let mut start = 0;
+        while start < keyed.len() {
+            let mut end = start + 1;
+            while end < keyed.len() && keyed[end].0 == keyed[start].0 {
+                end += 1;
+            }
+            if end - start > 1 {
+                keyed[start..end].sort_unstable_by_key(position);
+            }
+            start = end;
+        }
+        *vertices = keyed.iter().map(|k| vertices[k.1 as usize]).collect();
         let again = mean(vertices);
         if again == center {
             break;
         }
         center = again;
     }
+}
+
+/// Whether this machine has a second core for the build's helper thread. Asked once:
+/// the standard library reads several cgroup files to answer.
+fn two_cores() -> bool {
+    static TWO: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *TWO.get_or_init(|| std::thread::available_parallelism().is_ok_and(|n| n.get() > 1))
 }
 
 /// Runs `here` on this thread and `helper` on a scoped second one at the same time when
@@ -617,8 +640,7 @@ impl Roadmap {
                 .collect();
             (buckets, clearance)
         };
-        let parallel = positions.len() >= PARALLEL_BUILD
-            && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
+        let parallel = positions.len() >= PARALLEL_BUILD && two_cores();
         let (triangulation, (buckets, clearance)) = alongside(
             parallel,
             || DelaunayTriangulation::<Vertex>::bulk_load(vertices),
@@ -656,7 +678,6 @@ impl Roadmap {
             roadmap.rebuild_buckets();
         }
         roadmap.connect_built(&clearance, parallel)?;
-        roadmap.update_components();
         Ok(roadmap)
     }
 
@@ -729,8 +750,18 @@ impl Roadmap {
         if self.params.extra_edges {
             self.lay_out(found)?;
             self.refresh_cost_ratio();
+            self.update_components();
         } else {
-            self.lay_out_flat(&found);
+            // The edges go straight into the flat arrays; the adjacency lists stay empty
+            // until an edit needs them.
+            let slots = &self.slots;
+            let ((offsets, edges), component) = alongside(
+                parallel,
+                || flat_arrays(slots.len(), &found),
+                || label_components(slots, found.iter().map(|e| (e.0.index(), e.1.index()))),
+            );
+            self.adjacency = Vec::new();
+            (self.csr_offsets, self.csr_edges, self.component) = (offsets, edges, component);
         }
         Ok(())
     }
@@ -770,36 +801,6 @@ impl Roadmap {
             found.push((a, b, cost));
         }
         Ok((found, ratio))
-    }
-
-    /// Stores the edges `found` straight into the flat arrays, in the order
-    /// [`Roadmap::lay_out`] and [`Roadmap::rebuild_csr`] would give, and leaves the
-    /// adjacency lists empty until an edit needs them.
-    fn lay_out_flat(&mut self, found: &[FoundEdge]) {
-        let n = self.slots.len();
-        self.adjacency = Vec::new();
-        let mut offsets = vec![0u32; n + 1];
-        for &(a, b, _) in found {
-            offsets[a.index() + 1] += 1;
-            offsets[b.index() + 1] += 1;
-        }
-        for i in 0..n {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut cursor: Vec<u32> = offsets[..n].to_vec();
-        let placeholder = Edge {
-            to: MilestoneId(0),
-            cost: 0.0,
-        };
-        let mut edges = vec![placeholder; 2 * found.len()];
-        for &(a, b, cost) in found {
-            edges[cursor[a.index()] as usize] = Edge { to: b, cost };
-            cursor[a.index()] += 1;
-            edges[cursor[b.index()] as usize] = Edge { to: a, cost };
-            cursor[b.index()] += 1;
-        }
-        self.csr_offsets = offsets;
-        self.csr_edges = edges;
     }
 
     /// The adjacency lists for an edit, filled from the flat arrays if a fresh build left
@@ -957,27 +958,13 @@ impl Roadmap {
     /// searches read, and the connected components.
     fn update_components(&mut self) {
         self.rebuild_csr();
-        self.component = vec![u32::MAX; self.slots.len()];
-        let mut next = 0;
-        let mut stack = Vec::new();
-        for start in 0..self.slots.len() {
-            if self.slots[start].is_none() || self.component[start] != u32::MAX {
-                continue;
-            }
-            self.component[start] = next;
-            stack.push(start);
-            while let Some(u) = stack.pop() {
-                let (from, to) = (self.csr_offsets[u], self.csr_offsets[u + 1]);
-                for e in &self.csr_edges[from as usize..to as usize] {
-                    let v = e.to.index();
-                    if self.component[v] == u32::MAX {
-                        self.component[v] = next;
-                        stack.push(v);
-                    }
-                }
-            }
-            next += 1;
-        }
+        let (offsets, edges) = (&self.csr_offsets, &self.csr_edges);
+        let joined = offsets.windows(2).enumerate().flat_map(|(a, range)| {
+            edges[range[0] as usize..range[1] as usize]
+                .iter()
+                .map(move |e| (a, e.to.index()))
+        });
+        self.component = label_components(&self.slots, joined);
     }
 
     // ----- Queries -------------------------------------------------------------------
@@ -1628,6 +1615,71 @@ impl Roadmap {
     }
 }
 
+/// The flat edge arrays (offsets and edges) of milestones `0..n` joined by `found`, in the
+/// order [`Roadmap::lay_out`] and [`Roadmap::rebuild_csr`] would give.
+fn flat_arrays(n: usize, found: &[FoundEdge]) -> (Vec<u32>, Vec<Edge>) {
+    let mut offsets = vec![0u32; n + 1];
+    for &(a, b, _) in found {
+        offsets[a.index() + 1] += 1;
+        offsets[b.index() + 1] += 1;
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut cursor: Vec<u32> = offsets[..n].to_vec();
+    let placeholder = Edge {
+        to: MilestoneId(0),
+        cost: 0.0,
+    };
+    let mut edges = vec![placeholder; 2 * found.len()];
+    for &(a, b, cost) in found {
+        edges[cursor[a.index()] as usize] = Edge { to: b, cost };
+        cursor[a.index()] += 1;
+        edges[cursor[b.index()] as usize] = Edge { to: a, cost };
+        cursor[b.index()] += 1;
+    }
+    (offsets, edges)
+}
+
+/// Component labels for the milestones in `slots` joined by the pairs `joined`: `u32::MAX`
+/// for a removed id, else components numbered in the order of their lowest id (a
+/// union-find whose roots are always their set's lowest id).
+fn label_components(
+    slots: &[Option<Slot>],
+    joined: impl Iterator<Item = (usize, usize)>,
+) -> Vec<u32> {
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let grand = parent[parent[x as usize] as usize];
+            parent[x as usize] = grand;
+            x = grand;
+        }
+        x
+    }
+    let n = slots.len();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    for (a, b) in joined {
+        let (ra, rb) = (find(&mut parent, a as u32), find(&mut parent, b as u32));
+        parent[ra.max(rb) as usize] = ra.min(rb);
+    }
+    // A root is its set's lowest id, so it is labelled before the rest of its set.
+    let mut label = vec![u32::MAX; n];
+    let mut next = 0;
+    for i in 0..n {
+        if slots[i].is_none() {
+            continue;
+        }
+        let root = find(&mut parent, i as u32) as usize;
+        if root == i {
+            label[i] = next;
+            next += 1;
+        } else {
+            label[i] = label[root];
+        }
+    }
+    label
+}
+
 /// The candidate points of a sampling, in order: the same seeded stream for the sampler and
 /// for the thread that tests them against the obstacles ahead of it.
 fn candidates(sampling: &Sampling) -> impl Iterator<Item = Vec2> {
@@ -1650,11 +1702,9 @@ const SAMPLE_CHUNK: usize = 1024;
 /// second thread tests the candidates against the obstacles ahead of the spacing test
 /// here; which candidates are kept is the same either way.
 fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>) {
-    let parallel = sampling.count >= PARALLEL_BUILD
-        && !obstacles.is_empty()
-        && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
+    let parallel = sampling.count >= PARALLEL_BUILD && !obstacles.is_empty() && two_cores();
     if !parallel {
-        sample_with(sampling, positions, |p, needed| {
+        sample_with(sampling, positions, false, |p, needed| {
             needed && obstacles.containing(p).is_some()
         });
         return;
@@ -1677,13 +1727,14 @@ fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>)
         });
         if tester.is_err() {
             // No thread to be had: test each candidate here.
-            sample_with(sampling, positions, |p, needed| {
+            sample_with(sampling, positions, false, |p, needed| {
                 needed && obstacles.containing(p).is_some()
             });
             return;
         }
         let (mut chunk, mut at, mut piped) = (Vec::new(), 0, true);
-        sample_with(sampling, positions, |p, needed| {
+        // The tester's answers cost nothing here, so they are asked first.
+        sample_with(sampling, positions, true, |p, needed| {
             if piped && at == chunk.len() {
                 // The tester sends every candidate the sampler can ask for, unless it
                 // failed: then the rest are tested here.
@@ -1705,10 +1756,13 @@ fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>)
 
 /// The sampler: `inside(p, needed)` is asked about every candidate in order and says
 /// whether `p` is inside an obstacle (it may answer `false` when `needed` is `false`:
-/// the spacing test has rejected `p` already).
+/// the spacing test has rejected `p` already). With `inside_first` it is asked before
+/// the spacing test, always with `needed`, and the spacing test is skipped for a point
+/// inside; the points kept are the same either way.
 fn sample_with(
     sampling: &Sampling,
     positions: &mut Vec<Vec2>,
+    inside_first: bool,
     mut inside: impl FnMut(Vec2, bool) -> bool,
 ) {
     let spacing = sampling.min_spacing;
@@ -1732,17 +1786,25 @@ fn sample_with(
         if positions.len() >= target {
             break;
         }
-        let spaced = if spacing > 0.0 {
-            fine.as_ref().is_none_or(|g| g.clear(p, spacing, positions))
-                && coarse.as_ref().is_none_or(|c| {
-                    c.near(p, spacing, &mut near);
-                    near.iter()
-                        .all(|id| positions[id.index()].distance(p) >= spacing)
-                })
-        } else {
-            positions.last() != Some(&p)
+        let mut spaced = || {
+            if spacing > 0.0 {
+                fine.as_ref().is_none_or(|g| g.clear(p, spacing, positions))
+                    && coarse.as_ref().is_none_or(|c| {
+                        c.near(p, spacing, &mut near);
+                        near.iter()
+                            .all(|id| positions[id.index()].distance(p) >= spacing)
+                    })
+            } else {
+                positions.last() != Some(&p)
+            }
         };
-        if inside(p, spaced) || !spaced {
+        let keep = if inside_first {
+            !inside(p, true) && spaced()
+        } else {
+            let spaced = spaced();
+            !inside(p, spaced) && spaced
+        };
+        if !keep {
             continue;
         }
         let i = positions.len();
@@ -1875,6 +1937,60 @@ mod serde_impl {
 mod tests {
     use super::*;
 
+    /// The union-find labels are a breadth-first search's: components numbered by their
+    /// lowest live id, removed ids unlabelled, isolated milestones alone.
+    #[test]
+    fn component_labels_match_a_search() {
+        let mut rng = Pcg64::seed_from_u64(11);
+        for n in [0usize, 1, 2, 7, 200] {
+            for density in [0.0, 0.5, 1.0, 3.0] {
+                let slots: Vec<Option<Slot>> = (0..n)
+                    .map(|_| {
+                        rng.random_bool(0.85).then_some(Slot {
+                            position: Vec2::ZERO,
+                            handle: FixedVertexHandle::from_index(0),
+                            inside_obstacle: false,
+                        })
+                    })
+                    .collect();
+                let live: Vec<usize> = (0..n).filter(|&i| slots[i].is_some()).collect();
+                let mut pairs = Vec::new();
+                if live.len() > 1 {
+                    for _ in 0..(density * live.len() as f64) as usize {
+                        let a = live[rng.random_range(0..live.len())];
+                        let b = live[rng.random_range(0..live.len())];
+                        pairs.push((a, b));
+                    }
+                }
+                let mut expected = vec![u32::MAX; n];
+                let mut next = 0;
+                for &start in &live {
+                    if expected[start] != u32::MAX {
+                        continue;
+                    }
+                    expected[start] = next;
+                    let mut queue = std::collections::VecDeque::from([start]);
+                    while let Some(u) = queue.pop_front() {
+                        for &(a, b) in &pairs {
+                            for (x, y) in [(a, b), (b, a)] {
+                                if x == u && expected[y] == u32::MAX {
+                                    expected[y] = next;
+                                    queue.push_back(y);
+                                }
+                            }
+                        }
+                    }
+                    next += 1;
+                }
+                assert_eq!(
+                    label_components(&slots, pairs.iter().copied()),
+                    expected,
+                    "n {n} density {density}"
+                );
+            }
+        }
+    }
+
     /// On a large wall a second thread tests the candidates against the obstacles; the
     /// points kept must be the ones the one-thread sampler keeps.
     #[test]
@@ -1896,13 +2012,16 @@ mod tests {
                 seed: count as u64,
             };
             let holds = vec![Vec2::new(1.0, 2.0), Vec2::new(150.0, 0.0)];
-            let (mut piped, mut alone) = (holds.clone(), holds);
+            let mut piped = holds.clone();
             sample(&sampling, &obstacles, &mut piped);
-            sample_with(&sampling, &mut alone, |p, needed| {
-                needed && obstacles.containing(p).is_some()
-            });
             assert!(piped.len() > count / 2);
-            assert_eq!(piped, alone);
+            for inside_first in [false, true] {
+                let mut alone = holds.clone();
+                sample_with(&sampling, &mut alone, inside_first, |p, needed| {
+                    needed && obstacles.containing(p).is_some()
+                });
+                assert_eq!(piped, alone, "inside_first {inside_first}");
+            }
         }
     }
 
