@@ -222,8 +222,8 @@ macro_rules! kernels {
         /// A block's fixed data, read from the slab.
         struct Block<'a, const CAP: usize> {
             n: usize,
-            lay: Layout,
-            s: &'a [F],
+            layout: Layout,
+            slab: &'a [F],
             /// Whether some lane limits joint `j`: the limit tests are skipped for the others.
             limited: [bool; CAP],
             /// Whether every lane limits joint `j` to an arc of at most π.
@@ -231,9 +231,23 @@ macro_rules! kernels {
         }
 
         impl<const CAP: usize> Block<'_, CAP> {
+            /// The layout: a constant for the small counts that get their own copy of the
+            /// kernels, so that every field's place is known when they compile.
+            #[inline(always)]
+            fn lay(&self) -> Layout {
+                if CAP <= 6 { Layout { n: CAP } } else { self.layout }
+            }
+
+            /// The block's slab, cut to its stride: with a constant layout, every index
+            /// into it is checked when the kernels compile, not as they run.
+            #[inline(always)]
+            fn s(&self) -> &[F] {
+                &self.slab[..self.lay().stride()]
+            }
+
             #[inline(always)]
             fn length(&self, j: usize) -> F {
-                self.s[self.lay.length(j)]
+                self.s()[self.lay().length(j)]
             }
 
             /// The link count: `CAP` itself for the small counts that get their own copy of the
@@ -286,10 +300,10 @@ macro_rules! kernels {
             /// The rotations of joint `j`'s lower and upper limits.
             #[inline(always)]
             fn ends(&self, j: usize) -> (C, C) {
-                let lay = self.lay;
+                let lay = self.lay();
                 (
-                    C::new(self.s[lay.lo_re(j)], self.s[lay.lo_im(j)]),
-                    C::new(self.s[lay.hi_re(j)], self.s[lay.hi_im(j)]),
+                    C::new(self.s()[lay.lo_re(j)], self.s()[lay.lo_im(j)]),
+                    C::new(self.s()[lay.hi_re(j)], self.s()[lay.hi_im(j)]),
                 )
             }
 
@@ -305,7 +319,7 @@ macro_rules! kernels {
                     // Every lane's arc is at most π: the common case, in two tests.
                     return after_lo.and(before_hi);
                 }
-                let mode = self.s[self.lay.mode(j)];
+                let mode = self.s()[self.lay().mode(j)];
                 mode.eq(F::ZERO)
                     .or(after_lo.and(before_hi))
                     .or(mode.eq(F::splat(2.0)).and(after_lo.or(before_hi)))
@@ -346,7 +360,7 @@ macro_rules! kernels {
                 let mut u = p;
                 let end = self.fk(r, &mut p, &mut u);
                 let e = aim.sub(end);
-                let lay = self.lay;
+                let lay = self.lay();
                 for j in 0..self.links() {
                     let col = end.sub(p[j]).perp();
                     cols[j] = if self.limited[j] {
@@ -356,7 +370,7 @@ macro_rules! kernels {
                         // |sin(max - a)| <= 1e-6 with cos(max - a) > 0: a >= max - 1e-6 (a is in the arc).
                         let at_max = r[j].cross(hi).abs().le(near).and(r[j].dot(hi).gt(F::ZERO));
                         let at_min = lo.cross(r[j]).abs().le(near).and(lo.dot(r[j]).gt(F::ZERO));
-                        let limited = self.s[lay.mode(j)].gt(F::ZERO);
+                        let limited = self.s()[lay.mode(j)].gt(F::ZERO);
                         let blocked = limited.and(
                             g.gt(F::ZERO)
                                 .and(at_max)
@@ -457,8 +471,8 @@ macro_rules! kernels {
             let (mut r, target, limited) = load::<CAP>(n, s);
             let block = Block::<CAP> {
                 n,
-                lay: Layout { n },
-                s: &*s,
+                layout: Layout { n },
+                slab: &*s,
                 limited: limited[0],
                 narrow: limited[1],
             };
@@ -484,8 +498,8 @@ macro_rules! kernels {
             let (mut r, target, limited) = load::<CAP>(n, s);
             let block = Block::<CAP> {
                 n,
-                lay: Layout { n },
-                s: &*s,
+                layout: Layout { n },
+                slab: &*s,
                 limited: limited[0],
                 narrow: limited[1],
             };
@@ -736,7 +750,7 @@ macro_rules! kernels {
             m: M,
             attempts: &[u32; WIDTH],
         ) {
-            let lay = b.lay;
+            let lay = b.lay();
             // Mirrored: θ₀ → 2·axis - θ₀, θᵢ → -θᵢ.
             let len = aim.norm_sq().sqrt();
             let has_axis = len.gt(F::ZERO);
@@ -755,10 +769,10 @@ macro_rules! kernels {
                 let mut state = 0x9E37_79B9_7F4A_7C15_u64.wrapping_mul(u64::from(attempts[lane]) + 1);
                 for (j, sj) in sampled.iter_mut().enumerate().take(b.links()) {
                     let u = crate::solvers::split_mix(&mut state);
-                    sj.0[lane] = if b.s[lay.mode(j)].0[lane] == 0.0 {
+                    sj.0[lane] = if b.s()[lay.mode(j)].0[lane] == 0.0 {
                         std::f32::consts::PI * (2.0 * u - 1.0)
                     } else {
-                        let (min, max) = (b.s[lay.min(j)].0[lane], b.s[lay.max(j)].0[lane]);
+                        let (min, max) = (b.s()[lay.min(j)].0[lane], b.s()[lay.max(j)].0[lane]);
                         min + (max - min) * u
                     };
                 }
@@ -824,8 +838,9 @@ macro_rules! kernels {
         ) -> C {
             let n = b.links();
             let tiny = F::splat(f32::MIN_POSITIVE);
-            // Backward, from the target; the base's dragged position is never used.
-            let mut q = *p;
+            // Backward, from the target; the base's dragged position is never used. Each
+            // dragged position replaces the joint's old one in `p`, which the forward pass
+            // overwrites in turn after reading it.
             let mut next = aim;
             for j in (1..n).rev() {
                 let dv = p[j].sub(next);
@@ -836,14 +851,14 @@ macro_rules! kernels {
                     dv.scale(rsqrt(len_sq)),
                     C::new(-u[j].re, -u[j].im),
                 );
-                q[j] = dir.scale_add(b.length(j), next);
-                next = q[j];
+                next = dir.scale_add(b.length(j), next);
+                p[j] = next;
             }
             // Forward, from the base, in rotations.
             let mut pos = C::new(F::ZERO, F::ZERO);
             let mut dir = C::new(F::ONE, F::ZERO);
             for j in 0..n {
-                let towards = if j + 1 < n { q[j + 1] } else { aim };
+                let towards = if j + 1 < n { p[j + 1] } else { aim };
                 let dv = towards.sub(pos);
                 let len_sq = dv.norm_sq();
                 let ok = len_sq.gt(tiny);
@@ -1024,7 +1039,7 @@ macro_rules! kernels {
             h: &History<CAP>,
         ) {
             let n = b.links();
-            let lay = b.lay;
+            let lay = b.lay();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, _) = b.jacobian(r, aim, &mut cols);
             let before_sq = e.norm_sq();
@@ -1033,12 +1048,12 @@ macro_rules! kernels {
             let mut delta = [F::ZERO; CAP];
             let mut jd = C::new(F::ZERO, F::ZERO);
             for j in 0..n {
-                let free = b.s[lay.mode(j)].eq(F::ZERO);
+                let free = b.s()[lay.mode(j)].eq(F::ZERO);
                 let from = h.anchor[j];
                 let mid = C::select(
                     free,
                     from,
-                    C::new(b.s[lay.mid_re(j)], b.s[lay.mid_im(j)]),
+                    C::new(b.s()[lay.mid_re(j)], b.s()[lay.mid_im(j)]),
                 );
                 let to_angle = atan2(mid.cross(r[j]), mid.dot(r[j]));
                 let from_angle = atan2(mid.cross(from), mid.dot(from));
@@ -1271,7 +1286,7 @@ macro_rules! kernels {
                 return;
             }
             // Neither bend fits: refine from the clamped preferred pose, lane by lane.
-            let lay = b.lay;
+            let lay = b.lay();
             for lane in 0..WIDTH {
                 if !neither.get(lane) {
                     continue;
@@ -1280,8 +1295,8 @@ macro_rules! kernels {
                 let mut limits = [None; 2];
                 let mut angles = [0.0_f32; 2];
                 for j in 0..2 {
-                    let (min, max) = (b.s[lay.min(j)].0[lane], b.s[lay.max(j)].0[lane]);
-                    if b.s[lay.mode(j)].0[lane] != 0.0 {
+                    let (min, max) = (b.s()[lay.min(j)].0[lane], b.s()[lay.max(j)].0[lane]);
+                    if b.s()[lay.mode(j)].0[lane] != 0.0 {
                         limits[j] = Some(JointLimit { min, max });
                     }
                     let (re, im) = (r[j].re.0[lane], r[j].im.0[lane]);
