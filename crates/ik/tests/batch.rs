@@ -121,23 +121,32 @@ fn assert_close(
     );
 }
 
-#[test]
-fn batch_matches_scalar_with_default_parameters() {
-    let params = SolveParams::default();
+/// Calls `f(solver, links, limits)` for every solver, every link count it fits among
+/// 1 to 5, 7 and 9 (one general kernel past the specialised six), and with and without
+/// joint limits.
+fn each_setup(mut f: impl FnMut(Solver, usize, bool)) {
     for solver in Solver::ALL {
         for links in [1, 2, 3, 4, 5, 7, 9] {
             if !solver.fits(links) {
                 continue;
             }
             for limits in [false, true] {
-                for (k, &size) in SIZES.iter().enumerate() {
-                    let set = cases(links, size, limits, 100 * links as u64 + k as u64);
-                    let what = format!("{links} links, limits {limits}, {size} chains");
-                    assert_close(solver, &what, size, 3, compare(solver, &set, &params));
-                }
+                f(solver, links, limits);
             }
         }
     }
+}
+
+#[test]
+fn batch_matches_scalar_with_default_parameters() {
+    let params = SolveParams::default();
+    each_setup(|solver, links, limits| {
+        for (k, &size) in SIZES.iter().enumerate() {
+            let set = cases(links, size, limits, 100 * links as u64 + k as u64);
+            let what = format!("{links} links, limits {limits}, {size} chains");
+            assert_close(solver, &what, size, 3, compare(solver, &set, &params));
+        }
+    });
 }
 
 #[test]
@@ -149,18 +158,11 @@ fn batch_matches_scalar_fixed_iterations() {
         stall_window: u32::MAX,
         ..SolveParams::default()
     };
-    for solver in Solver::ALL {
-        for links in [1, 2, 3, 4, 5, 7, 9] {
-            if !solver.fits(links) {
-                continue;
-            }
-            for limits in [false, true] {
-                let set = cases(links, 300, limits, 7 * links as u64);
-                let what = format!("{links} links, limits {limits}, 10 iterations");
-                assert_close(solver, &what, 300, 1, compare(solver, &set, &params));
-            }
-        }
-    }
+    each_setup(|solver, links, limits| {
+        let set = cases(links, 300, limits, 7 * links as u64);
+        let what = format!("{links} links, limits {limits}, 10 iterations");
+        assert_close(solver, &what, 300, 1, compare(solver, &set, &params));
+    });
 }
 
 /// The plain iterations (`iterate`) agree with the scalar ones within `1e-3` of the reach on
@@ -172,39 +174,29 @@ fn batch_matches_scalar_fixed_iterations() {
 #[test]
 fn plain_iterations_match_scalar() {
     let params = SolveParams::default();
-    for solver in Solver::ALL {
-        for links in [1, 2, 3, 4, 5, 7, 9] {
-            if !solver.fits(links) {
-                continue;
+    each_setup(|solver, links, limits| {
+        for iterations in [1, 10, 60] {
+            let (mut differ, mut total, mut worst) = (0, 0, 0.0_f32);
+            for (k, &size) in SIZES.iter().enumerate() {
+                let set = cases(links, size, limits, 31 * links as u64 + k as u64);
+                let (w, d) = compare_with(solver, &set, &params, Some(iterations));
+                differ += d;
+                total += size;
+                worst = worst.max(w);
             }
-            for limits in [false, true] {
-                for iterations in [1, 10, 60] {
-                    let (mut differ, mut total, mut worst) = (0, 0, 0.0_f32);
-                    for (k, &size) in SIZES.iter().enumerate() {
-                        let set = cases(links, size, limits, 31 * links as u64 + k as u64);
-                        let (w, d) = compare_with(solver, &set, &params, Some(iterations));
-                        differ += d;
-                        total += size;
-                        worst = worst.max(w);
-                    }
-                    let jacobian = matches!(
-                        solver,
-                        Solver::JacobianTranspose
-                            | Solver::PseudoInverse
-                            | Solver::DampedLeastSquares
-                    );
-                    let percent = if jacobian && limits && iterations > 10 {
-                        6
-                    } else {
-                        1
-                    };
-                    let what =
-                        format!("{links} links, limits {limits}, {iterations} plain iterations");
-                    assert_close(solver, &what, total, percent, (worst, differ));
-                }
-            }
+            let jacobian = matches!(
+                solver,
+                Solver::JacobianTranspose | Solver::PseudoInverse | Solver::DampedLeastSquares
+            );
+            let percent = if jacobian && limits && iterations > 10 {
+                6
+            } else {
+                1
+            };
+            let what = format!("{links} links, limits {limits}, {iterations} plain iterations");
+            assert_close(solver, &what, total, percent, (worst, differ));
         }
-    }
+    });
 }
 
 #[test]
