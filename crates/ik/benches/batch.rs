@@ -23,7 +23,9 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{
+    BatchSize, Bencher, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main,
+};
 use glam::Vec2;
 use ik::batch::{ChainBatch, TwoLinkBatch};
 use ik::{Chain, JointLimit, SolveParams, Solver};
@@ -81,6 +83,12 @@ fn batch_of(set: &[(Chain, Vec2)]) -> ChainBatch {
     batch
 }
 
+/// Times `run` on a fresh copy of `input` each time (the copy is not timed), so that
+/// every run starts from the same state.
+fn on_fresh<T: Clone, O>(b: &mut Bencher<'_>, input: &T, run: impl FnMut(&mut T) -> O) {
+    b.iter_batched_ref(|| input.clone(), run, BatchSize::LargeInput);
+}
+
 const SOLVERS: [Solver; 4] = [
     Solver::Fabrik,
     Solver::Ccd,
@@ -102,37 +110,27 @@ fn bench_batch(c: &mut Criterion) {
             group.throughput(Throughput::Elements(chains as u64 * u64::from(ITERATIONS)));
             let id = |layout: &str| BenchmarkId::new(format!("{}/{layout}", solver.id()), chains);
             group.bench_function(id("scalar"), |b| {
-                b.iter_batched_ref(
-                    || set.clone(),
-                    |set| {
-                        for (chain, target) in set.iter_mut() {
-                            black_box(
-                                solver
-                                    .iterate(chain, *target, ITERATIONS, &params)
-                                    .expect("valid"),
-                            );
-                        }
-                    },
-                    BatchSize::LargeInput,
-                );
+                on_fresh(b, &set, |set| {
+                    for (chain, target) in set.iter_mut() {
+                        black_box(
+                            solver
+                                .iterate(chain, *target, ITERATIONS, &params)
+                                .expect("valid"),
+                        );
+                    }
+                });
             });
             group.bench_function(id("soa"), |b| {
-                b.iter_batched_ref(
-                    || batch.clone(),
-                    |batch| batch.iterate(solver, ITERATIONS, &params).expect("valid"),
-                    BatchSize::LargeInput,
-                );
+                on_fresh(b, &batch, |batch| {
+                    batch.iterate(solver, ITERATIONS, &params).expect("valid");
+                });
             });
             group.bench_function(id("soa_parallel"), |b| {
-                b.iter_batched_ref(
-                    || batch.clone(),
-                    |batch| {
-                        batch
-                            .iterate_parallel(solver, ITERATIONS, &params)
-                            .expect("valid");
-                    },
-                    BatchSize::LargeInput,
-                );
+                on_fresh(b, &batch, |batch| {
+                    batch
+                        .iterate_parallel(solver, ITERATIONS, &params)
+                        .expect("valid");
+                });
             });
         }
     }
@@ -156,22 +154,16 @@ fn bench_driver(c: &mut Criterion) {
     for solver in SOLVERS {
         let id = |layout: &str| BenchmarkId::new(format!("{}/{layout}", solver.id()), chains);
         group.bench_function(id("scalar"), |b| {
-            b.iter_batched_ref(
-                || set.clone(),
-                |set| {
-                    for (chain, target) in set.iter_mut() {
-                        black_box(solver.solve(chain, *target, &params).expect("valid"));
-                    }
-                },
-                BatchSize::LargeInput,
-            );
+            on_fresh(b, &set, |set| {
+                for (chain, target) in set.iter_mut() {
+                    black_box(solver.solve(chain, *target, &params).expect("valid"));
+                }
+            });
         });
         group.bench_function(id("soa"), |b| {
-            b.iter_batched_ref(
-                || batch.clone(),
-                |batch| batch.solve(solver, &params).expect("valid"),
-                BatchSize::LargeInput,
-            );
+            on_fresh(b, &batch, |batch| {
+                batch.solve(solver, &params).expect("valid");
+            });
         });
     }
     group.finish();
@@ -192,11 +184,9 @@ fn bench_frame(c: &mut Criterion) {
     group.throughput(Throughput::Elements(limbs as u64 * 100));
     for solver in SOLVERS {
         group.bench_function(BenchmarkId::new(solver.id(), "10000_agents_x100"), |b| {
-            b.iter_batched_ref(
-                || batch.clone(),
-                |batch| batch.iterate(solver, 100, &params).expect("valid"),
-                BatchSize::LargeInput,
-            );
+            on_fresh(b, &batch, |batch| {
+                batch.iterate(solver, 100, &params).expect("valid");
+            });
         });
     }
     group.finish();
@@ -285,19 +275,15 @@ fn bench_two_link(c: &mut Criterion) {
         let batch = batch_of(&set);
         group.throughput(Throughput::Elements(chains as u64));
         group.bench_function(BenchmarkId::new("scalar", chains), |b| {
-            b.iter_batched_ref(
-                || set.clone(),
-                |set| {
-                    for (chain, target) in set.iter_mut() {
-                        black_box(
-                            Solver::ClosedForm
-                                .solve(chain, *target, &params)
-                                .expect("valid"),
-                        );
-                    }
-                },
-                BatchSize::LargeInput,
-            );
+            on_fresh(b, &set, |set| {
+                for (chain, target) in set.iter_mut() {
+                    black_box(
+                        Solver::ClosedForm
+                            .solve(chain, *target, &params)
+                            .expect("valid"),
+                    );
+                }
+            });
         });
         let mut limbs = TwoLinkBatch::with_capacity(chains);
         for (chain, target) in &set {
@@ -312,11 +298,9 @@ fn bench_two_link(c: &mut Criterion) {
             b.iter(|| limbs.solve_parallel(params.elbow));
         });
         group.bench_function(BenchmarkId::new("chain_batch", chains), |b| {
-            b.iter_batched_ref(
-                || batch.clone(),
-                |batch| batch.solve(Solver::ClosedForm, &params).expect("valid"),
-                BatchSize::LargeInput,
-            );
+            on_fresh(b, &batch, |batch| {
+                batch.solve(Solver::ClosedForm, &params).expect("valid");
+            });
         });
     }
     group.finish();
