@@ -93,7 +93,8 @@ fn compare_with(
             }
         }
         assert!((got.end - batch.end_effector(i).unwrap()).length() < 1e-6);
-        if gap > 1e-3 {
+        // A non-finite gap (a NaN pose) counts as differing.
+        if gap.is_nan() || gap > 1e-3 {
             differ += 1;
         }
         worst = worst.max(gap);
@@ -101,7 +102,7 @@ fn compare_with(
     (worst, differ)
 }
 
-/// Sizes around the block width (16), so that partly filled blocks are covered.
+/// Sizes around and past the block width (32), so that partly filled blocks are covered.
 const SIZES: [usize; 5] = [1, 15, 17, 33, 100];
 
 /// The stated tolerance: the free ends agree within `1e-3` of the reach for all but
@@ -163,6 +164,27 @@ fn batch_matches_scalar_fixed_iterations() {
         let what = format!("{links} links, limits {limits}, 10 iterations");
         assert_close(solver, &what, 300, 1, compare(solver, &set, &params));
     });
+}
+
+/// Straight chains, whose Jacobian is singular, mixed into blocks of bent ones: the
+/// pseudo-inverse (and DLS, should its damped matrix be singular) falls back on the
+/// transpose step lane by lane, as the scalar solvers do.
+#[test]
+fn singular_lanes_fall_back_like_the_scalar_solver() {
+    let params = SolveParams::default();
+    for solver in [Solver::PseudoInverse, Solver::DampedLeastSquares] {
+        let mut set = cases(3, 70, false, 5);
+        for case in set.iter_mut().step_by(3) {
+            let base = case.chain.base();
+            case.chain = Chain::straight(base, case.chain.lengths()).unwrap();
+            case.target = base + Vec2::new(1.0, 1.5);
+        }
+        for iterations in [1, 5] {
+            let what = format!("straight chains, {iterations} plain iterations");
+            let result = compare_with(solver, &set, &params, Some(iterations));
+            assert_close(solver, &what, set.len(), 1, result);
+        }
+    }
 }
 
 /// The plain iterations (`iterate`) agree with the scalar ones within `1e-3` of the reach on

@@ -934,7 +934,7 @@ macro_rules! kernels {
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, _) = b.jacobian(r, aim, &mut cols);
-            let mut step = transpose_step(&cols, e, n);
+            let mut step = [F::ZERO; CAP];
             if let Some(lambda_sq) = lambda_sq {
                 let cap = F::splat(0.25) * b.reach();
                 let len_sq = e.norm_sq();
@@ -957,14 +957,30 @@ macro_rules! kernels {
                     a.mul_add(e_aim.im, -(bb * e_aim.re)) * inv_det,
                 );
                 for j in 0..n {
-                    step[j] = regular.select(cols[j].dot(w), step[j]);
+                    step[j] = cols[j].dot(w);
                 }
+                // Damped, the matrix is regular in every lane but in degenerate poses: the
+                // fallback is computed only for a block that needs it.
+                if regular.not().any() {
+                    let fallback = transpose_step(&cols, e, n);
+                    for j in 0..n {
+                        step[j] = regular.select(step[j], fallback[j]);
+                    }
+                }
+            } else {
+                step = transpose_step(&cols, e, n);
             }
             let mut largest = F::ZERO;
             for s in step.iter().take(n) {
                 largest = largest.max(s.abs());
             }
-            let scale = largest.gt(max_step).select(max_step.div(largest), F::ONE);
+            // The divide only for a block where some step is over the cap.
+            let over = largest.gt(max_step);
+            let scale = if over.any() {
+                over.select(max_step.div(largest), F::ONE)
+            } else {
+                F::ONE
+            };
             // Every turn is within ±max_step: the short polynomial does for up to π/4.
             let small = max_step.0[0] <= std::f32::consts::FRAC_PI_4;
             for j in 0..n {
