@@ -269,16 +269,10 @@ fn presort_for_spade(vertices: &mut Vec<Vertex>) {
             let p = vertices[k.1 as usize].position;
             (ordered(p.x), ordered(p.y), k.1)
         };
-        let mut start = 0;
-        while start < keyed.len() {
-            let mut end = start + 1;
-            while end < keyed.len() && keyed[end].0 == keyed[start].0 {
-                end += 1;
+        for run in keyed.chunk_by_mut(|x, y| x.0 == y.0) {
+            if run.len() > 1 {
+                run.sort_unstable_by_key(position);
             }
-            if end - start > 1 {
-                keyed[start..end].sort_unstable_by_key(position);
-            }
-            start = end;
         }
         *vertices = keyed.iter().map(|k| vertices[k.1 as usize]).collect();
         let again = mean(vertices);
@@ -1703,10 +1697,10 @@ const SAMPLE_CHUNK: usize = 1024;
 /// here; which candidates are kept is the same either way.
 fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>) {
     let parallel = sampling.count >= PARALLEL_BUILD && !obstacles.is_empty() && two_cores();
+    // The obstacle test on this thread, only where the spacing test let `p` through.
+    let test_here = |p: Vec2, needed: bool| needed && obstacles.containing(p).is_some();
     if !parallel {
-        sample_with(sampling, positions, false, |p, needed| {
-            needed && obstacles.containing(p).is_some()
-        });
+        sample_with(sampling, positions, false, test_here);
         return;
     }
     std::thread::scope(|scope| {
@@ -1727,9 +1721,7 @@ fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>)
         });
         if tester.is_err() {
             // No thread to be had: test each candidate here.
-            sample_with(sampling, positions, false, |p, needed| {
-                needed && obstacles.containing(p).is_some()
-            });
+            sample_with(sampling, positions, false, test_here);
             return;
         }
         let (mut chunk, mut at, mut piped) = (Vec::new(), 0, true);
@@ -1744,7 +1736,7 @@ fn sample(sampling: &Sampling, obstacles: &Obstacles, positions: &mut Vec<Vec2>)
                 }
             }
             if !piped {
-                return needed && obstacles.containing(p).is_some();
+                return test_here(p, needed);
             }
             at += 1;
             chunk[at - 1]
