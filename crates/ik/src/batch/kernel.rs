@@ -400,13 +400,7 @@ macro_rules! kernels {
                 max_step: F,
                 mut pending: M,
             ) -> (M, [C; CAP], C) {
-                let mut largest = F::ZERO;
-                for s in step.iter().take(self.links()) {
-                    largest = largest.max(s.abs());
-                }
-                let mut scale = largest
-                    .gt(max_step)
-                    .select(max_step.div(largest), F::ONE);
+                let mut scale = step_scale(step, self.links(), max_step);
                 let error_sq = error * error;
                 let mut out = *r;
                 let mut out_end = end;
@@ -918,6 +912,22 @@ macro_rules! kernels {
             step
         }
 
+        /// The factor that brings the largest of the first `n` joint steps down to
+        /// `max_step` (one where none is over it); the divide only for a block that needs it.
+        #[inline(always)]
+        fn step_scale<const CAP: usize>(step: &[F; CAP], n: usize, max_step: F) -> F {
+            let mut largest = F::ZERO;
+            for s in step.iter().take(n) {
+                largest = largest.max(s.abs());
+            }
+            let over = largest.gt(max_step);
+            if over.any() {
+                over.select(max_step.div(largest), F::ONE)
+            } else {
+                F::ONE
+            }
+        }
+
         /// One plain Jacobian step: `α Jᵀe` with Buss's `α` when `lambda_sq` is `None`, else
         /// `Jᵀ(JJᵀ + λ²I)⁻¹e` towards at most a quarter of the reach ahead, falling back on the
         /// transpose step where the matrix is singular; capped at `max_step` per joint, limits
@@ -934,8 +944,7 @@ macro_rules! kernels {
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, _) = b.jacobian(r, aim, &mut cols);
-            let mut step = [F::ZERO; CAP];
-            if let Some(lambda_sq) = lambda_sq {
+            let step = if let Some(lambda_sq) = lambda_sq {
                 let cap = F::splat(0.25) * b.reach();
                 let len_sq = e.norm_sq();
                 let e_aim = C::select(len_sq.gt(cap * cap), e.scale(cap * rsqrt(len_sq)), e);
@@ -956,6 +965,7 @@ macro_rules! kernels {
                     c.mul_add(e_aim.re, -(bb * e_aim.im)) * inv_det,
                     a.mul_add(e_aim.im, -(bb * e_aim.re)) * inv_det,
                 );
+                let mut step = [F::ZERO; CAP];
                 for j in 0..n {
                     step[j] = cols[j].dot(w);
                 }
@@ -967,20 +977,11 @@ macro_rules! kernels {
                         step[j] = regular.select(step[j], fallback[j]);
                     }
                 }
+                step
             } else {
-                step = transpose_step(&cols, e, n);
-            }
-            let mut largest = F::ZERO;
-            for s in step.iter().take(n) {
-                largest = largest.max(s.abs());
-            }
-            // The divide only for a block where some step is over the cap.
-            let over = largest.gt(max_step);
-            let scale = if over.any() {
-                over.select(max_step.div(largest), F::ONE)
-            } else {
-                F::ONE
+                transpose_step(&cols, e, n)
             };
+            let scale = step_scale(&step, n, max_step);
             // Every turn is within ±max_step: the short polynomial does for up to π/4.
             let small = max_step.0[0] <= std::f32::consts::FRAC_PI_4;
             for j in 0..n {
