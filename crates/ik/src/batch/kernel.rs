@@ -13,7 +13,7 @@ use super::lanes::F;
 use crate::{SolveParams, Solver};
 
 /// Solves every block of `slab` (whole blocks only), picking the widest instruction set
-/// the CPU has; every path gives the same bits.
+/// the CPU has; the paths agree to rounding (their reciprocal square roots differ).
 pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -106,9 +106,10 @@ pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
 /// The kernels, instantiated once per instruction set: every function that is not inlined
 /// carries the module's target feature, so the whole solve compiles for it.
 macro_rules! kernels {
-    ($module:ident, $rsqrt:ident $(, $feature:literal)?) => {
+    ($module:ident, $rsqrt:ident, $masks:ident $(, $feature:literal)?) => {
         pub(super) mod $module {
         use super::$rsqrt as rsqrt;
+        use crate::batch::lanes::$masks::{Blend as _, BlendC as _, Compare as _};
         use crate::batch::Layout;
         use crate::batch::lanes::{C, F, M, WIDTH, atan2, cos_sin, cos_sin_small};
         use crate::solvers::{Links, drive};
@@ -1348,16 +1349,44 @@ macro_rules! kernels {
     };
 }
 
-kernels!(portable, rsqrt_exact);
+kernels!(portable, rsqrt_exact, generic);
 #[cfg(target_arch = "x86_64")]
-kernels!(avx2, rsqrt_exact, "avx2,fma");
+kernels!(avx2, rsqrt_avx2, avx, "avx2,fma");
 #[cfg(target_arch = "x86_64")]
-kernels!(avx512, rsqrt_avx512, "avx512f,fma");
+kernels!(avx512, rsqrt_avx512, generic, "avx512f,fma");
 
 /// `1/√x`, correctly rounded.
 #[inline(always)]
 fn rsqrt_exact(x: F) -> F {
     F::ONE.div(x.sqrt())
+}
+
+/// `1/√x` from AVX's 12-bit estimate and one Newton step (relative error below 3e-7),
+/// several times cheaper than a square root and a divide. Not for zero or infinite `x`
+/// (the callers mask those lanes).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+#[allow(unsafe_code)]
+fn rsqrt_avx2(x: F) -> F {
+    use std::arch::x86_64::{
+        _mm256_fnmadd_ps, _mm256_loadu_ps, _mm256_mul_ps, _mm256_rsqrt_ps, _mm256_set1_ps,
+        _mm256_storeu_ps,
+    };
+    let mut out = F::ZERO;
+    for (x, out) in x.0.chunks_exact(8).zip(out.0.chunks_exact_mut(8)) {
+        // SAFETY: each chunk is 8 `f32`s, one unaligned 256-bit load and store within it;
+        // the CPU has AVX2 and FMA (this function's target features, checked by the caller).
+        unsafe {
+            let v = _mm256_loadu_ps(x.as_ptr());
+            let y = _mm256_rsqrt_ps(v);
+            // y (1.5 - 0.5 x y²), with the last two steps fused.
+            let half_x_y = _mm256_mul_ps(_mm256_mul_ps(v, _mm256_set1_ps(0.5)), y);
+            let t = _mm256_fnmadd_ps(half_x_y, y, _mm256_set1_ps(1.5));
+            _mm256_storeu_ps(out.as_mut_ptr(), _mm256_mul_ps(y, t));
+        }
+    }
+    out
 }
 
 /// `1/√x` from AVX-512's 14-bit estimate and one Newton step (relative error about 1e-7),
@@ -1386,4 +1415,58 @@ fn rsqrt_avx512(x: F) -> F {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Seeded positive floats over many binades, and the worst relative error of `f` on
+    /// them against the correctly rounded `1/√x`.
+    fn worst_error(f: impl Fn(F) -> F) -> f64 {
+        let mut state = 0x2545_F491_4F6C_DD1D_u64;
+        let mut worst = 0.0_f64;
+        for _ in 0..4096 {
+            let mut x = F::ZERO;
+            for lane in &mut x.0 {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                // Mantissa and exponent from the state: 2⁻³⁰ to 2³⁰.
+                let bits = (state >> 41) as u32 | ((97 + (state % 60) as u32) << 23);
+                *lane = f32::from_bits(bits);
+            }
+            let got = f(x);
+            for (&x, &y) in x.0.iter().zip(&got.0) {
+                let want = 1.0 / f64::from(x).sqrt();
+                worst = worst.max(((f64::from(y) - want) / want).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn reciprocal_square_roots_are_within_rounding() {
+        assert!(worst_error(rsqrt_exact) < 1.2e-7);
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has AVX2 and FMA, checked just above.
+                #[allow(unsafe_code)]
+                let worst = worst_error(|x| unsafe { rsqrt_avx2(x) });
+                assert!(worst < 3e-7, "AVX2 estimate: worst relative error {worst}");
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU has AVX-512F, checked just above.
+                #[allow(unsafe_code)]
+                let worst = worst_error(|x| unsafe { rsqrt_avx512(x) });
+                assert!(
+                    worst < 3e-7,
+                    "AVX-512 estimate: worst relative error {worst}"
+                );
+            }
+        }
+    }
 }

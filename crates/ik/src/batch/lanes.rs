@@ -3,9 +3,10 @@
 //! [`F`] is a plain array of [`WIDTH`] floats whose operators are written as loops over the
 //! lanes, so that the compiler turns each into one (AVX-512) or a few (AVX2, SSE2) vector
 //! instructions. Masks are [`M`], all-ones or all-zero bit patterns per lane, so that a
-//! select compiles to a blend. Products that feed a sum are fused ([`F::mul_add`]): one
-//! rounding fewer, and one instruction on the FMA paths; every path computes the same
-//! values, though the portable one does it more slowly.
+//! select compiles to a blend; comparisons and blends come from the traits of [`generic`]
+//! or, for the AVX2 kernels, [`avx`] (see there why). Products that feed a sum are fused
+//! ([`F::mul_add`]): one rounding fewer, and one instruction on the FMA paths; every path
+//! computes the same values, though the portable one does it more slowly.
 
 // The lane operations must inline into the kernels, which carry the target features; a
 // call per operation would undo the vectorisation.
@@ -14,6 +15,160 @@
 #![allow(clippy::excessive_precision)]
 
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+use generic::{Blend as _, Compare as _};
+
+/// The comparison and blend traits, declared afresh in each instruction set's module (a
+/// type can implement each trait once, and each set implements them its own way).
+macro_rules! mask_traits {
+    () => {
+        /// Lane-wise comparisons; a lane is set where the comparison holds (never for NaN).
+        pub trait Compare {
+            fn lt(self, other: F) -> M;
+            fn le(self, other: F) -> M;
+            fn gt(self, other: F) -> M;
+            fn ge(self, other: F) -> M;
+            fn eq(self, other: F) -> M;
+        }
+
+        /// A blend of floats by a mask.
+        pub trait Blend {
+            /// Lane `i` is `a` where the mask is set, else `b`.
+            fn select(self, a: F, b: F) -> F;
+        }
+
+        /// A blend of complex numbers by a mask.
+        pub trait BlendC {
+            /// Lane `i` is `a` where the mask is set, else `b`.
+            fn select(m: M, a: C, b: C) -> C;
+        }
+
+        impl BlendC for C {
+            #[inline(always)]
+            fn select(m: M, a: C, b: C) -> C {
+                C {
+                    re: m.select(a.re, b.re),
+                    im: m.select(a.im, b.im),
+                }
+            }
+        }
+    };
+}
+
+/// Comparisons and blends as loops over the lanes: any target compiles them.
+pub mod generic {
+    use super::{C, F, M, WIDTH};
+
+    mask_traits!();
+
+    macro_rules! compare {
+        ($($name:ident $op:tt),*) => {
+            impl Compare for F {
+                $(
+                    #[inline(always)]
+                    fn $name(self, other: F) -> M {
+                        let mut out = [0_u32; WIDTH];
+                        for ((o, &x), &y) in out.iter_mut().zip(&self.0).zip(&other.0) {
+                            *o = if x $op y { u32::MAX } else { 0 };
+                        }
+                        M(out)
+                    }
+                )*
+            }
+        };
+    }
+    compare!(lt <, le <=, gt >, ge >=, eq ==);
+
+    impl Blend for M {
+        #[inline(always)]
+        fn select(self, a: F, b: F) -> F {
+            let mut out = [0.0_f32; WIDTH];
+            for (((o, &m), &x), &y) in out.iter_mut().zip(&self.0).zip(&a.0).zip(&b.0) {
+                *o = f32::from_bits((x.to_bits() & m) | (y.to_bits() & !m));
+            }
+            F(out)
+        }
+    }
+}
+
+/// Comparisons and blends with AVX's `vcmpps` and `vblendvps`, for the kernels compiled
+/// with AVX2. From the generic loops LLVM keeps a mask as one bit per lane, and where a mask
+/// lives across a branch (a joint with or without limits) it packs those bits into bytes
+/// and widens them back lane by lane, dozens of scalar instructions per use; AVX2 has no
+/// mask registers to hold them. The instructions' own results stay full-width masks.
+///
+/// Only code that runs after the CPU was found to have AVX may use these (the AVX2
+/// kernels, chosen at run time): that is the safety argument of every `unsafe` below.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+pub mod avx {
+    use std::arch::x86_64::{
+        _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_blendv_ps,
+        _mm256_cmp_ps, _mm256_loadu_ps, _mm256_storeu_ps,
+    };
+
+    use super::{C, F, M, WIDTH};
+
+    mask_traits!();
+
+    #[target_feature(enable = "avx")]
+    #[inline]
+    fn compare<const PREDICATE: i32>(a: F, b: F) -> M {
+        let mut out = M::FALSE;
+        for i in (0..WIDTH).step_by(8) {
+            // SAFETY: lanes `i..i + 8` lie within each array (WIDTH is a multiple of 8),
+            // loaded and stored unaligned (a mask's `u32`s as the compare's `f32` bits);
+            // the target feature is AVX.
+            unsafe {
+                let x = _mm256_loadu_ps(a.0.as_ptr().add(i));
+                let y = _mm256_loadu_ps(b.0.as_ptr().add(i));
+                let m = _mm256_cmp_ps::<PREDICATE>(x, y);
+                _mm256_storeu_ps(out.0.as_mut_ptr().add(i).cast(), m);
+            }
+        }
+        out
+    }
+
+    #[target_feature(enable = "avx")]
+    #[inline]
+    fn blend(m: M, a: F, b: F) -> F {
+        let mut out = [0.0_f32; WIDTH];
+        for i in (0..WIDTH).step_by(8) {
+            // SAFETY: as in `compare`.
+            unsafe {
+                let k = _mm256_loadu_ps(m.0.as_ptr().add(i).cast());
+                let x = _mm256_loadu_ps(a.0.as_ptr().add(i));
+                let y = _mm256_loadu_ps(b.0.as_ptr().add(i));
+                _mm256_storeu_ps(out.as_mut_ptr().add(i), _mm256_blendv_ps(y, x, k));
+            }
+        }
+        F(out)
+    }
+
+    macro_rules! compare {
+        ($($name:ident $predicate:ident),*) => {
+            impl Compare for F {
+                $(
+                    #[inline(always)]
+                    fn $name(self, other: F) -> M {
+                        // SAFETY: only the AVX2 kernels use this module (see above).
+                        unsafe { compare::<$predicate>(self, other) }
+                    }
+                )*
+            }
+        };
+    }
+    // Ordered and quiet: false for NaN, as Rust's operators.
+    compare!(lt _CMP_LT_OQ, le _CMP_LE_OQ, gt _CMP_GT_OQ, ge _CMP_GE_OQ, eq _CMP_EQ_OQ);
+
+    impl Blend for M {
+        #[inline(always)]
+        fn select(self, a: F, b: F) -> F {
+            // SAFETY: only the AVX2 kernels use this module (see above).
+            unsafe { blend(self, a, b) }
+        }
+    }
+}
 
 /// Chains per block: one per lane. 32 is two AVX-512 registers (four AVX2 ones): two
 /// independent chains of dependent operations, which hides the latency of each (one block
@@ -47,19 +202,6 @@ macro_rules! lanewise {
         }
         F(out)
     }};
-}
-
-macro_rules! compare {
-    ($name:ident, $op:tt) => {
-        #[inline(always)]
-        pub fn $name(self, other: Self) -> M {
-            let mut out = [0_u32; WIDTH];
-            for ((o, &x), &y) in out.iter_mut().zip(&self.0).zip(&other.0) {
-                *o = if x $op y { u32::MAX } else { 0 };
-            }
-            M(out)
-        }
-    };
 }
 
 impl F {
@@ -109,12 +251,6 @@ impl F {
     pub fn max(self, other: Self) -> Self {
         lanewise!(self, other, |x, y| if x > y { x } else { y })
     }
-
-    compare!(lt, <);
-    compare!(le, <=);
-    compare!(gt, >);
-    compare!(ge, >=);
-    compare!(eq, ==);
 }
 
 impl Add for F {
@@ -159,16 +295,6 @@ impl Neg for F {
 impl M {
     pub const FALSE: Self = Self([0; WIDTH]);
     pub const TRUE: Self = Self([u32::MAX; WIDTH]);
-
-    /// Lane `i` is `a` where the mask is set, else `b`.
-    #[inline(always)]
-    pub fn select(self, a: F, b: F) -> F {
-        let mut out = [0.0_f32; WIDTH];
-        for (((o, &m), &x), &y) in out.iter_mut().zip(&self.0).zip(&a.0).zip(&b.0) {
-            *o = f32::from_bits((x.to_bits() & m) | (y.to_bits() & !m));
-        }
-        F(out)
-    }
 
     #[inline(always)]
     pub fn and(self, other: Self) -> Self {
@@ -311,14 +437,6 @@ impl C {
         self.dot(self)
     }
 
-    #[inline(always)]
-    pub fn select(m: M, a: Self, b: Self) -> Self {
-        Self {
-            re: m.select(a.re, b.re),
-            im: m.select(a.im, b.im),
-        }
-    }
-
     /// One Newton step towards unit length, for rotations that picked up rounding.
     #[inline(always)]
     pub fn renormalize(self) -> Self {
@@ -420,6 +538,48 @@ pub fn atan2(y: F, x: F) -> F {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// AVX's compare and blend give the generic loops' masks and values, NaN included.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_masks_match_the_generic_ones() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let mut a = F::ZERO;
+        let mut b = F::ZERO;
+        for i in 0..WIDTH {
+            a.0[i] = specials[i % specials.len()];
+            b.0[i] = specials[(i / specials.len() + i) % specials.len()];
+        }
+        let pairs: [(M, M); 5] = [
+            (generic::Compare::lt(a, b), avx::Compare::lt(a, b)),
+            (generic::Compare::le(a, b), avx::Compare::le(a, b)),
+            (generic::Compare::gt(a, b), avx::Compare::gt(a, b)),
+            (generic::Compare::ge(a, b), avx::Compare::ge(a, b)),
+            (generic::Compare::eq(a, b), avx::Compare::eq(a, b)),
+        ];
+        for (want, got) in pairs {
+            assert_eq!(want, got);
+            let blended = avx::Blend::select(got, a, b);
+            let expected = generic::Blend::select(want, a, b);
+            for (x, y) in blended.0.iter().zip(&expected.0) {
+                assert_eq!(x.to_bits(), y.to_bits());
+            }
+        }
+        // Every lane pairs a special with each other one somewhere in the block.
+        assert!(generic::Compare::lt(a, b).any() && generic::Compare::eq(a, b).any());
+    }
 
     #[test]
     fn cos_sin_matches_libm() {

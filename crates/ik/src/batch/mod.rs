@@ -5,8 +5,8 @@
 //! chains of one link count in blocks of [`ChainBatch::LANES`] chains: every field of a
 //! block (lengths, pose, limits, base, target, results) is one array with a lane per chain,
 //! and the solvers run a whole block at a time with the block's state in registers, so each
-//! instruction works on 16 chains (one AVX-512 register, two AVX2 ones) and every block is two
-//! such groups, whose independent arithmetic hides each other's latency.
+//! instruction works on 16 chains (one AVX-512 register) or 8 (one AVX2 register), and every
+//! block is two or four such groups, whose independent arithmetic hides each other's latency.
 //!
 //! # Two entry points
 //! - [`ChainBatch::iterate`] runs a fixed number of plain iterations (the textbook update of
@@ -26,9 +26,9 @@
 //! iterations, 97% after full solves with restarts; the rest took the other branch of a
 //! line search or a limit), and are bit-identical whatever the number of threads: every
 //! chain's arithmetic is independent of the others. The widest instruction set the CPU has
-//! is picked at run time (AVX-512, AVX2, else SSE2); the AVX-512 path normalises vectors with
-//! the hardware reciprocal-square-root estimate and one Newton step, so machines with and
-//! without AVX-512 agree to rounding (about `1e-7` relative), not bit for bit.
+//! is picked at run time (AVX-512, AVX2, else SSE2); the AVX-512 and AVX2 paths normalise
+//! vectors with the hardware reciprocal-square-root estimate and one Newton step, so the
+//! three paths agree to rounding (about `1e-7` relative), not bit for bit.
 //!
 //! The closed form gives positions with no trigonometry at all: angles are only computed
 //! (one `atan2` per joint) when asked for with [`ChainBatch::angles`]. Limbs that need no
