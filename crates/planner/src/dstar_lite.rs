@@ -170,10 +170,6 @@ struct Node {
     g: f64,
     /// One-step lookahead cost to the goal.
     rhs: f64,
-    /// Position, for the heuristic (a removed milestone keeps its last one).
-    pos: Vec2,
-    /// Whether this climber found it unusable.
-    blocked: bool,
 }
 
 impl Default for Node {
@@ -181,8 +177,6 @@ impl Default for Node {
         Self {
             g: f64::INFINITY,
             rhs: f64::INFINITY,
-            pos: Vec2::ZERO,
-            blocked: false,
         }
     }
 }
@@ -197,8 +191,13 @@ pub struct DStarLite {
     scale: f64,
     /// The inconsistent nodes, by key.
     queue: IndexedHeap,
-    /// Per-milestone state, packed so that one cache line serves two milestones.
+    /// Per-milestone costs, 16 bytes each, apart from the colder fields below: a repair
+    /// reads the costs of every neighbour it looks at, so four milestones share a cache line.
     nodes: Vec<Node>,
+    /// Per-milestone position, for the heuristic (a removed milestone keeps its last one).
+    pos: Vec<Vec2>,
+    /// Whether this climber found a milestone unusable.
+    blocked: Vec<bool>,
     /// Vertex expansions, for benchmarks and tests.
     expansions: u64,
 }
@@ -227,6 +226,8 @@ impl DStarLite {
             scale: 0.0,
             queue: IndexedHeap::new(n),
             nodes: vec![Node::default(); n],
+            pos: vec![Vec2::ZERO; n],
+            blocked: vec![false; n],
             expansions: 0,
         };
         planner.reset(roadmap);
@@ -237,17 +238,16 @@ impl DStarLite {
     fn reset(&mut self, roadmap: &Roadmap) {
         let n = roadmap.id_bound();
         self.queue = IndexedHeap::new(n);
+        // Keep what is blocked; forget the search.
+        self.nodes.clear();
         self.nodes.resize(n, Node::default());
-        for (i, node) in self.nodes.iter_mut().enumerate() {
-            // Keep what is blocked; forget the search.
-            *node = Node {
-                pos: roadmap
-                    .position(MilestoneId(i as u32))
-                    .unwrap_or(Vec2::ZERO),
-                blocked: node.blocked,
-                ..Node::default()
-            };
-        }
+        self.blocked.resize(n, false);
+        self.pos.clear();
+        self.pos.extend((0..n).map(|i| {
+            roadmap
+                .position(MilestoneId(i as u32))
+                .unwrap_or(Vec2::ZERO)
+        }));
         self.km = 0.0;
         self.last = self.start;
         self.scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
@@ -278,7 +278,7 @@ impl DStarLite {
     /// Whether this planner treats a milestone as blocked.
     #[must_use]
     pub fn is_blocked(&self, id: MilestoneId) -> bool {
-        self.nodes.get(id.index()).is_some_and(|n| n.blocked)
+        self.blocked.get(id.index()).copied().unwrap_or(false)
     }
 
     /// The next milestone on the shortest path (the goal itself when already there), or
@@ -300,7 +300,7 @@ impl DStarLite {
         // milestones with a finite cost.
         let (mut best, mut step, mut next) = (f64::INFINITY, 0.0, at);
         for e in roadmap.neighbors(at) {
-            if self.nodes[e.to.index()].blocked {
+            if self.blocked[e.to.index()] {
                 continue;
             }
             let c = f64::from(e.cost);
@@ -378,10 +378,10 @@ impl DStarLite {
             return Err(PlannerError::UnknownMilestone(id));
         }
         self.grow(roadmap.id_bound());
-        if self.nodes[id.index()].blocked == blocked {
+        if self.blocked[id.index()] == blocked {
             return Ok(());
         }
-        self.nodes[id.index()].blocked = blocked;
+        self.blocked[id.index()] = blocked;
         let edges: Vec<(MilestoneId, MilestoneId)> =
             roadmap.neighbors(id).iter().map(|e| (id, e.to)).collect();
         self.repair(roadmap, &edges, &[id]);
@@ -409,7 +409,7 @@ impl DStarLite {
         }
         for &m in &changes.milestones {
             if let Some(p) = roadmap.position(m) {
-                self.nodes[m.index()].pos = p;
+                self.pos[m.index()] = p;
             }
         }
         self.repair(roadmap, &changes.edges, &changes.milestones);
@@ -419,6 +419,8 @@ impl DStarLite {
     fn grow(&mut self, n: usize) {
         if self.nodes.len() < n {
             self.nodes.resize(n, Node::default());
+            self.pos.resize(n, Vec2::ZERO);
+            self.blocked.resize(n, false);
             self.queue.grow(n);
         }
     }
@@ -445,12 +447,7 @@ impl DStarLite {
     }
 
     fn heuristic(&self, a: MilestoneId, b: MilestoneId) -> f64 {
-        self.scale
-            * f64::from(
-                self.nodes[a.index()]
-                    .pos
-                    .distance(self.nodes[b.index()].pos),
-            )
+        self.scale * f64::from(self.pos[a.index()].distance(self.pos[b.index()]))
     }
 
     fn key(&self, s: MilestoneId) -> Key {
@@ -476,14 +473,13 @@ impl DStarLite {
     }
 
     fn best_successor(&self, roadmap: &Roadmap, u: MilestoneId) -> f64 {
-        if self.nodes[u.index()].blocked {
+        if self.blocked[u.index()] {
             return f64::INFINITY;
         }
         let mut best = f64::INFINITY;
         for e in roadmap.neighbors(u) {
-            let to = &self.nodes[e.to.index()];
-            if !to.blocked {
-                best = best.min(f64::from(e.cost) + to.g);
+            if !self.blocked[e.to.index()] {
+                best = best.min(f64::from(e.cost) + self.nodes[e.to.index()].g);
             }
         }
         best
@@ -524,9 +520,8 @@ impl DStarLite {
             }
             self.queue.remove(u.0);
             let ui = u.index();
-            let Node {
-                g, rhs, blocked, ..
-            } = self.nodes[ui];
+            let Node { g, rhs } = self.nodes[ui];
+            let blocked = self.blocked[ui];
             if g > rhs {
                 self.nodes[ui].g = rhs;
                 if blocked {
@@ -535,9 +530,9 @@ impl DStarLite {
                 }
                 for e in roadmap.neighbors(u) {
                     let p = e.to;
-                    let node = &mut self.nodes[p.index()];
                     let via = f64::from(e.cost) + rhs;
-                    if p != self.goal && !node.blocked && via < node.rhs {
+                    let node = &mut self.nodes[p.index()];
+                    if via < node.rhs && p != self.goal && !self.blocked[p.index()] {
                         node.rhs = via;
                         self.enqueue(p);
                     }
@@ -548,7 +543,10 @@ impl DStarLite {
                     for e in roadmap.neighbors(u) {
                         let p = e.to;
                         let node = self.nodes[p.index()];
-                        if p != self.goal && !node.blocked && node.rhs == f64::from(e.cost) + g {
+                        if node.rhs == f64::from(e.cost) + g
+                            && p != self.goal
+                            && !self.blocked[p.index()]
+                        {
                             self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
                             self.enqueue(p);
                         }
