@@ -1420,6 +1420,145 @@ fn rsqrt_avx512(x: F) -> F {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::batch::ChainBatch;
+    use crate::batch::lanes::WIDTH;
+    use crate::{Chain, JointLimit};
+    use glam::Vec2;
+    use rand::{RngExt, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    /// Seeded chains of `links` links, most joints limited, a few targets out of reach.
+    fn seeded_batch(links: usize, count: usize, seed: u64) -> ChainBatch {
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let mut batch = ChainBatch::new(links).expect("valid link count");
+        for _ in 0..count {
+            let lengths: Vec<f32> = (0..links).map(|_| rng.random_range(0.5..2.0)).collect();
+            let limits: Vec<Option<JointLimit>> = (0..links)
+                .map(|_| {
+                    rng.random_bool(0.6).then(|| {
+                        let (min, max) = (rng.random_range(-3.0..0.0), rng.random_range(0.0..3.0));
+                        JointLimit::new(min, max).expect("valid limit")
+                    })
+                })
+                .collect();
+            let start: Vec<f32> = (0..links).map(|_| rng.random_range(-3.0..3.0)).collect();
+            let base = Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+            let reach: f32 = lengths.iter().sum();
+            let target = base
+                + Vec2::from_angle(rng.random_range(-3.0..3.0))
+                    * reach
+                    * rng.random_range(0.1..1.2);
+            let chain = Chain::new(base, &lengths, &start)
+                .and_then(|c| c.with_limits(&limits))
+                .expect("valid chain");
+            batch.push(&chain, target).expect("valid chain");
+        }
+        batch
+    }
+
+    /// Runs every kernel set this CPU has on copies of `batch` (`Some(n)`: `n` plain
+    /// iterations, `None`: the full driver) and counts the chains whose free end differs
+    /// from the portable kernels' by more than `1e-3` of the reach.
+    fn paths_differ(
+        batch: &ChainBatch,
+        solver: Solver,
+        plain: Option<u32>,
+    ) -> Vec<(&'static str, usize)> {
+        let params = SolveParams::default();
+        let run = |kernel: &dyn Fn(&mut [F])| {
+            let mut b = batch.clone();
+            kernel(&mut b.slab);
+            b
+        };
+        let layout = batch.layout;
+        let want = run(&|slab| match plain {
+            Some(n) => portable::iterate_slab(slab, layout, solver, n, &params),
+            None => portable::solve_slab(slab, layout, solver, &params),
+        });
+        let mut out = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut others: Vec<(&'static str, ChainBatch)> = Vec::new();
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has AVX2 and FMA, checked just above.
+                #[allow(unsafe_code)]
+                others.push((
+                    "avx2",
+                    run(&|slab| unsafe {
+                        match plain {
+                            Some(n) => avx2::iterate_slab(slab, layout, solver, n, &params),
+                            None => avx2::solve_slab(slab, layout, solver, &params),
+                        }
+                    }),
+                ));
+            }
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has AVX-512F and FMA, checked just above.
+                #[allow(unsafe_code)]
+                others.push((
+                    "avx512",
+                    run(&|slab| unsafe {
+                        match plain {
+                            Some(n) => avx512::iterate_slab(slab, layout, solver, n, &params),
+                            None => avx512::solve_slab(slab, layout, solver, &params),
+                        }
+                    }),
+                ));
+            }
+            for (name, got) in others {
+                let differ = (0..batch.len())
+                    .filter(|&i| {
+                        let (a, b) = (want.end_effector(i).unwrap(), got.end_effector(i).unwrap());
+                        let reach: f32 = (0..layout.n)
+                            .map(|j| {
+                                batch.slab[(i / WIDTH) * layout.stride() + layout.length(j)].0
+                                    [i % WIDTH]
+                            })
+                            .sum();
+                        let gap = a.distance(b) / reach;
+                        gap.is_nan() || gap > 1e-3
+                    })
+                    .count();
+                out.push((name, differ));
+            }
+        }
+        out
+    }
+
+    /// Each instruction set's kernels (AVX2, AVX-512, whichever this CPU has) give the
+    /// portable kernels' poses to rounding: within `1e-3` of the reach for all but 1% of the
+    /// chains (2% for full solves, where rounding can steer a stalled solve's restart), so
+    /// that a path this machine does not pick by default is still tested.
+    #[test]
+    fn every_instruction_set_agrees_with_the_portable_kernels() {
+        for links in [1, 2, 3, 7] {
+            let batch = seeded_batch(links, 3 * WIDTH + 5, 90 + links as u64);
+            for solver in Solver::ALL {
+                if !solver.fits(links) {
+                    continue;
+                }
+                let runs: &[Option<u32>] = if solver.is_iterative() {
+                    &[Some(10), None]
+                } else {
+                    &[None]
+                };
+                for &plain in runs {
+                    let allowed = if plain.is_some() { 1 } else { 2 };
+                    for (path, differ) in paths_differ(&batch, solver, plain) {
+                        assert!(
+                            differ <= (batch.len() * allowed).div_ceil(100),
+                            "{path} {solver}, {links} links, {plain:?}: {differ} of {} chains differ",
+                            batch.len()
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     /// Seeded positive floats over many binades, and the worst relative error of `f` on
     /// them against the correctly rounded `1/√x`.
