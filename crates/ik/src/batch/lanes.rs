@@ -111,6 +111,9 @@ pub mod avx {
 
     mask_traits!();
 
+    // The loops below take the lanes eight at a time.
+    const _: () = assert!(WIDTH % 8 == 0);
+
     #[target_feature(enable = "avx")]
     #[inline]
     fn compare<const PREDICATE: i32>(a: F, b: F) -> M {
