@@ -112,7 +112,7 @@ pub mod avx {
     mask_traits!();
 
     // The loops below take the lanes eight at a time.
-    const _: () = assert!(WIDTH % 8 == 0);
+    const _: () = assert!(WIDTH.is_multiple_of(8));
 
     #[target_feature(enable = "avx")]
     #[inline]
