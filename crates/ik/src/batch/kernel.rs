@@ -12,36 +12,101 @@ use super::Layout;
 use super::lanes::F;
 use crate::{SolveParams, Solver};
 
-/// Solves every block of `slab` (whole blocks only), picking the widest instruction set
-/// the CPU has; the paths agree to rounding (their reciprocal square roots differ).
-pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
+/// An instruction set the kernels are compiled for. A value other than `Portable` exists
+/// only once the CPU was found to have that set ([`Isa::available`] is the only place
+/// that makes one), which is the safety argument of every call below.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Isa {
+    Portable,
     #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX-512F and FMA, checked just above.
+    Avx2,
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Isa {
+    /// The sets this CPU has, narrowest first: always `Portable`, then AVX2 and AVX-512
+    /// (each with FMA) where present.
+    fn available() -> impl Iterator<Item = Self> {
+        #[cfg(target_arch = "x86_64")]
+        let wider = {
+            use std::arch::is_x86_feature_detected as has;
+            let fma = has!("fma");
+            [
+                (fma && has!("avx2")).then_some(Self::Avx2),
+                (fma && has!("avx512f")).then_some(Self::Avx512),
+            ]
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let wider: [Option<Self>; 0] = [];
+        std::iter::once(Self::Portable).chain(wider.into_iter().flatten())
+    }
+
+    /// The widest set this CPU has.
+    fn widest() -> Self {
+        Self::available().last().unwrap_or(Self::Portable)
+    }
+
+    fn solve_slab(self, slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
+        match self {
+            Self::Portable => portable::solve_slab(slab, layout, solver, params),
+            // SAFETY: the CPU has the set (see the type's docs).
+            #[cfg(target_arch = "x86_64")]
             #[allow(unsafe_code)]
-            unsafe {
-                avx512::solve_slab(slab, layout, solver, params);
-            }
-            return;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX2 and FMA, checked just above.
+            Self::Avx2 => unsafe { avx2::solve_slab(slab, layout, solver, params) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
             #[allow(unsafe_code)]
-            unsafe {
-                avx2::solve_slab(slab, layout, solver, params);
-            }
-            return;
+            Self::Avx512 => unsafe { avx512::solve_slab(slab, layout, solver, params) },
         }
     }
-    portable::solve_slab(slab, layout, solver, params);
+
+    fn iterate_slab(
+        self,
+        slab: &mut [F],
+        layout: Layout,
+        solver: Solver,
+        iterations: u32,
+        params: &SolveParams,
+    ) {
+        match self {
+            Self::Portable => portable::iterate_slab(slab, layout, solver, iterations, params),
+            // SAFETY: the CPU has the set (see the type's docs).
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            Self::Avx2 => unsafe { avx2::iterate_slab(slab, layout, solver, iterations, params) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            Self::Avx512 => unsafe {
+                avx512::iterate_slab(slab, layout, solver, iterations, params);
+            },
+        }
+    }
+
+    fn two_link_slab(self, slab: &mut [F], positive: bool) {
+        match self {
+            Self::Portable => portable::two_link_slab(slab, positive),
+            // SAFETY: the CPU has the set (see the type's docs).
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            Self::Avx2 => unsafe { avx2::two_link_slab(slab, positive) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            Self::Avx512 => unsafe { avx512::two_link_slab(slab, positive) },
+        }
+    }
+}
+
+/// Solves every block of `slab` (whole blocks only) with the widest instruction set the
+/// CPU has; the sets agree to rounding (their reciprocal square roots differ).
+pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
+    Isa::widest().solve_slab(slab, layout, solver, params);
 }
 
 /// Runs `iterations` plain iterations (see [`Solver::iterate`](crate::Solver::iterate)) on
-/// every block of `slab`, picking the instruction set as [`solve_slab`] does. Not for the
+/// every block of `slab`, with the instruction set [`solve_slab`] picks. Not for the
 /// closed form (the caller solves it instead).
 pub(crate) fn iterate_slab(
     slab: &mut [F],
@@ -50,57 +115,13 @@ pub(crate) fn iterate_slab(
     iterations: u32,
     params: &SolveParams,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX-512F and FMA, checked just above.
-            #[allow(unsafe_code)]
-            unsafe {
-                avx512::iterate_slab(slab, layout, solver, iterations, params);
-            }
-            return;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX2 and FMA, checked just above.
-            #[allow(unsafe_code)]
-            unsafe {
-                avx2::iterate_slab(slab, layout, solver, iterations, params);
-            }
-            return;
-        }
-    }
-    portable::iterate_slab(slab, layout, solver, iterations, params);
+    Isa::widest().iterate_slab(slab, layout, solver, iterations, params);
 }
 
 /// Solves every compact two-link block of `slab` (see [`super::TwoLinkBatch`]) in closed
-/// form, picking the instruction set as [`solve_slab`] does.
+/// form, with the instruction set [`solve_slab`] picks.
 pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX-512F and FMA, checked just above.
-            #[allow(unsafe_code)]
-            unsafe {
-                avx512::two_link_slab(slab, positive);
-            }
-            return;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has AVX2 and FMA, checked just above.
-            #[allow(unsafe_code)]
-            unsafe {
-                avx2::two_link_slab(slab, positive);
-            }
-            return;
-        }
-    }
-    portable::two_link_slab(slab, positive);
+    Isa::widest().two_link_slab(slab, positive);
 }
 
 /// The kernels, instantiated once per instruction set: every function that is not inlined
@@ -1457,76 +1478,40 @@ mod tests {
     }
 
     /// Runs every kernel set this CPU has on copies of `batch` (`Some(n)`: `n` plain
-    /// iterations, `None`: the full driver) and counts the chains whose free end differs
-    /// from the portable kernels' by more than `1e-3` of the reach.
-    fn paths_differ(
-        batch: &ChainBatch,
-        solver: Solver,
-        plain: Option<u32>,
-    ) -> Vec<(&'static str, usize)> {
+    /// iterations, `None`: the full driver) and counts, for each set beside the portable
+    /// one, the chains whose free end differs from the portable kernels' by more than
+    /// `1e-3` of the reach.
+    fn paths_differ(batch: &ChainBatch, solver: Solver, plain: Option<u32>) -> Vec<(Isa, usize)> {
         let params = SolveParams::default();
-        let run = |kernel: &dyn Fn(&mut [F])| {
+        let run = |isa: Isa| {
             let mut b = batch.clone();
-            kernel(&mut b.slab);
+            match plain {
+                Some(n) => isa.iterate_slab(&mut b.slab, b.layout, solver, n, &params),
+                None => isa.solve_slab(&mut b.slab, b.layout, solver, &params),
+            }
             b
         };
-        let layout = batch.layout;
-        let want = run(&|slab| match plain {
-            Some(n) => portable::iterate_slab(slab, layout, solver, n, &params),
-            None => portable::solve_slab(slab, layout, solver, &params),
-        });
-        let mut out = Vec::new();
-        #[cfg(target_arch = "x86_64")]
-        {
-            let mut others: Vec<(&'static str, ChainBatch)> = Vec::new();
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU has AVX2 and FMA, checked just above.
-                #[allow(unsafe_code)]
-                others.push((
-                    "avx2",
-                    run(&|slab| unsafe {
-                        match plain {
-                            Some(n) => avx2::iterate_slab(slab, layout, solver, n, &params),
-                            None => avx2::solve_slab(slab, layout, solver, &params),
-                        }
-                    }),
-                ));
-            }
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU has AVX-512F and FMA, checked just above.
-                #[allow(unsafe_code)]
-                others.push((
-                    "avx512",
-                    run(&|slab| unsafe {
-                        match plain {
-                            Some(n) => avx512::iterate_slab(slab, layout, solver, n, &params),
-                            None => avx512::solve_slab(slab, layout, solver, &params),
-                        }
-                    }),
-                ));
-            }
-            for (name, got) in others {
+        let want = run(Isa::Portable);
+        let reach = |i: usize| {
+            let (s, lane) = batch.lane(i).expect("chain in batch");
+            (0..batch.layout.n)
+                .map(|j| s[batch.layout.length(j)].0[lane])
+                .sum::<f32>()
+        };
+        Isa::available()
+            .filter(|&isa| isa != Isa::Portable)
+            .map(|isa| {
+                let got = run(isa);
                 let differ = (0..batch.len())
                     .filter(|&i| {
                         let (a, b) = (want.end_effector(i).unwrap(), got.end_effector(i).unwrap());
-                        let reach: f32 = (0..layout.n)
-                            .map(|j| {
-                                batch.slab[(i / WIDTH) * layout.stride() + layout.length(j)].0
-                                    [i % WIDTH]
-                            })
-                            .sum();
-                        let gap = a.distance(b) / reach;
+                        let gap = a.distance(b) / reach(i);
                         gap.is_nan() || gap > 1e-3
                     })
                     .count();
-                out.push((name, differ));
-            }
-        }
-        out
+                (isa, differ)
+            })
+            .collect()
     }
 
     /// Each instruction set's kernels (AVX2, AVX-512, whichever this CPU has) give the
@@ -1548,10 +1533,10 @@ mod tests {
                 };
                 for &plain in runs {
                     let allowed = if plain.is_some() { 1 } else { 2 };
-                    for (path, differ) in paths_differ(&batch, solver, plain) {
+                    for (isa, differ) in paths_differ(&batch, solver, plain) {
                         assert!(
                             differ <= (batch.len() * allowed).div_ceil(100),
-                            "{path} {solver}, {links} links, {plain:?}: {differ} of {} chains differ",
+                            "{isa:?} {solver}, {links} links, {plain:?}: {differ} of {} chains differ",
                             batch.len()
                         );
                     }

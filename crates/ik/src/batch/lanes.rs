@@ -580,7 +580,8 @@ mod tests {
                 assert_eq!(x.to_bits(), y.to_bits());
             }
         }
-        // Every lane pairs a special with each other one somewhere in the block.
+        // Each special meets itself and the next three in the list (NaN among them), so the
+        // masks are neither all set nor all clear.
         assert!(generic::Compare::lt(a, b).any() && generic::Compare::eq(a, b).any());
     }
 
