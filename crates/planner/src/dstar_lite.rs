@@ -48,18 +48,29 @@ impl Key {
 /// with no stale entries. Four children per node make it half as deep as a binary heap.
 #[derive(Debug, Clone, Default)]
 struct IndexedHeap {
-    heap: Vec<(Key, u32)>,
+    heap: Vec<Entry>,
     /// Where each node is in `heap`, or `u32::MAX` when it is not queued.
     slot: Vec<u32>,
 }
 
 const ARITY: usize = 4;
 
+/// A queued node with its key and the [`DStarLite`] epoch the key was computed in.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    key: Key,
+    node: u32,
+    /// The key is current when this equals the planner's epoch: `k_m` and the positions
+    /// have not changed since, and the node's `g` and `rhs` never change without a requeue.
+    epoch: u32,
+}
+
 /// Heap order: by key, then by node id so that ties break the same way every run. Keys are
 /// never NaN (costs and the heuristic are finite or infinite), so plain comparisons do.
 #[inline]
-fn before(a: (Key, u32), b: (Key, u32)) -> bool {
-    a.0.0 < b.0.0 || (a.0.0 == b.0.0 && (a.0.1 < b.0.1 || (a.0.1 == b.0.1 && a.1 < b.1)))
+fn before(a: Entry, b: Entry) -> bool {
+    let (x, y) = (a.key, b.key);
+    x.0 < y.0 || (x.0 == y.0 && (x.1 < y.1 || (x.1 == y.1 && a.node < b.node)))
 }
 
 impl IndexedHeap {
@@ -76,13 +87,13 @@ impl IndexedHeap {
         }
     }
 
-    fn top(&self) -> Option<(Key, u32)> {
+    fn top(&self) -> Option<Entry> {
         self.heap.first().copied()
     }
 
-    fn place(&mut self, i: usize, entry: (Key, u32)) {
+    fn place(&mut self, i: usize, entry: Entry) {
         self.heap[i] = entry;
-        self.slot[entry.1 as usize] = i as u32;
+        self.slot[entry.node as usize] = i as u32;
     }
 
     fn sift_up(&mut self, mut i: usize) {
@@ -123,22 +134,47 @@ impl IndexedHeap {
         self.place(i, entry);
     }
 
-    /// Inserts `node` with `key`, or changes its key.
-    fn set(&mut self, node: u32, key: Key) {
-        let at = self.slot[node as usize];
+    /// Inserts `entry`, or changes its node's key.
+    fn set(&mut self, entry: Entry) {
+        let at = self.slot[entry.node as usize];
         if at == u32::MAX {
-            self.heap.push((key, node));
+            self.heap.push(entry);
             let last = self.heap.len() - 1;
             self.sift_up(last);
         } else {
             let i = at as usize;
             let old = self.heap[i];
-            self.heap[i] = (key, node);
-            if before((key, node), old) {
+            self.heap[i] = entry;
+            if before(entry, old) {
                 self.sift_up(i);
             } else {
                 self.sift_down(i);
             }
+        }
+    }
+
+    /// Gives every entry an epoch that no planner epoch equals (`u32::MAX`).
+    fn expire(&mut self) {
+        for e in &mut self.heap {
+            e.epoch = u32::MAX;
+        }
+    }
+
+    fn contains(&self, node: u32) -> bool {
+        self.slot[node as usize] != u32::MAX
+    }
+
+    /// Puts `entry`, whose node is not queued, where the queued `node` is, and takes `node`
+    /// out: a removal and an insertion in one sift.
+    fn replace(&mut self, node: u32, entry: Entry) {
+        let i = self.slot[node as usize] as usize;
+        self.slot[node as usize] = u32::MAX;
+        let old = self.heap[i];
+        self.place(i, entry);
+        if before(entry, old) {
+            self.sift_up(i);
+        } else {
+            self.sift_down(i);
         }
     }
 
@@ -150,10 +186,10 @@ impl IndexedHeap {
         }
         self.slot[node as usize] = u32::MAX;
         let i = at as usize;
-        let last = self.heap.pop().unwrap_or((Key(0.0, 0.0), node));
+        let Some(last) = self.heap.pop() else { return };
         if i < self.heap.len() {
             self.heap[i] = last;
-            self.slot[last.1 as usize] = i as u32;
+            self.slot[last.node as usize] = i as u32;
             if i > 0 && before(last, self.heap[(i - 1) / ARITY]) {
                 self.sift_up(i);
             } else {
@@ -188,6 +224,8 @@ pub struct DStarLite {
     goal: MilestoneId,
     last: MilestoneId,
     km: f64,
+    /// Bumped whenever `k_m` or a position changes, which changes queued nodes' keys.
+    epoch: u32,
     scale: f64,
     /// The inconsistent nodes, by key.
     queue: IndexedHeap,
@@ -223,6 +261,7 @@ impl DStarLite {
             goal,
             last: start,
             km: 0.0,
+            epoch: 0,
             scale: 0.0,
             queue: IndexedHeap::new(n),
             nodes: vec![Node::default(); n],
@@ -401,15 +440,21 @@ impl DStarLite {
             }
         }
         self.grow(roadmap.id_bound());
-        // A cheaper edge may lower the heuristic scale; the keys must stay admissible.
+        // A cheaper edge may lower the heuristic scale, and moving the climber's own hold
+        // changes the heuristic of every queued key, either way: the keys must stay lower
+        // bounds, so plan afresh then.
         let scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
-        if scale < self.scale {
+        let start_moved = roadmap.position(self.start) != Some(self.pos[self.start.index()]);
+        if scale < self.scale || start_moved {
             self.reset(roadmap);
             return Ok(());
         }
         for &m in &changes.milestones {
-            if let Some(p) = roadmap.position(m) {
+            if let Some(p) = roadmap.position(m)
+                && self.pos[m.index()] != p
+            {
                 self.pos[m.index()] = p;
+                self.new_epoch();
             }
         }
         self.repair(roadmap, &changes.edges, &changes.milestones);
@@ -431,7 +476,11 @@ impl DStarLite {
         edges: &[(MilestoneId, MilestoneId)],
         milestones: &[MilestoneId],
     ) {
-        self.km += self.heuristic(self.last, self.start);
+        let moved = self.heuristic(self.last, self.start);
+        if moved != 0.0 {
+            self.km += moved;
+            self.new_epoch();
+        }
         self.last = self.start;
         let mut touched: Vec<MilestoneId> = edges
             .iter()
@@ -446,6 +495,17 @@ impl DStarLite {
         self.compute(roadmap);
     }
 
+    /// Marks every queued key as possibly stale.
+    fn new_epoch(&mut self) {
+        self.epoch += 1;
+        if self.epoch == u32::MAX {
+            // After four billion epochs: rather than let an old entry's number come round
+            // again, give every entry one that no epoch will equal.
+            self.queue.expire();
+            self.epoch = 0;
+        }
+    }
+
     fn heuristic(&self, a: MilestoneId, b: MilestoneId) -> f64 {
         self.scale * f64::from(self.pos[a.index()].distance(self.pos[b.index()]))
     }
@@ -455,13 +515,16 @@ impl DStarLite {
         Key(m + self.heuristic(self.start, s) + self.km, m)
     }
 
-    fn push(&mut self, s: MilestoneId, key: Key) {
-        self.queue.set(s.0, key);
+    fn entry(&self, s: MilestoneId, key: Key) -> Entry {
+        Entry {
+            key,
+            node: s.0,
+            epoch: self.epoch,
+        }
     }
 
-    /// The smallest key in the queue.
-    fn top(&self) -> Option<(Key, MilestoneId)> {
-        self.queue.top().map(|(k, n)| (k, MilestoneId(n)))
+    fn push(&mut self, s: MilestoneId, key: Key) {
+        self.queue.set(self.entry(s, key));
     }
 
     /// `rhs(u) = min over successors s' of c(u, s') + g(s')`, then requeue `u`.
@@ -506,38 +569,56 @@ impl DStarLite {
     /// the loop's `k_old < k_new` test already handles (the lazy keys the paper relies on).
     fn compute(&mut self, roadmap: &Roadmap) {
         loop {
-            let start_key = self.key(self.start);
-            let Some((k_old, u)) = self.top() else { break };
             let s = self.start.index();
+            // `key(start)`, whose heuristic term `h(start, start)` is zero.
+            let m = self.nodes[s].g.min(self.nodes[s].rhs);
+            let start_key = Key(m + self.km, m);
+            let Some(top) = self.queue.top() else { break };
+            let (k_old, u) = (top.key, MilestoneId(top.node));
             if !(k_old.less(start_key) || self.nodes[s].rhs != self.nodes[s].g) {
                 break;
             }
             self.expansions += 1;
-            let k_new = self.key(u);
-            if k_old.less(k_new) {
-                self.push(u, k_new);
-                continue;
+            // A key from this epoch is current; only an older one needs recomputing.
+            if top.epoch != self.epoch {
+                let k_new = self.key(u);
+                if k_old.less(k_new) {
+                    self.push(u, k_new);
+                    continue;
+                }
             }
-            self.queue.remove(u.0);
             let ui = u.index();
             let Node { g, rhs } = self.nodes[ui];
             let blocked = self.blocked[ui];
             if g > rhs {
+                // `u` becomes consistent and leaves the queue. The first neighbour that
+                // enters the queue takes its place in the heap, which saves a removal
+                // and an insertion.
                 self.nodes[ui].g = rhs;
-                if blocked {
-                    // Every edge into a blocked milestone costs infinity.
-                    continue;
-                }
-                for e in roadmap.neighbors(u) {
-                    let p = e.to;
-                    let via = f64::from(e.cost) + rhs;
-                    let node = &mut self.nodes[p.index()];
-                    if via < node.rhs && p != self.goal && !self.blocked[p.index()] {
-                        node.rhs = via;
-                        self.enqueue(p);
+                let mut queued = true;
+                if !blocked {
+                    // (Every edge into a blocked milestone costs infinity.)
+                    for e in roadmap.neighbors(u) {
+                        let p = e.to;
+                        let via = f64::from(e.cost) + rhs;
+                        let node = &mut self.nodes[p.index()];
+                        if via < node.rhs && p != self.goal && !self.blocked[p.index()] {
+                            node.rhs = via;
+                            if queued && node.g != via && !self.queue.contains(p.0) {
+                                let key = self.key(p);
+                                self.queue.replace(u.0, self.entry(p, key));
+                                queued = false;
+                            } else {
+                                self.enqueue(p);
+                            }
+                        }
                     }
                 }
+                if queued {
+                    self.queue.remove(u.0);
+                }
             } else {
+                // `u` stays queued until its new key is known (the `enqueue` below).
                 self.nodes[ui].g = f64::INFINITY;
                 if !blocked {
                     for e in roadmap.neighbors(u) {

@@ -184,6 +184,103 @@ fn dstar_lite_matches_astar_after_moves_blocks_and_edits() {
     }
 }
 
+/// Long jumps (the climber is carried anywhere on the wall, so `k_m` grows by a lot and
+/// many queued keys go stale at once) between blockings and unblockings anywhere on the
+/// path ahead: every repaired path must cost what A* from scratch finds.
+#[test]
+fn dstar_lite_matches_astar_after_jumps_blocks_and_unblocks() {
+    let mut checks = 0;
+    for seed in 0..12 {
+        let roadmap = random_roadmap(200 + seed, 500, 20, seed % 2 == 0);
+        let ids: Vec<MilestoneId> = roadmap.milestones().collect();
+        let mut rng = Pcg64::seed_from_u64(seed + 50);
+        let pick = |rng: &mut Pcg64| ids[rng.random_range(0..ids.len())];
+        let goal = pick(&mut rng);
+        let mut at = loop {
+            let a = pick(&mut rng);
+            if a != goal && roadmap.connected(a, goal) {
+                break a;
+            }
+        };
+        let mut planner = DStarLite::new(&roadmap, at, goal).unwrap();
+        let mut blocked: Vec<MilestoneId> = Vec::new();
+        for step in 0..80 {
+            match rng.random_range(0..4) {
+                0 => {
+                    let to = pick(&mut rng);
+                    if to != goal && !blocked.contains(&to) {
+                        at = to;
+                        planner.move_to(&roadmap, at).unwrap();
+                    }
+                }
+                1 if !blocked.is_empty() => {
+                    let m = blocked.swap_remove(rng.random_range(0..blocked.len()));
+                    planner.unblock(&roadmap, m).unwrap();
+                }
+                _ => {
+                    if let Some(p) = planner.path(&roadmap)
+                        && p.milestones.len() > 2
+                    {
+                        let m = p.milestones[rng.random_range(1..p.milestones.len() - 1)];
+                        blocked.push(m);
+                        planner.block(&roadmap, m).unwrap();
+                    }
+                }
+            }
+            let reference = dijkstra(&roadmap, at, goal, &|m| blocked.contains(&m));
+            let path = planner.path(&roadmap);
+            match (reference, &path) {
+                (Some(r), Some(p)) => {
+                    assert!(
+                        close(r, p.cost),
+                        "seed {seed} step {step}: D* {} vs Dijkstra {r}",
+                        p.cost
+                    );
+                    checks += 1;
+                }
+                (None, None) => {}
+                (r, p) => panic!("seed {seed} step {step}: Dijkstra {r:?} vs D* {p:?}"),
+            }
+        }
+    }
+    assert!(checks > 500, "only {checks} checks");
+}
+
+/// The wall editor moves the hold the climber is on: every queued key's heuristic changes,
+/// and the repaired path must still cost what Dijkstra finds.
+#[test]
+fn dstar_lite_follows_edits_of_the_climbers_own_hold() {
+    let mut checks = 0;
+    for seed in 0..8 {
+        let mut roadmap = random_roadmap(300 + seed, 400, 10, false);
+        let ids: Vec<MilestoneId> = roadmap.milestones().collect();
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let (start, goal) = (ids[0], ids[ids.len() - 1]);
+        if !roadmap.connected(start, goal) {
+            continue;
+        }
+        let mut planner = DStarLite::new(&roadmap, start, goal).unwrap();
+        for _ in 0..15 {
+            let to = roadmap.position(start).unwrap()
+                + Vec2::new(rng.random_range(-15.0..15.0), rng.random_range(-15.0..15.0));
+            let Ok(changes) = roadmap.move_milestone(start, to) else {
+                continue;
+            };
+            planner.apply(&roadmap, &changes).unwrap();
+            let reference = dijkstra(&roadmap, start, goal, &|_| false);
+            let got = planner.path(&roadmap).map(|p| p.cost);
+            match (reference, got) {
+                (Some(r), Some(g)) => {
+                    assert!(close(r, g), "seed {seed}: D* {g} vs Dijkstra {r}");
+                    checks += 1;
+                }
+                (r, g) => assert_eq!(r, g, "seed {seed}"),
+            }
+        }
+    }
+    assert!(checks > 40, "only {checks} checks");
+}
+
 #[test]
 fn no_route_is_none_without_search_and_unknown_ids_are_errors() {
     use planner::{PlannerError, Roadmap, RoadmapParams, Wall};
