@@ -43,14 +43,13 @@ impl Key {
     }
 }
 
-/// A 4-ary min-heap of nodes by key that knows where each node sits, so a key can be
-/// changed or a node removed in O(log n): the queue holds exactly the inconsistent nodes,
-/// with no stale entries. Four children per node make it half as deep as a binary heap.
+/// A 4-ary min-heap of nodes by key that knows where each node sits (in [`Node::slot`],
+/// which each method is handed), so a key can be changed or a node removed in O(log n): the
+/// queue holds exactly the inconsistent nodes, with no stale entries. Four children per
+/// node make it half as deep as a binary heap.
 #[derive(Debug, Clone, Default)]
 struct IndexedHeap {
     heap: Vec<Entry>,
-    /// Where each node is in `heap`, or `u32::MAX` when it is not queued.
-    slot: Vec<u32>,
 }
 
 const ARITY: usize = 4;
@@ -74,29 +73,20 @@ fn before(a: Entry, b: Entry) -> bool {
 }
 
 impl IndexedHeap {
-    fn new(n: usize) -> Self {
-        Self {
-            heap: Vec::new(),
-            slot: vec![u32::MAX; n],
-        }
-    }
-
-    fn grow(&mut self, n: usize) {
-        if self.slot.len() < n {
-            self.slot.resize(n, u32::MAX);
-        }
+    fn new() -> Self {
+        Self { heap: Vec::new() }
     }
 
     fn top(&self) -> Option<Entry> {
         self.heap.first().copied()
     }
 
-    fn place(&mut self, i: usize, entry: Entry) {
+    fn place(&mut self, nodes: &mut [Node], i: usize, entry: Entry) {
         self.heap[i] = entry;
-        self.slot[entry.node as usize] = i as u32;
+        nodes[entry.node as usize].slot = i as u32;
     }
 
-    fn sift_up(&mut self, mut i: usize) {
+    fn sift_up(&mut self, nodes: &mut [Node], mut i: usize) {
         let entry = self.heap[i];
         while i > 0 {
             let parent = (i - 1) / ARITY;
@@ -104,13 +94,13 @@ impl IndexedHeap {
                 break;
             }
             let p = self.heap[parent];
-            self.place(i, p);
+            self.place(nodes, i, p);
             i = parent;
         }
-        self.place(i, entry);
+        self.place(nodes, i, entry);
     }
 
-    fn sift_down(&mut self, mut i: usize) {
+    fn sift_down(&mut self, nodes: &mut [Node], mut i: usize) {
         let entry = self.heap[i];
         let n = self.heap.len();
         loop {
@@ -128,27 +118,27 @@ impl IndexedHeap {
                 break;
             }
             let c = self.heap[child];
-            self.place(i, c);
+            self.place(nodes, i, c);
             i = child;
         }
-        self.place(i, entry);
+        self.place(nodes, i, entry);
     }
 
     /// Inserts `entry`, or changes its node's key.
-    fn set(&mut self, entry: Entry) {
-        let at = self.slot[entry.node as usize];
+    fn set(&mut self, nodes: &mut [Node], entry: Entry) {
+        let at = nodes[entry.node as usize].slot;
         if at == u32::MAX {
             self.heap.push(entry);
             let last = self.heap.len() - 1;
-            self.sift_up(last);
+            self.sift_up(nodes, last);
         } else {
             let i = at as usize;
             let old = self.heap[i];
             self.heap[i] = entry;
             if before(entry, old) {
-                self.sift_up(i);
+                self.sift_up(nodes, i);
             } else {
-                self.sift_down(i);
+                self.sift_down(nodes, i);
             }
         }
     }
@@ -160,52 +150,60 @@ impl IndexedHeap {
         }
     }
 
-    fn contains(&self, node: u32) -> bool {
-        self.slot[node as usize] != u32::MAX
+    fn contains(nodes: &[Node], node: u32) -> bool {
+        nodes[node as usize].slot != u32::MAX
     }
 
     /// Puts `entry`, whose node is not queued, where the queued `node` is, and takes `node`
     /// out: a removal and an insertion in one sift.
-    fn replace(&mut self, node: u32, entry: Entry) {
-        let i = self.slot[node as usize] as usize;
-        self.slot[node as usize] = u32::MAX;
+    fn replace(&mut self, nodes: &mut [Node], node: u32, entry: Entry) {
+        let i = nodes[node as usize].slot as usize;
+        nodes[node as usize].slot = u32::MAX;
         let old = self.heap[i];
-        self.place(i, entry);
+        self.place(nodes, i, entry);
         if before(entry, old) {
-            self.sift_up(i);
+            self.sift_up(nodes, i);
         } else {
-            self.sift_down(i);
+            self.sift_down(nodes, i);
         }
     }
 
     /// Takes `node` out, if it is queued.
-    fn remove(&mut self, node: u32) {
-        let at = self.slot[node as usize];
+    fn remove(&mut self, nodes: &mut [Node], node: u32) {
+        let at = nodes[node as usize].slot;
         if at == u32::MAX {
             return;
         }
-        self.slot[node as usize] = u32::MAX;
+        nodes[node as usize].slot = u32::MAX;
         let i = at as usize;
         let Some(last) = self.heap.pop() else { return };
         if i < self.heap.len() {
             self.heap[i] = last;
-            self.slot[last.node as usize] = i as u32;
+            nodes[last.node as usize].slot = i as u32;
             if i > 0 && before(last, self.heap[(i - 1) / ARITY]) {
-                self.sift_up(i);
+                self.sift_up(nodes, i);
             } else {
-                self.sift_down(i);
+                self.sift_down(nodes, i);
             }
         }
     }
 }
 
-/// One milestone's search state.
+/// One milestone's search state: 32 bytes, everything a repair reads or writes about a
+/// neighbour it relaxes (costs, position for the key, queue slot, blocked flag) in one
+/// half of a cache line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Node {
     /// Cost to the goal as last expanded.
     g: f64,
     /// One-step lookahead cost to the goal.
     rhs: f64,
+    /// Position, for the heuristic (a removed milestone keeps its last one).
+    pos: Vec2,
+    /// Where the node is in the queue's heap, or `u32::MAX` when it is not queued.
+    slot: u32,
+    /// Whether this climber found the milestone unusable.
+    blocked: bool,
 }
 
 impl Default for Node {
@@ -213,6 +211,9 @@ impl Default for Node {
         Self {
             g: f64::INFINITY,
             rhs: f64::INFINITY,
+            pos: Vec2::ZERO,
+            slot: u32::MAX,
+            blocked: false,
         }
     }
 }
@@ -229,13 +230,8 @@ pub struct DStarLite {
     scale: f64,
     /// The inconsistent nodes, by key.
     queue: IndexedHeap,
-    /// Per-milestone costs, 16 bytes each, apart from the colder fields below: a repair
-    /// reads the costs of every neighbour it looks at, so four milestones share a cache line.
+    /// Per-milestone state, by id.
     nodes: Vec<Node>,
-    /// Per-milestone position, for the heuristic (a removed milestone keeps its last one).
-    pos: Vec<Vec2>,
-    /// Whether this climber found a milestone unusable.
-    blocked: Vec<bool>,
     /// Vertex expansions, for benchmarks and tests.
     expansions: u64,
 }
@@ -263,10 +259,8 @@ impl DStarLite {
             km: 0.0,
             epoch: 0,
             scale: 0.0,
-            queue: IndexedHeap::new(n),
+            queue: IndexedHeap::new(),
             nodes: vec![Node::default(); n],
-            pos: vec![Vec2::ZERO; n],
-            blocked: vec![false; n],
             expansions: 0,
         };
         planner.reset(roadmap);
@@ -276,17 +270,18 @@ impl DStarLite {
     /// Forgets the search (keeping what is blocked) and plans from scratch.
     fn reset(&mut self, roadmap: &Roadmap) {
         let n = roadmap.id_bound();
-        self.queue = IndexedHeap::new(n);
+        self.queue = IndexedHeap::new();
         // Keep what is blocked; forget the search.
-        self.nodes.clear();
         self.nodes.resize(n, Node::default());
-        self.blocked.resize(n, false);
-        self.pos.clear();
-        self.pos.extend((0..n).map(|i| {
-            roadmap
-                .position(MilestoneId(i as u32))
-                .unwrap_or(Vec2::ZERO)
-        }));
+        for (i, node) in self.nodes.iter_mut().enumerate() {
+            *node = Node {
+                pos: roadmap
+                    .position(MilestoneId(i as u32))
+                    .unwrap_or(Vec2::ZERO),
+                blocked: node.blocked,
+                ..Node::default()
+            };
+        }
         self.km = 0.0;
         self.last = self.start;
         self.scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
@@ -317,7 +312,7 @@ impl DStarLite {
     /// Whether this planner treats a milestone as blocked.
     #[must_use]
     pub fn is_blocked(&self, id: MilestoneId) -> bool {
-        self.blocked.get(id.index()).copied().unwrap_or(false)
+        self.nodes.get(id.index()).is_some_and(|n| n.blocked)
     }
 
     /// The next milestone on the shortest path (the goal itself when already there), or
@@ -339,7 +334,7 @@ impl DStarLite {
         // milestones with a finite cost.
         let (mut best, mut step, mut next) = (f64::INFINITY, 0.0, at);
         for e in roadmap.neighbors(at) {
-            if self.blocked[e.to.index()] {
+            if self.nodes[e.to.index()].blocked {
                 continue;
             }
             let c = f64::from(e.cost);
@@ -417,10 +412,10 @@ impl DStarLite {
             return Err(PlannerError::UnknownMilestone(id));
         }
         self.grow(roadmap.id_bound());
-        if self.blocked[id.index()] == blocked {
+        if self.nodes[id.index()].blocked == blocked {
             return Ok(());
         }
-        self.blocked[id.index()] = blocked;
+        self.nodes[id.index()].blocked = blocked;
         let edges: Vec<(MilestoneId, MilestoneId)> =
             roadmap.neighbors(id).iter().map(|e| (id, e.to)).collect();
         self.repair(roadmap, &edges, &[id]);
@@ -444,16 +439,16 @@ impl DStarLite {
         // changes the heuristic of every queued key, either way: the keys must stay lower
         // bounds, so plan afresh then.
         let scale = roadmap.safe_heuristic_scale(&[], Vec2::ZERO);
-        let start_moved = roadmap.position(self.start) != Some(self.pos[self.start.index()]);
+        let start_moved = roadmap.position(self.start) != Some(self.nodes[self.start.index()].pos);
         if scale < self.scale || start_moved {
             self.reset(roadmap);
             return Ok(());
         }
         for &m in &changes.milestones {
             if let Some(p) = roadmap.position(m)
-                && self.pos[m.index()] != p
+                && self.nodes[m.index()].pos != p
             {
-                self.pos[m.index()] = p;
+                self.nodes[m.index()].pos = p;
                 self.new_epoch();
             }
         }
@@ -464,9 +459,6 @@ impl DStarLite {
     fn grow(&mut self, n: usize) {
         if self.nodes.len() < n {
             self.nodes.resize(n, Node::default());
-            self.pos.resize(n, Vec2::ZERO);
-            self.blocked.resize(n, false);
-            self.queue.grow(n);
         }
     }
 
@@ -507,7 +499,12 @@ impl DStarLite {
     }
 
     fn heuristic(&self, a: MilestoneId, b: MilestoneId) -> f64 {
-        self.scale * f64::from(self.pos[a.index()].distance(self.pos[b.index()]))
+        self.scale
+            * f64::from(
+                self.nodes[a.index()]
+                    .pos
+                    .distance(self.nodes[b.index()].pos),
+            )
     }
 
     fn key(&self, s: MilestoneId) -> Key {
@@ -524,7 +521,8 @@ impl DStarLite {
     }
 
     fn push(&mut self, s: MilestoneId, key: Key) {
-        self.queue.set(self.entry(s, key));
+        let entry = self.entry(s, key);
+        self.queue.set(&mut self.nodes, entry);
     }
 
     /// `rhs(u) = min over successors s' of c(u, s') + g(s')`, then requeue `u`.
@@ -536,12 +534,12 @@ impl DStarLite {
     }
 
     fn best_successor(&self, roadmap: &Roadmap, u: MilestoneId) -> f64 {
-        if self.blocked[u.index()] {
+        if self.nodes[u.index()].blocked {
             return f64::INFINITY;
         }
         let mut best = f64::INFINITY;
         for e in roadmap.neighbors(u) {
-            if !self.blocked[e.to.index()] {
+            if !self.nodes[e.to.index()].blocked {
                 best = best.min(f64::from(e.cost) + self.nodes[e.to.index()].g);
             }
         }
@@ -553,7 +551,7 @@ impl DStarLite {
     /// then infinite: once expanded it is consistent and leaves the queue).
     fn enqueue(&mut self, u: MilestoneId) {
         if self.nodes[u.index()].g == self.nodes[u.index()].rhs {
-            self.queue.remove(u.0);
+            self.queue.remove(&mut self.nodes, u.0);
         } else {
             let key = self.key(u);
             self.push(u, key);
@@ -588,8 +586,8 @@ impl DStarLite {
                 }
             }
             let ui = u.index();
-            let Node { g, rhs } = self.nodes[ui];
-            let blocked = self.blocked[ui];
+            let Node { g, rhs, .. } = self.nodes[ui];
+            let blocked = self.nodes[ui].blocked;
             if g > rhs {
                 // `u` becomes consistent and leaves the queue. The first neighbour that
                 // enters the queue takes its place in the heap, which saves a removal
@@ -602,11 +600,12 @@ impl DStarLite {
                         let p = e.to;
                         let via = f64::from(e.cost) + rhs;
                         let node = &mut self.nodes[p.index()];
-                        if via < node.rhs && p != self.goal && !self.blocked[p.index()] {
+                        if via < node.rhs && p != self.goal && !node.blocked {
                             node.rhs = via;
-                            if queued && node.g != via && !self.queue.contains(p.0) {
+                            if queued && node.g != via && !IndexedHeap::contains(&self.nodes, p.0) {
                                 let key = self.key(p);
-                                self.queue.replace(u.0, self.entry(p, key));
+                                let entry = self.entry(p, key);
+                                self.queue.replace(&mut self.nodes, u.0, entry);
                                 queued = false;
                             } else {
                                 self.enqueue(p);
@@ -615,7 +614,7 @@ impl DStarLite {
                     }
                 }
                 if queued {
-                    self.queue.remove(u.0);
+                    self.queue.remove(&mut self.nodes, u.0);
                 }
             } else {
                 // `u` stays queued until its new key is known (the `enqueue` below).
@@ -626,7 +625,7 @@ impl DStarLite {
                         let node = self.nodes[p.index()];
                         if node.rhs == f64::from(e.cost) + g
                             && p != self.goal
-                            && !self.blocked[p.index()]
+                            && !self.nodes[p.index()].blocked
                         {
                             self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
                             self.enqueue(p);
