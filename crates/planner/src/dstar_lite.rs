@@ -416,9 +416,32 @@ impl DStarLite {
             return Ok(());
         }
         self.nodes[id.index()].blocked = blocked;
-        let edges: Vec<(MilestoneId, MilestoneId)> =
-            roadmap.neighbors(id).iter().map(|e| (id, e.to)).collect();
-        self.repair(roadmap, &edges, &[id]);
+        self.advance_km();
+        // Only the edges touching `id` change (to infinity, or back to their cost), so
+        // only `id` and the neighbours whose `rhs` runs through it need work (the paper's
+        // Figure 4 for edge cost changes).
+        let g = self.nodes[id.index()].g;
+        for e in roadmap.neighbors(id) {
+            let p = e.to;
+            if p == self.goal || self.nodes[p.index()].blocked {
+                continue;
+            }
+            // The move from `p` onto `id` (costs may differ by direction).
+            let Some(into) = roadmap.neighbors(p).iter().find(|back| back.to == id) else {
+                continue;
+            };
+            let via = f64::from(into.cost) + g;
+            let rhs = self.nodes[p.index()].rhs;
+            if blocked && rhs == via {
+                self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
+                self.enqueue(p);
+            } else if !blocked && via < rhs {
+                self.nodes[p.index()].rhs = via;
+                self.enqueue(p);
+            }
+        }
+        self.update_vertex(roadmap, id);
+        self.compute(roadmap);
         Ok(())
     }
 
@@ -468,12 +491,7 @@ impl DStarLite {
         edges: &[(MilestoneId, MilestoneId)],
         milestones: &[MilestoneId],
     ) {
-        let moved = self.heuristic(self.last, self.start);
-        if moved != 0.0 {
-            self.km += moved;
-            self.new_epoch();
-        }
-        self.last = self.start;
+        self.advance_km();
         let mut touched: Vec<MilestoneId> = edges
             .iter()
             .flat_map(|&(a, b)| [a, b])
@@ -485,6 +503,16 @@ impl DStarLite {
             self.update_vertex(roadmap, u);
         }
         self.compute(roadmap);
+    }
+
+    /// D* Lite's `k_m += h(s_last, s_start)`, once per change, before repairing.
+    fn advance_km(&mut self) {
+        let moved = self.heuristic(self.last, self.start);
+        if moved != 0.0 {
+            self.km += moved;
+            self.new_epoch();
+        }
+        self.last = self.start;
     }
 
     /// Marks every queued key as possibly stale.

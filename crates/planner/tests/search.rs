@@ -185,8 +185,9 @@ fn dstar_lite_matches_astar_after_moves_blocks_and_edits() {
 }
 
 /// Long jumps (the climber is carried anywhere on the wall, so `k_m` grows by a lot and
-/// many queued keys go stale at once) between blockings and unblockings anywhere on the
-/// path ahead: every repaired path must cost what A* from scratch finds.
+/// many queued keys go stale at once) between blockings on the path ahead, blockings
+/// anywhere (often of milestones the search never reached), and unblockings: every
+/// repaired path must cost what Dijkstra finds.
 #[test]
 fn dstar_lite_matches_astar_after_jumps_blocks_and_unblocks() {
     let mut checks = 0;
@@ -205,7 +206,7 @@ fn dstar_lite_matches_astar_after_jumps_blocks_and_unblocks() {
         let mut planner = DStarLite::new(&roadmap, at, goal).unwrap();
         let mut blocked: Vec<MilestoneId> = Vec::new();
         for step in 0..80 {
-            match rng.random_range(0..4) {
+            match rng.random_range(0..5) {
                 0 => {
                     let to = pick(&mut rng);
                     if to != goal && !blocked.contains(&to) {
@@ -216,6 +217,13 @@ fn dstar_lite_matches_astar_after_jumps_blocks_and_unblocks() {
                 1 if !blocked.is_empty() => {
                     let m = blocked.swap_remove(rng.random_range(0..blocked.len()));
                     planner.unblock(&roadmap, m).unwrap();
+                }
+                2 => {
+                    let m = pick(&mut rng);
+                    if m != at && m != goal && !blocked.contains(&m) {
+                        blocked.push(m);
+                        planner.block(&roadmap, m).unwrap();
+                    }
                 }
                 _ => {
                     if let Some(p) = planner.path(&roadmap)
