@@ -38,10 +38,30 @@ fn cases(count: usize, seed: u64) -> Vec<(Chain, Vec2)> {
 #[test]
 fn positions_match_the_scalar_closed_form() {
     for count in [1, 31, 33, 100, 1000] {
-        let set = cases(count, count as u64);
+        assert_matches_scalar(&cases(count, count as u64), count);
+    }
+}
+
+/// The kernel skips the on-the-base blends in a block of 32 where no target sits on the
+/// base: blocks with and without such a target must both match.
+#[test]
+fn positions_match_in_blocks_with_and_without_a_target_on_the_base() {
+    let mut set = cases(200, 77);
+    for (chain, target) in &mut set[..64] {
+        if target.distance(chain.base()) < 1e-3 {
+            *target = chain.base() + Vec2::new(0.3, 0.4) * chain.reach();
+        }
+    }
+    assert!(set[..64].iter().all(|(c, t)| t.distance(c.base()) > 1e-3));
+    assert!(set[64..96].iter().any(|(c, t)| *t == c.base()));
+    assert_matches_scalar(&set, set.len());
+}
+
+fn assert_matches_scalar(set: &[(Chain, Vec2)], count: usize) {
+    {
         for elbow in [Elbow::Positive, Elbow::Negative] {
             let mut batch = TwoLinkBatch::new();
-            for (chain, target) in &set {
+            for (chain, target) in set {
                 batch.push(chain, *target).unwrap();
             }
             batch.solve(elbow);

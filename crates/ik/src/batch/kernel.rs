@@ -139,6 +139,7 @@ macro_rules! kernels {
         $(#[target_feature(enable = $feature)])?
         #[inline(never)]
         pub(super) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
+            super::align_frame();
             for block in slab.chunks_exact_mut(layout.stride()) {
                 // Small link counts get their own copy with the count known at compile time, so
                 // the loops over joints unroll and the pose stays in registers.
@@ -160,6 +161,7 @@ macro_rules! kernels {
         #[inline(never)]
         pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
             use crate::batch::two_link::field;
+            super::align_frame();
             for b in slab.chunks_exact_mut(field::STRIDE) {
                 let base = C::new(b[field::BASE_X], b[field::BASE_Y]);
                 let (l1, l2) = (b[field::UPPER], b[field::LOWER]);
@@ -170,13 +172,18 @@ macro_rules! kernels {
                 // The scalar test `|to| <= 1e-6 (l1 + l2)`, squared.
                 let tiny = F::splat(1e-6) * outer;
                 let degenerate = d2.le(tiny * tiny);
-                let inv_d = rsqrt(degenerate.select(F::ONE, d2));
+                // A target on the base is rare: a block without one skips its blends.
+                let any_degenerate = degenerate.any();
+                let inv_d = rsqrt(if any_degenerate { degenerate.select(F::ONE, d2) } else { d2 });
                 let d = d2 * inv_d;
                 let inv_l1 = rsqrt(l1 * l1);
                 // The heading: towards the target, or along the first link when the target
                 // sits on the base (the direction is undefined there).
-                let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]).sub(base);
-                let heading = C::select(degenerate, first.scale(inv_l1), to.scale(inv_d));
+                let mut heading = to.scale(inv_d);
+                if any_degenerate {
+                    let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]).sub(base);
+                    heading = C::select(degenerate, first.scale(inv_l1), heading);
+                }
                 // The distance the pose reaches: the target's, clamped to the annulus.
                 let too_far = d.gt(outer);
                 let too_near = d.lt(inner);
@@ -193,16 +200,19 @@ macro_rules! kernels {
                     too_near.select(folded, cos.min(F::ONE).max(F::splat(-1.0))),
                 );
                 let s2 = cos.mul_add(-cos, F::ONE).max(F::ZERO);
-                let some = s2.gt(F::ZERO);
-                let sin = some.select(s2 * rsqrt(some.select(s2, F::ONE)), F::ZERO);
+                // `√s2 = s2 / √s2`, with the root's argument kept off zero (whose reciprocal
+                // root is infinite): where `s2` is zero, the sine is `0 × finite = 0`.
+                let sin = s2 * rsqrt(s2.max(F::splat(f32::MIN_POSITIVE)));
                 // Positive turns clockwise from the heading (`θ₁ = heading - inner`).
                 let turn = C::new(cos, if positive { -sin } else { sin });
                 let upper = heading.mul(turn);
                 let mut elbow = upper.scale_add(l1, base);
                 let mut end = C::select(clamped, heading.scale_add(dc, base), target);
                 // On the base: keep the first link, fold the second back.
-                elbow = C::select(degenerate, heading.scale_add(l1, base), elbow);
-                end = C::select(degenerate, heading.scale_add(l1 - l2, base), end);
+                if any_degenerate {
+                    elbow = C::select(degenerate, heading.scale_add(l1, base), elbow);
+                    end = C::select(degenerate, heading.scale_add(l1 - l2, base), end);
+                }
                 b[field::ELBOW_X] = elbow.re;
                 b[field::ELBOW_Y] = elbow.im;
                 b[field::END_X] = end.re;
@@ -219,6 +229,7 @@ macro_rules! kernels {
             iterations: u32,
             params: &SolveParams,
         ) {
+            super::align_frame();
             for block in slab.chunks_exact_mut(layout.stride()) {
                 match layout.n {
                     1 => iterate_block::<1>(1, block, solver, iterations, params),
@@ -422,6 +433,7 @@ macro_rules! kernels {
                 max_step: F,
                 mut pending: M,
             ) -> (M, [C; CAP], C) {
+                super::align_frame();
                 let mut scale = step_scale(step, self.links(), max_step);
                 let error_sq = error * error;
                 let mut out = *r;
@@ -656,6 +668,7 @@ macro_rules! kernels {
             params: &SolveParams,
             counters: &mut Counters,
         ) {
+            super::align_frame();
             let n = b.links();
             let reach = b.reach();
             let tolerance = F::splat(params.tolerance) * reach;
@@ -766,6 +779,7 @@ macro_rules! kernels {
             m: M,
             attempts: &[u32; WIDTH],
         ) {
+            super::align_frame();
             let lay = b.lay();
             // Mirrored: θ₀ → 2·axis - θ₀, θᵢ → -θᵢ.
             let len = aim.norm_sq().sqrt();
@@ -815,6 +829,7 @@ macro_rules! kernels {
         $(#[target_feature(enable = $feature)])?
         #[inline(never)]
         fn fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, active: M) -> C {
+            super::align_frame();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
             let end = b.fk(r, &mut p, &mut u);
@@ -832,6 +847,7 @@ macro_rules! kernels {
         $(#[target_feature(enable = $feature)])?
         #[inline(never)]
         fn plain_fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, iterations: u32) {
+            super::align_frame();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
             b.fk(r, &mut p, &mut u);
@@ -852,6 +868,7 @@ macro_rules! kernels {
             u: &mut [C; CAP],
             aim: C,
         ) -> C {
+            super::align_frame();
             let n = b.links();
             let tiny = F::splat(f32::MIN_POSITIVE);
             // Backward, from the target; the base's dragged position is never used. Each
@@ -895,6 +912,7 @@ macro_rules! kernels {
         $(#[target_feature(enable = $feature)])?
         #[inline]
         fn plain_ccd<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C) {
+            super::align_frame();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
             let mut end = b.fk(r, &mut p, &mut u);
@@ -963,6 +981,7 @@ macro_rules! kernels {
             lambda_sq: Option<F>,
             max_step: F,
         ) {
+            super::align_frame();
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, _) = b.jacobian(r, aim, &mut cols);
@@ -1024,6 +1043,7 @@ macro_rules! kernels {
             active: M,
             h: &mut History<CAP>,
         ) -> C {
+            super::align_frame();
             let n = b.links();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
@@ -1077,6 +1097,7 @@ macro_rules! kernels {
             due: M,
             h: &History<CAP>,
         ) {
+            super::align_frame();
             let n = b.links();
             let lay = b.lay();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
@@ -1141,6 +1162,7 @@ macro_rules! kernels {
             active: M,
             h: &mut History<CAP>,
         ) -> C {
+            super::align_frame();
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, end) = b.jacobian(r, d.aim, &mut cols);
@@ -1204,6 +1226,7 @@ macro_rules! kernels {
             solver: Solver,
             active: M,
         ) -> C {
+            super::align_frame();
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let (e, end) = b.jacobian(r, d.aim, &mut cols);
@@ -1282,6 +1305,7 @@ macro_rules! kernels {
             params: &SolveParams,
             counters: &mut Counters,
         ) {
+            super::align_frame();
             let (l1, l2) = (b.length(0), b.length(1));
             let reach = l1 + l2;
             let dist_sq = target.norm_sq();
@@ -1375,6 +1399,23 @@ kernels!(portable, rsqrt_exact, generic);
 kernels!(avx2, rsqrt_avx2, avx, "avx2,fma");
 #[cfg(target_arch = "x86_64")]
 kernels!(avx512, rsqrt_avx512, generic, "avx512f,fma");
+
+/// Makes the calling kernel realign its stack frame to 64 bytes, by keeping a 64-byte
+/// aligned value in it.
+///
+/// The AVX2 kernels spill 256-bit registers to the stack. The System V ABI aligns the
+/// stack to 16 bytes only, and LLVM does not realign a frame for its spill slots, so they
+/// land 32-byte aligned or not depending on where the caller's stack happened to be: with
+/// half of them split across cache lines, the same binary ran 40% slower from one process
+/// to the next (the environment's size moves the stack). A realigned frame puts every slot
+/// on its natural alignment, every run.
+#[inline(always)]
+fn align_frame() {
+    #[repr(C, align(64))]
+    struct Line([u8; 64]);
+    let mut line = Line([0; 64]);
+    std::hint::black_box(&mut line);
+}
 
 /// `1/√x`, correctly rounded.
 #[inline(always)]
