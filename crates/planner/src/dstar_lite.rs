@@ -427,10 +427,10 @@ impl DStarLite {
                 continue;
             }
             // The move from `p` onto `id` (costs may differ by direction).
-            let Some(into) = roadmap.neighbors(p).iter().find(|back| back.to == id) else {
+            let Some(into) = roadmap.edge_cost(p, id) else {
                 continue;
             };
-            let via = f64::from(into.cost) + g;
+            let via = f64::from(into) + g;
             let rhs = self.nodes[p.index()].rhs;
             if blocked && rhs == via {
                 self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
@@ -536,8 +536,14 @@ impl DStarLite {
     }
 
     fn key(&self, s: MilestoneId) -> Key {
-        let m = self.nodes[s.index()].g.min(self.nodes[s.index()].rhs);
-        Key(m + self.heuristic(self.start, s) + self.km, m)
+        self.key_with(s.index(), self.heuristic(self.start, s))
+    }
+
+    /// `key(s)` given its heuristic term `h(s_start, s)`: the loop's stopping test passes
+    /// zero for the start itself and skips the square root.
+    fn key_with(&self, s: usize, h: f64) -> Key {
+        let m = self.nodes[s].g.min(self.nodes[s].rhs);
+        Key(m + h + self.km, m)
     }
 
     fn entry(&self, s: MilestoneId, key: Key) -> Entry {
@@ -596,9 +602,7 @@ impl DStarLite {
     fn compute(&mut self, roadmap: &Roadmap) {
         loop {
             let s = self.start.index();
-            // `key(start)`, whose heuristic term `h(start, start)` is zero.
-            let m = self.nodes[s].g.min(self.nodes[s].rhs);
-            let start_key = Key(m + self.km, m);
+            let start_key = self.key_with(s, 0.0);
             let Some(top) = self.queue.top() else { break };
             let (k_old, u) = (top.key, MilestoneId(top.node));
             if !(k_old.less(start_key) || self.nodes[s].rhs != self.nodes[s].g) {
@@ -614,8 +618,9 @@ impl DStarLite {
                 }
             }
             let ui = u.index();
-            let Node { g, rhs, .. } = self.nodes[ui];
-            let blocked = self.nodes[ui].blocked;
+            let Node {
+                g, rhs, blocked, ..
+            } = self.nodes[ui];
             if g > rhs {
                 // `u` becomes consistent and leaves the queue. The first neighbour that
                 // enters the queue takes its place in the heap, which saves a removal
@@ -651,10 +656,7 @@ impl DStarLite {
                     for e in roadmap.neighbors(u) {
                         let p = e.to;
                         let node = self.nodes[p.index()];
-                        if node.rhs == f64::from(e.cost) + g
-                            && p != self.goal
-                            && !self.nodes[p.index()].blocked
-                        {
+                        if node.rhs == f64::from(e.cost) + g && p != self.goal && !node.blocked {
                             self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
                             self.enqueue(p);
                         }

@@ -189,7 +189,7 @@ fn dstar_lite_matches_astar_after_moves_blocks_and_edits() {
 /// anywhere (often of milestones the search never reached), and unblockings: every
 /// repaired path must cost what Dijkstra finds.
 #[test]
-fn dstar_lite_matches_astar_after_jumps_blocks_and_unblocks() {
+fn dstar_lite_matches_dijkstra_after_jumps_blocks_and_unblocks() {
     let mut checks = 0;
     for seed in 0..12 {
         let roadmap = random_roadmap(200 + seed, 500, 20, seed % 2 == 0);
