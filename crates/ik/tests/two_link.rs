@@ -38,7 +38,7 @@ fn cases(count: usize, seed: u64) -> Vec<(Chain, Vec2)> {
 #[test]
 fn positions_match_the_scalar_closed_form() {
     for count in [1, 31, 33, 100, 1000] {
-        assert_matches_scalar(&cases(count, count as u64), count);
+        assert_matches_scalar(&cases(count, count as u64));
     }
 }
 
@@ -54,40 +54,41 @@ fn positions_match_in_blocks_with_and_without_a_target_on_the_base() {
     }
     assert!(set[..64].iter().all(|(c, t)| t.distance(c.base()) > 1e-3));
     assert!(set[64..96].iter().any(|(c, t)| *t == c.base()));
-    assert_matches_scalar(&set, set.len());
+    assert_matches_scalar(&set);
 }
 
-fn assert_matches_scalar(set: &[(Chain, Vec2)], count: usize) {
-    {
-        for elbow in [Elbow::Positive, Elbow::Negative] {
-            let mut batch = TwoLinkBatch::new();
-            for (chain, target) in set {
-                batch.push(chain, *target).unwrap();
-            }
-            batch.solve(elbow);
-            let params = SolveParams {
-                elbow,
-                ..SolveParams::default()
-            };
-            for (i, (chain, target)) in set.iter().enumerate() {
-                let mut scalar = chain.clone();
-                Solver::ClosedForm
-                    .solve(&mut scalar, *target, &params)
-                    .unwrap();
-                let joints = scalar.joint_positions();
-                let tolerance = 1e-4 * scalar.reach();
-                let (e, f) = (batch.elbow(i).unwrap(), batch.end(i).unwrap());
-                assert!(
-                    e.distance(joints[1]) < tolerance && f.distance(joints[2]) < tolerance,
-                    "limb {i} of {count}, {elbow:?}: batch {e} {f}, scalar {} {}",
-                    joints[1],
-                    joints[2]
-                );
-                // The elbow is a link length from the base, and the end one from the elbow.
-                let lengths = chain.lengths();
-                assert!((e.distance(chain.base()) - lengths[0]).abs() < tolerance);
-                assert!((f.distance(e) - lengths[1]).abs() < tolerance);
-            }
+/// Solves `set` as one batch with each elbow and checks every limb against the scalar
+/// closed form.
+fn assert_matches_scalar(set: &[(Chain, Vec2)]) {
+    for elbow in [Elbow::Positive, Elbow::Negative] {
+        let mut batch = TwoLinkBatch::new();
+        for (chain, target) in set {
+            batch.push(chain, *target).unwrap();
+        }
+        batch.solve(elbow);
+        let params = SolveParams {
+            elbow,
+            ..SolveParams::default()
+        };
+        for (i, (chain, target)) in set.iter().enumerate() {
+            let mut scalar = chain.clone();
+            Solver::ClosedForm
+                .solve(&mut scalar, *target, &params)
+                .unwrap();
+            let joints = scalar.joint_positions();
+            let tolerance = 1e-4 * scalar.reach();
+            let (e, f) = (batch.elbow(i).unwrap(), batch.end(i).unwrap());
+            assert!(
+                e.distance(joints[1]) < tolerance && f.distance(joints[2]) < tolerance,
+                "limb {i} of {}, {elbow:?}: batch {e} {f}, scalar {} {}",
+                set.len(),
+                joints[1],
+                joints[2]
+            );
+            // The elbow is a link length from the base, and the end one from the elbow.
+            let lengths = chain.lengths();
+            assert!((e.distance(chain.base()) - lengths[0]).abs() < tolerance);
+            assert!((f.distance(e) - lengths[1]).abs() < tolerance);
         }
     }
 }
