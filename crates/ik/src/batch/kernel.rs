@@ -127,8 +127,13 @@ pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
 /// The kernels, instantiated once per instruction set: every function that is not inlined
 /// carries the module's target feature, so the whole solve compiles for it.
 macro_rules! kernels {
-    ($module:ident, $rsqrt:ident, $masks:ident $(, $feature:literal)?) => {
+    (
+        $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident $(, $feature:literal)?
+        $(; $($extra:item)*)?
+    ) => {
         pub(super) mod $module {
+        $($($extra)*)?
+
         use super::$rsqrt as rsqrt;
         use crate::batch::lanes::$masks::{Blend as _, BlendC as _, Compare as _};
         use crate::batch::Layout;
@@ -257,10 +262,9 @@ macro_rules! kernels {
             n: usize,
             layout: Layout,
             slab: &'a [F],
-            /// Whether some lane limits joint `j`: the limit tests are skipped for the others.
-            limited: [bool; CAP],
-            /// Whether every lane limits joint `j` to an arc of at most π.
-            narrow: [bool; CAP],
+            /// How the block's lanes limit each joint: the limit tests are skipped where no
+            /// lane limits it, and shortened where every lane's arc has the same shape.
+            arcs: [super::Arcs; CAP],
         }
 
         impl<const CAP: usize> Block<'_, CAP> {
@@ -311,7 +315,7 @@ macro_rules! kernels {
             /// exactly as it was).
             #[inline(always)]
             fn clamp_inside(&self, j: usize, r: C) -> (C, M) {
-                if !self.limited[j] {
+                if !self.arcs[j].limited {
                     return (r, M::TRUE);
                 }
                 let (lo, hi) = self.ends(j);
@@ -324,7 +328,7 @@ macro_rules! kernels {
             /// Whether the rotation lies in the joint's arc, within `1e-5` (the scalar `contains`).
             #[inline(always)]
             fn contains(&self, j: usize, r: C) -> M {
-                if !self.limited[j] {
+                if !self.arcs[j].limited {
                     return M::TRUE;
                 }
                 self.in_arc(j, r, F::splat(-1e-5))
@@ -348,9 +352,14 @@ macro_rules! kernels {
                 let (lo, hi) = self.ends(j);
                 let after_lo = lo.cross(r).ge(slack);
                 let before_hi = r.cross(hi).ge(slack);
-                if self.narrow[j] {
-                    // Every lane's arc is at most π: the common case, in two tests.
+                let arcs = self.arcs[j];
+                if arcs.narrow {
+                    // Every lane's arc is at most π: after the lower end and before the upper.
                     return after_lo.and(before_hi);
+                }
+                if arcs.wide {
+                    // Every lane's arc is wider than π: after the lower end or before the upper.
+                    return after_lo.or(before_hi);
                 }
                 let mode = self.s()[self.lay().mode(j)];
                 mode.eq(F::ZERO)
@@ -396,7 +405,7 @@ macro_rules! kernels {
                 let lay = self.lay();
                 for j in 0..self.links() {
                     let col = end.sub(p[j]).perp();
-                    cols[j] = if self.limited[j] {
+                    cols[j] = if self.arcs[j].limited {
                         let g = col.dot(e);
                         let (lo, hi) = self.ends(j);
                         let near = F::splat(1e-6);
@@ -496,13 +505,12 @@ macro_rules! kernels {
         $(#[target_feature(enable = $feature)])?
         #[inline]
         fn solve_block<const CAP: usize>(n: usize, s: &mut [F], solver: Solver, params: &SolveParams) {
-            let (mut r, target, limited) = load::<CAP>(n, s);
+            let (mut r, target, arcs) = load::<CAP>(n, s);
             let block = Block::<CAP> {
                 n,
                 layout: Layout { n },
                 slab: &*s,
-                limited: limited[0],
-                narrow: limited[1],
+                arcs,
             };
             let mut counters = Counters::default();
             if solver == Solver::ClosedForm {
@@ -523,13 +531,12 @@ macro_rules! kernels {
             iterations: u32,
             params: &SolveParams,
         ) {
-            let (mut r, target, limited) = load::<CAP>(n, s);
+            let (mut r, target, arcs) = load::<CAP>(n, s);
             let block = Block::<CAP> {
                 n,
                 layout: Layout { n },
                 slab: &*s,
-                limited: limited[0],
-                narrow: limited[1],
+                arcs,
             };
             let (aim, _) = aim_of(&block, solver, target);
             match solver {
@@ -563,13 +570,11 @@ macro_rules! kernels {
         /// A block's pose, its target relative to the base, which joints some lane limits, and
         /// which every lane limits to an arc of at most π.
         #[inline(always)]
-        fn load<const CAP: usize>(n: usize, s: &[F]) -> ([C; CAP], C, [[bool; CAP]; 2]) {
+        fn load<const CAP: usize>(n: usize, s: &[F]) -> ([C; CAP], C, [super::Arcs; CAP]) {
             let lay = Layout { n };
-            let mut limited = [[false; CAP]; 2];
-            for j in 0..n {
-                limited[0][j] = s[lay.mode(j)].0.iter().any(|&m| m != 0.0);
-                // Modes are the exact values 0, 1 and 2.
-                limited[1][j] = s[lay.mode(j)].0.iter().all(|&m| m.to_bits() == 1.0_f32.to_bits());
+            let mut arcs = [super::Arcs::default(); CAP];
+            for (j, arcs) in arcs.iter_mut().enumerate().take(n) {
+                *arcs = super::Arcs::of(&s[lay.mode(j)]);
             }
             let mut r = [C::new(F::ONE, F::ZERO); CAP];
             for (j, rj) in r.iter_mut().enumerate().take(n) {
@@ -577,7 +582,7 @@ macro_rules! kernels {
             }
             let base = C::new(s[lay.base_x()], s[lay.base_y()]);
             let target = C::new(s[lay.target_x()], s[lay.target_y()]).sub(base);
-            (r, target, limited)
+            (r, target, arcs)
         }
 
         /// The results back into the slab: the pose, the distance to the target, and the report.
@@ -852,7 +857,7 @@ macro_rules! kernels {
             let mut u = p;
             b.fk(r, &mut p, &mut u);
             for _ in 0..iterations {
-                fabrik_pass(b, r, &mut p, &mut u, aim);
+                $plain_pass(b, r, &mut p, &mut u, aim);
             }
         }
 
@@ -878,12 +883,13 @@ macro_rules! kernels {
             for j in (1..n).rev() {
                 let dv = p[j].sub(next);
                 let len_sq = dv.norm_sq();
-                // Coincident points keep the link's current direction.
-                let dir = C::select(
-                    len_sq.gt(tiny),
-                    dv.scale(rsqrt(len_sq)),
-                    C::new(-u[j].re, -u[j].im),
-                );
+                let mut dir = dv.scale(rsqrt(len_sq));
+                // Coincident points keep the link's current direction. They are rare, and a
+                // block without one skips the blend.
+                let ok = len_sq.gt(tiny);
+                if !ok.all() {
+                    dir = C::select(ok, dir, C::new(-u[j].re, -u[j].im));
+                }
                 next = dir.scale_add(b.length(j), next);
                 p[j] = next;
             }
@@ -1394,11 +1400,50 @@ macro_rules! kernels {
     };
 }
 
-kernels!(portable, rsqrt_exact, generic);
+kernels!(portable, rsqrt_exact, generic, fabrik_pass);
 #[cfg(target_arch = "x86_64")]
-kernels!(avx2, rsqrt_avx2, avx, "avx2,fma");
+kernels!(avx2, rsqrt_avx2, avx, grouped_pass, "avx2,fma";
+    /// The plain FABRIK pass eight chains at a time (see [`crate::batch::groups`]).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn grouped_pass<const CAP: usize>(
+        b: &Block<'_, CAP>,
+        r: &mut [C; CAP],
+        p: &mut [C; CAP],
+        u: &mut [C; CAP],
+        aim: C,
+    ) -> C {
+        crate::batch::groups::fabrik_pass(b.s(), b.lay(), b.links(), &b.arcs, r, p, u, aim)
+    }
+);
 #[cfg(target_arch = "x86_64")]
-kernels!(avx512, rsqrt_avx512, generic, "avx512f,fma");
+kernels!(avx512, rsqrt_avx512, generic, fabrik_pass, "avx512f,fma");
+
+/// How a block's lanes limit one joint, read once per block so that the kernels test only
+/// what the block needs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(super) struct Arcs {
+    /// Some lane limits the joint.
+    pub(super) limited: bool,
+    /// Every lane limits it to an arc of at most π (mode 1): inside is after the lower end
+    /// and before the upper one.
+    pub(super) narrow: bool,
+    /// Every lane limits it to an arc wider than π (mode 2): inside is after the lower end
+    /// or before the upper one.
+    pub(super) wide: bool,
+}
+
+impl Arcs {
+    /// The flags of one joint's `mode` field (the exact values 0, 1 and 2).
+    fn of(mode: &F) -> Self {
+        let all = |m: f32| mode.0.iter().all(|&x| x.to_bits() == m.to_bits());
+        Self {
+            limited: mode.0.iter().any(|&m| m != 0.0),
+            narrow: all(1.0),
+            wide: all(2.0),
+        }
+    }
+}
 
 /// Makes the calling kernel realign its stack frame to 64 bytes, by keeping a 64-byte
 /// aligned value in it.
@@ -1518,10 +1563,47 @@ mod tests {
         batch
     }
 
+    /// Seeded chains of `links` links whose joints after the first all have the limit
+    /// `arc` (`None`: free), so that every block takes the kernels' shortcut for one shape
+    /// of arc; one chain in eight is straight along x with its target on a joint or on the
+    /// base, so that some of a pass's points coincide.
+    fn uniform_batch(links: usize, count: usize, seed: u64, arc: Option<(f32, f32)>) -> ChainBatch {
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let mut batch = ChainBatch::new(links).expect("valid link count");
+        let limits: Vec<Option<JointLimit>> = (0..links)
+            .map(|j| {
+                arc.filter(|_| j > 0)
+                    .map(|(min, max)| JointLimit::new(min, max).expect("valid limit"))
+            })
+            .collect();
+        for i in 0..count {
+            let chain = if i % 8 == 7 {
+                let joint = rng.random_range(0..links);
+                let chain = Chain::new(Vec2::ZERO, &vec![1.0; links], &vec![0.0; links]);
+                (chain, Vec2::new(joint as f32, 0.0))
+            } else {
+                let lengths: Vec<f32> = (0..links).map(|_| rng.random_range(0.5..2.0)).collect();
+                let start: Vec<f32> = (0..links).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let reach: f32 = lengths.iter().sum();
+                let target = Vec2::from_angle(rng.random_range(-3.0..3.0))
+                    * reach
+                    * rng.random_range(0.1..1.2);
+                (Chain::new(Vec2::ZERO, &lengths, &start), target)
+            };
+            let (chain, target) = chain;
+            let chain = chain
+                .and_then(|c| c.with_limits(&limits))
+                .expect("valid chain");
+            batch.push(&chain, target).expect("valid chain");
+        }
+        batch
+    }
+
     /// Runs every kernel set this CPU has on copies of `batch` (`Some(n)`: `n` plain
     /// iterations, `None`: the full driver) and counts, for each set beside the portable
     /// one, the chains whose free end differs from the portable kernels' by more than
-    /// `1e-3` of the reach.
+    /// `1e-3` of the reach (for a full solve, unless the two ends are as far from the
+    /// target, to that much).
     fn paths_differ(batch: &ChainBatch, solver: Solver, plain: Option<u32>) -> Vec<(Isa, usize)> {
         let params = SolveParams::default();
         let run = |isa: Isa| {
@@ -1547,7 +1629,14 @@ mod tests {
                     .filter(|&i| {
                         let (a, b) = (want.end_effector(i).unwrap(), got.end_effector(i).unwrap());
                         let gap = a.distance(b) / reach(i);
-                        gap.is_nan() || gap > 1e-3
+                        // A full solve may end in another pose as good as the portable one
+                        // (a mirror image, when the target lies on the base).
+                        let tie = plain.is_none() && {
+                            let distance = |b: &ChainBatch| b.report(i).map(|r| r.distance);
+                            let (a, b) = (distance(&want).unwrap(), distance(&got).unwrap());
+                            (a - b).abs() <= 1e-3 * reach(i)
+                        };
+                        !tie && (gap.is_nan() || gap > 1e-3)
                     })
                     .count();
                 (isa, differ)
@@ -1580,6 +1669,37 @@ mod tests {
                             "{isa:?} {solver}, {links} links, {plain:?}: {differ} of {} chains differ",
                             batch.len()
                         );
+                    }
+                }
+            }
+        }
+    }
+
+    /// As above, on blocks whose arcs all have one shape (at most π, wider, none), with
+    /// points that coincide: the shortcuts the kernels take for such blocks (the AVX2
+    /// FABRIK pass's among them) give the portable kernels' poses too.
+    #[test]
+    fn instruction_sets_agree_on_blocks_with_one_shape_of_arc() {
+        for links in [2, 3, 5] {
+            for (k, arc) in [Some((-1.2, 1.4)), Some((-2.6, 2.6)), None]
+                .into_iter()
+                .enumerate()
+            {
+                let batch =
+                    uniform_batch(links, 3 * WIDTH + 5, 40 + 3 * links as u64 + k as u64, arc);
+                for solver in Solver::ALL {
+                    if !solver.fits(links) || !solver.is_iterative() {
+                        continue;
+                    }
+                    for plain in [Some(1), Some(10), Some(60), None] {
+                        let allowed = if plain.is_some() { 1 } else { 2 };
+                        for (isa, differ) in paths_differ(&batch, solver, plain) {
+                            assert!(
+                                differ <= (batch.len() * allowed).div_ceil(100),
+                                "{isa:?} {solver}, {links} links, arc {arc:?}, {plain:?}: {differ} of {} chains differ",
+                                batch.len()
+                            );
+                        }
                     }
                 }
             }

@@ -331,6 +331,12 @@ impl M {
         self.0.iter().fold(0, |acc, &m| acc | m) != 0
     }
 
+    /// Whether every lane is set.
+    #[inline(always)]
+    pub fn all(self) -> bool {
+        self.0.iter().fold(u32::MAX, |acc, &m| acc & m) == u32::MAX
+    }
+
     #[inline(always)]
     pub fn get(self, lane: usize) -> bool {
         self.0[lane] != 0

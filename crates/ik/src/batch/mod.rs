@@ -61,6 +61,8 @@ use glam::Vec2;
 use crate::chain::validate_point;
 use crate::{Chain, IkError, JointLimit, SolveParams, SolveReport, Solver};
 
+#[cfg(target_arch = "x86_64")]
+mod groups;
 mod kernel;
 mod lanes;
 pub mod two_link;

@@ -1,0 +1,464 @@
+//! The plain FABRIK pass for the AVX2 kernels, worked through a block eight chains (one
+//! register) at a time inside each joint step.
+//!
+//! The generic kernels compute every operation for all of a block's lanes before the next,
+//! so a 32-lane float is four of AVX2's sixteen registers and a step's values do not fit:
+//! about half of the generic pass's instructions move spilled values to and from the
+//! stack. Here each step runs to its end for one group of eight chains before the next
+//! group starts. A group's values fit the registers, and the groups, which do not depend on
+//! each other, still overlap in the core. The operations are the generic pass's but for
+//! one: the joint-limit test reads the sign of the unnormalised rotation, which it can
+//! start before the square root is done, so a lane whose rotation sits on an arc's end may
+//! round the other way. The unit test `instruction_sets_agree_on_blocks_with_one_shape_of_arc`
+//! checks the grouped pass against the portable kernels on every shape of arc.
+//!
+//! Only code that runs after the CPU was found to have AVX2 and FMA may call into this
+//! module (the AVX2 kernels, chosen at run time): that is the safety argument of every
+//! `unsafe` below.
+
+#![allow(unsafe_code, clippy::too_many_arguments)]
+
+use std::arch::x86_64::{
+    __m256, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _mm256_and_ps, _mm256_blendv_ps, _mm256_cmp_ps,
+    _mm256_fmadd_ps, _mm256_fmsub_ps, _mm256_fnmadd_ps, _mm256_load_ps, _mm256_movemask_ps,
+    _mm256_mul_ps, _mm256_or_ps, _mm256_rsqrt_ps, _mm256_set1_ps, _mm256_store_ps, _mm256_sub_ps,
+    _mm256_xor_ps,
+};
+
+use super::Layout;
+use super::kernel::Arcs;
+use super::lanes::{C, F, WIDTH};
+
+/// Registers per group. One is fastest on the machines measured (two spill again); the
+/// type keeps the width a constant so that wider cores can be tried by changing it.
+const K: usize = 1;
+/// Chains per group: `K` 256-bit registers of `f32`.
+const LANES: usize = 8 * K;
+/// Groups per block.
+const GROUPS: usize = WIDTH / LANES;
+
+/// One group's lanes of a float.
+#[derive(Clone, Copy)]
+struct V([__m256; K]);
+
+/// One group's lanes of a complex number.
+#[derive(Clone, Copy)]
+struct Vc {
+    re: V,
+    im: V,
+}
+
+impl V {
+    /// Group `g` of `x`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn get(x: &F, g: usize) -> Self {
+        let lanes = &x.0[g * LANES..][..LANES];
+        // SAFETY: eight `f32`s from `lanes` per register; `F` is 64-byte aligned and a group
+        // starts at a multiple of 32 bytes, as the aligned load needs. The CPU has AVX (see
+        // the module).
+        Self(std::array::from_fn(|k| unsafe {
+            _mm256_load_ps(lanes[8 * k..].as_ptr())
+        }))
+    }
+
+    /// Writes the group into group `g` of `x`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn put(self, x: &mut F, g: usize) {
+        let lanes = &mut x.0[g * LANES..][..LANES];
+        for k in 0..K {
+            // SAFETY: as in `get`, into `lanes`.
+            unsafe { _mm256_store_ps(lanes[8 * k..].as_mut_ptr(), self.0[k]) }
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn splat(x: f32) -> Self {
+        Self([_mm256_set1_ps(x); K])
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_sub_ps(self.0[k], o.0[k])))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_mul_ps(self.0[k], o.0[k])))
+    }
+
+    /// `self · a + b`, fused.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        Self(std::array::from_fn(|k| {
+            _mm256_fmadd_ps(self.0[k], a.0[k], b.0[k])
+        }))
+    }
+
+    /// `self · a - b`, fused (the generic `self.mul_add(a, -b)`).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn mul_sub(self, a: Self, b: Self) -> Self {
+        Self(std::array::from_fn(|k| {
+            _mm256_fmsub_ps(self.0[k], a.0[k], b.0[k])
+        }))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn neg(self) -> Self {
+        let sign = _mm256_set1_ps(-0.0);
+        Self(std::array::from_fn(|k| _mm256_xor_ps(self.0[k], sign)))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn gt(self, o: Self) -> V {
+        Self(std::array::from_fn(|k| {
+            _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[k], o.0[k])
+        }))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn ge(self, o: Self) -> V {
+        Self(std::array::from_fn(|k| {
+            _mm256_cmp_ps::<_CMP_GE_OQ>(self.0[k], o.0[k])
+        }))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn eq(self, o: Self) -> V {
+        Self(std::array::from_fn(|k| {
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(self.0[k], o.0[k])
+        }))
+    }
+
+    /// Mask `and`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn and(self, o: Self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_and_ps(self.0[k], o.0[k])))
+    }
+
+    /// Mask `or`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn or(self, o: Self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_or_ps(self.0[k], o.0[k])))
+    }
+
+    /// With `self` a mask: `a` where set, else `b`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn select(self, a: Self, b: Self) -> Self {
+        Self(std::array::from_fn(|k| {
+            _mm256_blendv_ps(b.0[k], a.0[k], self.0[k])
+        }))
+    }
+
+    /// With `self` a mask: whether every lane is set.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn all(self) -> bool {
+        let m = self.0[1..]
+            .iter()
+            .fold(self.0[0], |m, &x| _mm256_and_ps(m, x));
+        _mm256_movemask_ps(m) == 0xff
+    }
+
+    /// `1/√x` as `rsqrt_avx2` computes it: the estimate and one Newton step.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn rsqrt(self) -> Self {
+        Self(std::array::from_fn(|k| {
+            let x = self.0[k];
+            let y = _mm256_rsqrt_ps(x);
+            let half_x_y = _mm256_mul_ps(_mm256_mul_ps(x, _mm256_set1_ps(0.5)), y);
+            let t = _mm256_fnmadd_ps(half_x_y, y, _mm256_set1_ps(1.5));
+            _mm256_mul_ps(y, t)
+        }))
+    }
+}
+
+impl Vc {
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn get(c: &C, g: usize) -> Self {
+        Self {
+            re: V::get(&c.re, g),
+            im: V::get(&c.im, g),
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn put(self, c: &mut C, g: usize) {
+        self.re.put(&mut c.re, g);
+        self.im.put(&mut c.im, g);
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn of(s: &[F], re: usize, im: usize, g: usize) -> Self {
+        Self {
+            re: V::get(&s[re], g),
+            im: V::get(&s[im], g),
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        Self {
+            re: self.re.sub(o.re),
+            im: self.im.sub(o.im),
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn scale(self, s: V) -> Self {
+        Self {
+            re: self.re.mul(s),
+            im: self.im.mul(s),
+        }
+    }
+
+    /// `self · s + o`, fused.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn scale_add(self, s: V, o: Self) -> Self {
+        Self {
+            re: self.re.mul_add(s, o.re),
+            im: self.im.mul_add(s, o.im),
+        }
+    }
+
+    /// `self · o`, as the generic `C::mul`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        Self {
+            re: self.re.mul_sub(o.re, self.im.mul(o.im)),
+            im: self.re.mul_add(o.im, self.im.mul(o.re)),
+        }
+    }
+
+    /// `self · conj(o)`, as the generic `C::mul_conj`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn mul_conj(self, o: Self) -> Self {
+        Self {
+            re: self.re.mul_add(o.re, self.im.mul(o.im)),
+            im: self.im.mul_sub(o.re, self.re.mul(o.im)),
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn dot(self, o: Self) -> V {
+        self.re.mul_add(o.re, self.im.mul(o.im))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn cross(self, o: Self) -> V {
+        self.re.mul_sub(o.im, self.im.mul(o.re))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn norm_sq(self) -> V {
+        self.dot(self)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn select(m: V, a: Self, b: Self) -> Self {
+        Self {
+            re: m.select(a.re, b.re),
+            im: m.select(a.im, b.im),
+        }
+    }
+}
+
+/// The generic `fabrik_pass` on one block: the pose `r`, its joint positions `p` and link
+/// directions `u` (relative to the base) become the next pose's, and the new free end is
+/// returned. `lay` is the block's layout, `limits[j]` joint `j`'s flags.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) fn fabrik_pass<const CAP: usize>(
+    s: &[F],
+    lay: Layout,
+    n: usize,
+    limits: &[Arcs; CAP],
+    r: &mut [C; CAP],
+    p: &mut [C; CAP],
+    u: &mut [C; CAP],
+    aim: C,
+) -> C {
+    let tiny = V::splat(f32::MIN_POSITIVE);
+    let zero = V::splat(0.0);
+    // Backward, from the target.
+    let mut next: [Vc; GROUPS] = std::array::from_fn(|g| Vc::get(&aim, g));
+    for j in (1..n).rev() {
+        for (g, next) in next.iter_mut().enumerate() {
+            let len = V::get(&s[lay.length(j)], g);
+            let dv = Vc::get(&p[j], g).sub(*next);
+            let len_sq = dv.norm_sq();
+            let ok = len_sq.gt(tiny);
+            let mut dir = dv.scale(len_sq.rsqrt());
+            // Coincident points keep the link's current direction. They are rare, and a
+            // group without one skips the blend.
+            if !ok.all() {
+                let back = Vc::get(&u[j], g);
+                let back = Vc {
+                    re: back.re.neg(),
+                    im: back.im.neg(),
+                };
+                dir = Vc::select(ok, dir, back);
+            }
+            *next = dir.scale_add(len, *next);
+            next.put(&mut p[j], g);
+        }
+    }
+    // Forward, from the base, in rotations.
+    let mut pos = [Vc { re: zero, im: zero }; GROUPS];
+    let mut dir = [Vc {
+        re: V::splat(1.0),
+        im: zero,
+    }; GROUPS];
+    for j in 0..n {
+        let limit = limits[j];
+        for g in 0..GROUPS {
+            let len = V::get(&s[lay.length(j)], g);
+            let towards = if j + 1 < n {
+                Vc::get(&p[j + 1], g)
+            } else {
+                Vc::get(&aim, g)
+            };
+            let dv = towards.sub(pos[g]);
+            let len_sq = dv.norm_sq();
+            let ok = len_sq.gt(tiny);
+            let (clamped, d) = if ok.all() {
+                forward_turn(s, lay, j, limit, dv, len_sq, dir[g], g)
+            } else {
+                forward_turn_coincident(
+                    s,
+                    lay,
+                    j,
+                    limit,
+                    dv,
+                    len_sq,
+                    ok,
+                    dir[g],
+                    Vc::get(&r[j], g),
+                    g,
+                )
+            };
+            clamped.put(&mut r[j], g);
+            pos[g].put(&mut p[j], g);
+            d.put(&mut u[j], g);
+            dir[g] = d;
+            pos[g] = d.scale_add(len, pos[g]);
+        }
+    }
+    let mut end = aim;
+    for (g, pos) in pos.iter().enumerate() {
+        pos.put(&mut end, g);
+    }
+    end
+}
+
+/// The tests of the generic `clamp_inside` for joint `j`'s arc, on `r` or on any positive
+/// multiple of it: whether it is inside, and the end it is nearer.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn arc_tests(s: &[F], lay: Layout, j: usize, limit: Arcs, g: usize, r: Vc) -> (V, Vc) {
+    let zero = V::splat(0.0);
+    let lo = Vc::of(s, lay.lo_re(j), lay.lo_im(j), g);
+    let hi = Vc::of(s, lay.hi_re(j), lay.hi_im(j), g);
+    let after_lo = lo.cross(r).ge(zero);
+    let before_hi = r.cross(hi).ge(zero);
+    let inside = if limit.narrow {
+        after_lo.and(before_hi)
+    } else if limit.wide {
+        after_lo.or(before_hi)
+    } else {
+        let mode = V::get(&s[lay.mode(j)], g);
+        mode.eq(zero)
+            .or(after_lo.and(before_hi))
+            .or(mode.eq(V::splat(2.0)).and(after_lo.or(before_hi)))
+    };
+    let to_hi = r.dot(hi).ge(r.dot(lo));
+    (inside, Vc::select(to_hi, hi, lo))
+}
+
+/// The forward pass's turn at joint `j` for a group whose lanes all point somewhere
+/// (`dv`, towards the next joint, is longer than the least normal float): the joint's
+/// rotation and the link's direction, given the previous link's direction `dir`.
+///
+/// The arc tests take the rotation before its normalisation, `dv · conj(dir)`, a positive
+/// multiple of it, so they run while the reciprocal square root is computed, and so does
+/// the direction a clamped link takes, `dir · end`. What is left after the root is a
+/// product and two blends: the step's chain of dependent operations is about a third
+/// shorter than the generic one's. The signs the tests read are the same but for
+/// rounding, so a rotation within rounding of an end of its arc may count as inside.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn forward_turn(
+    s: &[F],
+    lay: Layout,
+    j: usize,
+    limit: Arcs,
+    dv: Vc,
+    len_sq: V,
+    dir: Vc,
+    g: usize,
+) -> (Vc, Vc) {
+    let unit = dv.scale(len_sq.rsqrt());
+    let relative = unit.mul_conj(dir);
+    if !limit.limited {
+        // Unclamped, the link points along `unit` exactly; no rounding builds up.
+        return (relative, unit);
+    }
+    let (inside, end) = arc_tests(s, lay, j, limit, g, dv.mul_conj(dir));
+    (
+        Vc::select(inside, relative, end),
+        Vc::select(inside, unit, dir.mul(end)),
+    )
+}
+
+/// [`forward_turn`] for a group with a lane whose next joint sits on the joint (the lanes
+/// not in `ok`): those keep their rotation `rj`, clamped, as in the generic pass.
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+fn forward_turn_coincident(
+    s: &[F],
+    lay: Layout,
+    j: usize,
+    limit: Arcs,
+    dv: Vc,
+    len_sq: V,
+    ok: V,
+    dir: Vc,
+    rj: Vc,
+    g: usize,
+) -> (Vc, Vc) {
+    let unit = dv.scale(len_sq.rsqrt());
+    let relative = Vc::select(ok, unit.mul_conj(dir), rj);
+    let (clamped, keep) = if limit.limited {
+        let (inside, end) = arc_tests(s, lay, j, limit, g, relative);
+        (Vc::select(inside, relative, end), inside.and(ok))
+    } else {
+        (relative, ok)
+    };
+    (clamped, Vc::select(keep, unit, dir.mul(clamped)))
+}
