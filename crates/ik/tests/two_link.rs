@@ -168,3 +168,68 @@ fn bad_input_is_an_error() {
     assert_eq!(batch.elbow(1), None);
     assert_eq!(batch.len(), 1);
 }
+
+/// Targets within a hair of the edges of reach (fully stretched, fully folded), where the
+/// sine of the bend is the square root of a difference that rounding can push below zero.
+#[test]
+fn positions_match_at_the_edges_of_reach() {
+    let mut rng = Pcg64::seed_from_u64(5);
+    let set: Vec<(Chain, Vec2)> = (0..2000)
+        .map(|k| {
+            let l1 = rng.random_range(0.5..2.0);
+            let l2 = rng.random_range(0.5..2.0);
+            let base = Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+            let chain = Chain::new(base, &[l1, l2], &[0.3, 0.7]).unwrap();
+            let heading = Vec2::from_angle(rng.random_range(-3.0..3.0));
+            let edge = if k % 2 == 0 { l1 + l2 } else { (l1 - l2).abs() };
+            let hair = [0.0, 1e-7, -1e-7, 1e-5, -1e-5, 1e-3, -1e-3][k % 7];
+            (chain, base + heading * edge * (1.0 + hair))
+        })
+        .collect();
+    // There the elbow is as ill-conditioned as f32 targets make it (a target's rounding
+    // moves it by up to a percent of the reach, in the scalar solver as here), so it is not
+    // compared; the pose must still be whole: finite, both links their length, the end
+    // where the scalar puts it, and the elbow on the side asked for.
+    for elbow in [Elbow::Positive, Elbow::Negative] {
+        let mut batch = TwoLinkBatch::new();
+        for (chain, target) in &set {
+            batch.push(chain, *target).unwrap();
+        }
+        batch.solve(elbow);
+        let params = SolveParams {
+            elbow,
+            ..SolveParams::default()
+        };
+        for (i, (chain, target)) in set.iter().enumerate() {
+            let mut scalar = chain.clone();
+            Solver::ClosedForm
+                .solve(&mut scalar, *target, &params)
+                .unwrap();
+            let tolerance = 1e-4 * chain.reach();
+            let (e, f) = (batch.elbow(i).unwrap(), batch.end(i).unwrap());
+            let lengths = chain.lengths();
+            assert!(e.is_finite() && f.is_finite(), "limb {i}: {e} {f}");
+            assert!(
+                (e.distance(chain.base()) - lengths[0]).abs() < tolerance,
+                "limb {i}"
+            );
+            assert!((f.distance(e) - lengths[1]).abs() < tolerance, "limb {i}");
+            let end = scalar.joint_positions()[2];
+            assert!(
+                f.distance(end) < tolerance,
+                "limb {i}: end {f}, scalar {end}"
+            );
+            // Positive turns clockwise from the line to the target.
+            let side = (*target - chain.base()).perp_dot(e - chain.base());
+            let wrong = if elbow == Elbow::Positive {
+                side
+            } else {
+                -side
+            };
+            assert!(
+                wrong <= tolerance * chain.reach(),
+                "limb {i}, {elbow:?}: side {side}"
+            );
+        }
+    }
+}

@@ -19,10 +19,11 @@
 #![allow(unsafe_code, clippy::too_many_arguments)]
 
 use std::arch::x86_64::{
-    __m256, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _mm256_and_ps, _mm256_blendv_ps, _mm256_cmp_ps,
-    _mm256_fmadd_ps, _mm256_fmsub_ps, _mm256_fnmadd_ps, _mm256_load_ps, _mm256_movemask_ps,
-    _mm256_mul_ps, _mm256_or_ps, _mm256_rsqrt_ps, _mm256_set1_ps, _mm256_store_ps, _mm256_sub_ps,
-    _mm256_xor_ps,
+    __m256, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_add_ps,
+    _mm256_and_ps, _mm256_blendv_ps, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_fmadd_ps,
+    _mm256_fmsub_ps, _mm256_fnmadd_ps, _mm256_load_ps, _mm256_max_ps, _mm256_min_ps,
+    _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_rsqrt_ps, _mm256_set1_epi32,
+    _mm256_set1_ps, _mm256_store_ps, _mm256_sub_ps, _mm256_xor_ps,
 };
 
 use super::Layout;
@@ -152,6 +153,60 @@ impl V {
     #[inline]
     fn or(self, o: Self) -> Self {
         Self(std::array::from_fn(|k| _mm256_or_ps(self.0[k], o.0[k])))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_add_ps(self.0[k], o.0[k])))
+    }
+
+    /// The absolute value (the sign bit cleared, as the generic `abs`).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn abs(self) -> Self {
+        let magnitude = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFF_FFFF));
+        Self(std::array::from_fn(|k| _mm256_and_ps(self.0[k], magnitude)))
+    }
+
+    /// The smaller of each pair, the second where either is NaN (as the generic `min`).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn min(self, o: Self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_min_ps(self.0[k], o.0[k])))
+    }
+
+    /// The larger of each pair, the second where either is NaN (as the generic `max`).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn max(self, o: Self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_max_ps(self.0[k], o.0[k])))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn lt(self, o: Self) -> V {
+        Self(std::array::from_fn(|k| {
+            _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[k], o.0[k])
+        }))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn le(self, o: Self) -> V {
+        Self(std::array::from_fn(|k| {
+            _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[k], o.0[k])
+        }))
+    }
+
+    /// With `self` a mask: whether any lane is set.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn any(self) -> bool {
+        let m = self.0[1..]
+            .iter()
+            .fold(self.0[0], |m, &x| _mm256_or_ps(m, x));
+        _mm256_movemask_ps(m) != 0
     }
 
     /// With `self` a mask: `a` where set, else `b`.
@@ -461,4 +516,69 @@ fn forward_turn_coincident(
         (relative, ok)
     };
     (clamped, Vc::select(keep, unit, dir.mul(clamped)))
+}
+
+/// The generic `two_link_lanes` (the closed form on compact two-link blocks, see
+/// `TwoLinkBatch`), eight limbs at a time: the generic kernel's 32-lane values do not fit
+/// the registers, and its spills made it bound by the core's one 256-bit store a cycle.
+/// The formulas are the generic kernel's, in the same order.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
+    use super::two_link::field;
+    let one = V::splat(1.0);
+    let zero = V::splat(0.0);
+    for b in slab.chunks_exact_mut(field::STRIDE) {
+        for g in 0..GROUPS {
+            let base = Vc::of(b, field::BASE_X, field::BASE_Y, g);
+            let (l1, l2) = (V::get(&b[field::UPPER], g), V::get(&b[field::LOWER], g));
+            let target = Vc::of(b, field::TARGET_X, field::TARGET_Y, g);
+            let to = target.sub(base);
+            let d2 = to.norm_sq();
+            let (outer, inner) = (l1.add(l2), l1.sub(l2).abs());
+            let tiny = V::splat(1e-6).mul(outer);
+            let degenerate = d2.le(tiny.mul(tiny));
+            // A target on the base is rare: a group without one skips its blends.
+            let any_degenerate = degenerate.any();
+            let inv_d = if any_degenerate {
+                degenerate.select(one, d2)
+            } else {
+                d2
+            }
+            .rsqrt();
+            let d = d2.mul(inv_d);
+            let l1_sq = l1.mul(l1);
+            let q = d2.add(l1.mul_sub(l1, l2.mul(l2)));
+            let x = V::splat(4.0).mul(d2).mul_sub(l1_sq, q.mul(q));
+            let root_x = x.max(zero).mul(x.max(V::splat(f32::MIN_POSITIVE)).rsqrt());
+            let half_inv_d2 = V::splat(0.5).mul(inv_d.mul(inv_d));
+            let too_far = d.gt(outer);
+            let too_near = d.lt(inner);
+            let clamped = too_far.or(too_near);
+            let l1_inv_d = l1.mul(inv_d);
+            let folded = l1.lt(l2).select(l1_inv_d.neg(), l1_inv_d);
+            let along = too_far.select(l1_inv_d, too_near.select(folded, q.mul(half_inv_d2)));
+            let across = clamped.select(zero, root_x.mul(half_inv_d2));
+            let across = if positive { across.neg() } else { across };
+            let mut elbow = Vc {
+                re: to.im.neg().mul_add(across, to.re.mul_add(along, base.re)),
+                im: to.re.mul_add(across, to.im.mul_add(along, base.im)),
+            };
+            let mut end = Vc::select(
+                clamped,
+                to.scale_add(d.max(inner).min(outer).mul(inv_d), base),
+                target,
+            );
+            if any_degenerate {
+                let first = Vc::of(b, field::ELBOW_X, field::ELBOW_Y, g).sub(base);
+                let heading = first.scale(l1_sq.rsqrt());
+                elbow = Vc::select(degenerate, heading.scale_add(l1, base), elbow);
+                end = Vc::select(degenerate, heading.scale_add(l1.sub(l2), base), end);
+            }
+            elbow.re.put(&mut b[field::ELBOW_X], g);
+            elbow.im.put(&mut b[field::ELBOW_Y], g);
+            end.re.put(&mut b[field::END_X], g);
+            end.im.put(&mut b[field::END_Y], g);
+        }
+    }
 }

@@ -128,7 +128,8 @@ pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
 /// carries the module's target feature, so the whole solve compiles for it.
 macro_rules! kernels {
     (
-        $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident $(, $feature:literal)?
+        $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident, $two_link:ident
+        $(, $feature:literal)?
         $(; $($extra:item)*)?
     ) => {
         pub(super) mod $module {
@@ -160,13 +161,22 @@ macro_rules! kernels {
             }
         }
 
-        /// The closed form on compact two-link blocks: positions from a reciprocal square
-        /// root per length, no divide and no trigonometry (see `TwoLinkBatch`).
+        /// The closed form on compact two-link blocks (see `TwoLinkBatch`), with this
+        /// set's own kernel for it.
         $(#[target_feature(enable = $feature)])?
         #[inline(never)]
         pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
-            use crate::batch::two_link::field;
             super::align_frame();
+            $two_link(slab, positive);
+        }
+
+        /// The closed form on compact two-link blocks: positions from two reciprocal square
+        /// roots, no divide and no trigonometry (see `TwoLinkBatch`).
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        $(#[target_feature(enable = $feature)])?
+        #[inline]
+        fn two_link_lanes(slab: &mut [F], positive: bool) {
+            use crate::batch::two_link::field;
             for b in slab.chunks_exact_mut(field::STRIDE) {
                 let base = C::new(b[field::BASE_X], b[field::BASE_Y]);
                 let (l1, l2) = (b[field::UPPER], b[field::LOWER]);
@@ -181,40 +191,40 @@ macro_rules! kernels {
                 let any_degenerate = degenerate.any();
                 let inv_d = rsqrt(if any_degenerate { degenerate.select(F::ONE, d2) } else { d2 });
                 let d = d2 * inv_d;
-                let inv_l1 = rsqrt(l1 * l1);
-                // The heading: towards the target, or along the first link when the target
-                // sits on the base (the direction is undefined there).
-                let mut heading = to.scale(inv_d);
-                if any_degenerate {
-                    let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]).sub(base);
-                    heading = C::select(degenerate, first.scale(inv_l1), heading);
-                }
-                // The distance the pose reaches: the target's, clamped to the annulus.
+                // In reach, with q = d² + l1² - l2² (the law of cosines), the elbow lies
+                // q / 2d along the line to the target and h = √(4d²l1² - q²) / 2d across it
+                // (Heron's formula for the triangle's height): as multiples of `to`, q / 2d²
+                // and √(4d²l1² - q²) / 2d². The root's argument comes from the inputs, not
+                // from 1/d, so the two reciprocal roots run side by side. Rounding can take it
+                // below zero at the edges of reach, where the height is zero.
+                let l1_sq = l1 * l1;
+                let q = d2 + l1.mul_add(l1, -(l2 * l2));
+                let x = (F::splat(4.0) * d2).mul_add(l1_sq, -(q * q));
+                let root_x = x.max(F::ZERO) * rsqrt(x.max(F::splat(f32::MIN_POSITIVE)));
+                let half_inv_d2 = F::splat(0.5) * (inv_d * inv_d);
+                // Out of reach the pose is straight (stretched, or folded with the longer
+                // link first or second): the elbow a link length along the line, none across.
                 let too_far = d.gt(outer);
                 let too_near = d.lt(inner);
                 let clamped = too_far.or(too_near);
-                let dc = d.max(inner).min(outer);
-                // Law of cosines at the base: cos = (d² + l1² - l2²) / (2 l1 d) in reach.
-                // Out of reach it is exactly ±1 (stretched, or folded with the longer link
-                // first or second); computing it there would leave a rounding error that
-                // the sine, √(1 - cos²), magnifies.
-                let cos = (d2 + l1.mul_add(l1, -(l2 * l2))) * inv_d * (F::splat(0.5) * inv_l1);
-                let folded = l1.lt(l2).select(F::splat(-1.0), F::ONE);
-                let cos = too_far.select(
-                    F::ONE,
-                    too_near.select(folded, cos.min(F::ONE).max(F::splat(-1.0))),
+                let l1_inv_d = l1 * inv_d;
+                let folded = l1.lt(l2).select(-l1_inv_d, l1_inv_d);
+                let along = too_far.select(l1_inv_d, too_near.select(folded, q * half_inv_d2));
+                let across = clamped.select(F::ZERO, root_x * half_inv_d2);
+                // Positive turns clockwise from the line to the target.
+                let across = if positive { -across } else { across };
+                let mut elbow = C::new(
+                    (-to.im).mul_add(across, to.re.mul_add(along, base.re)),
+                    to.re.mul_add(across, to.im.mul_add(along, base.im)),
                 );
-                let s2 = cos.mul_add(-cos, F::ONE).max(F::ZERO);
-                // `√s2 = s2 / √s2`, with the root's argument kept off zero (whose reciprocal
-                // root is infinite): where `s2` is zero, the sine is `0 × finite = 0`.
-                let sin = s2 * rsqrt(s2.max(F::splat(f32::MIN_POSITIVE)));
-                // Positive turns clockwise from the heading (`θ₁ = heading - inner`).
-                let turn = C::new(cos, if positive { -sin } else { sin });
-                let upper = heading.mul(turn);
-                let mut elbow = upper.scale_add(l1, base);
-                let mut end = C::select(clamped, heading.scale_add(dc, base), target);
-                // On the base: keep the first link, fold the second back.
+                // The end: the target in reach, else the nearest point of the annulus.
+                let reached = d.max(inner).min(outer) * inv_d;
+                let mut end = C::select(clamped, to.scale_add(reached, base), target);
+                // On the base the direction is undefined: keep the first link, fold the
+                // second back.
                 if any_degenerate {
+                    let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]).sub(base);
+                    let heading = first.scale(rsqrt(l1_sq));
                     elbow = C::select(degenerate, heading.scale_add(l1, base), elbow);
                     end = C::select(degenerate, heading.scale_add(l1 - l2, base), end);
                 }
@@ -1400,9 +1410,16 @@ macro_rules! kernels {
     };
 }
 
-kernels!(portable, rsqrt_exact, generic, fabrik_pass);
+kernels!(portable, rsqrt_exact, generic, fabrik_pass, two_link_lanes);
 #[cfg(target_arch = "x86_64")]
-kernels!(avx2, rsqrt_avx2, avx, grouped_pass, "avx2,fma";
+kernels!(avx2, rsqrt_avx2, avx, grouped_pass, grouped_two_link, "avx2,fma";
+    /// The two-link closed form eight limbs at a time (see [`crate::batch::groups`]).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn grouped_two_link(slab: &mut [F], positive: bool) {
+        crate::batch::groups::two_link_slab(slab, positive);
+    }
+
     /// The plain FABRIK pass eight chains at a time (see [`crate::batch::groups`]).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -1417,7 +1434,14 @@ kernels!(avx2, rsqrt_avx2, avx, grouped_pass, "avx2,fma";
     }
 );
 #[cfg(target_arch = "x86_64")]
-kernels!(avx512, rsqrt_avx512, generic, fabrik_pass, "avx512f,fma");
+kernels!(
+    avx512,
+    rsqrt_avx512,
+    generic,
+    fabrik_pass,
+    two_link_lanes,
+    "avx512f,fma"
+);
 
 /// How a block's lanes limit one joint, read once per block so that the kernels test only
 /// what the block needs.
@@ -1648,6 +1672,63 @@ mod tests {
     /// portable kernels' poses to rounding: within `1e-3` of the reach for all but 1% of the
     /// chains (2% for full solves, where rounding can steer a stalled solve's restart), so
     /// that a path this machine does not pick by default is still tested.
+    /// The two-link kernel of every instruction set (AVX2's works eight limbs at a time)
+    /// against the portable one, on seeded limbs in reach, out of reach, too near and on
+    /// the base, in blocks with and without a target on the base.
+    #[test]
+    #[allow(clippy::needless_range_loop)] // A lane writes one value into every field.
+    fn every_instruction_set_agrees_on_two_link_limbs() {
+        use crate::batch::two_link::field;
+        let mut rng = Pcg64::seed_from_u64(41);
+        let mut slab = Vec::new();
+        for block in 0..8 {
+            let mut lanes = [[0.0_f32; WIDTH]; field::STRIDE];
+            for lane in 0..WIDTH {
+                let (l1, l2) = (rng.random_range(0.5..2.0), rng.random_range(0.5..2.0));
+                let base = Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+                let elbow = base + Vec2::from_angle(rng.random_range(-3.0..3.0)) * l1;
+                let (inner, outer) = ((l1 - l2).abs(), l1 + l2);
+                let distance = match (lane % 4, block % 2) {
+                    (0, _) => outer * rng.random_range(1.01..2.0),
+                    (1, _) => inner * rng.random_range(0.0..0.99),
+                    (2, 1) if lane % 8 == 2 => 0.0,
+                    _ => rng.random_range(inner + 0.01..outer - 0.01),
+                };
+                let target = base + Vec2::from_angle(rng.random_range(-3.0..3.0)) * distance;
+                let values = [
+                    base.x, base.y, l1, l2, target.x, target.y, elbow.x, elbow.y, 0.0, 0.0,
+                ];
+                for (f, v) in values.into_iter().enumerate() {
+                    lanes[f][lane] = v;
+                }
+            }
+            slab.extend(lanes.map(F));
+        }
+        for positive in [true, false] {
+            let mut expected = slab.clone();
+            Isa::Portable.two_link_slab(&mut expected, positive);
+            for isa in Isa::available() {
+                let mut got = slab.clone();
+                isa.two_link_slab(&mut got, positive);
+                for (b, (got, expected)) in got
+                    .chunks_exact(field::STRIDE)
+                    .zip(expected.chunks_exact(field::STRIDE))
+                    .enumerate()
+                {
+                    for f in [field::ELBOW_X, field::ELBOW_Y, field::END_X, field::END_Y] {
+                        for lane in 0..WIDTH {
+                            let (x, y) = (got[f].0[lane], expected[f].0[lane]);
+                            assert!(
+                                (x - y).abs() <= 1e-5 * (1.0 + y.abs()),
+                                "{isa:?}, block {b} lane {lane} field {f}: {x} against {y}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn every_instruction_set_agrees_with_the_portable_kernels() {
         for links in [1, 2, 3, 7] {

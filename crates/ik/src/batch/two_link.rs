@@ -2,10 +2,11 @@
 //!
 //! A [`TwoLinkBatch`] keeps only what the closed form needs, one array per field and one
 //! lane per limb: base, lengths, target, and the elbow and end positions it computes. The
-//! law of cosines gives the elbow from the distance to the target; with the heading as a unit
-//! vector and the bend as a cosine and sine, the whole solve is multiplies, adds and
-//! reciprocal square roots (no divide, no `atan2`, no `acos`), for limbs that are drawn from
-//! their joint positions and never need an angle.
+//! law of cosines and Heron's formula give the elbow as a step along the line to the target
+//! and one across it, from the squared distance alone, so the whole solve is multiplies,
+//! adds and two reciprocal square roots that do not wait for each other (no divide, no
+//! `atan2`, no `acos`), for limbs that are drawn from their joint positions and never need
+//! an angle.
 //!
 //! The poses are those of [`Solver::ClosedForm`](crate::Solver::ClosedForm) on chains without
 //! joint limits: stretched towards a target out of reach, folded when it is too near, and
