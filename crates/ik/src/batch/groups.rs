@@ -286,6 +286,23 @@ impl Vc {
         }
     }
 
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        Self {
+            re: self.re.add(o.re),
+            im: self.im.add(o.im),
+        }
+    }
+
+    /// One Newton step towards unit length, as the generic `renormalize`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn renormalize(self) -> Self {
+        let k = V::splat(1.5).sub(V::splat(0.5).mul(self.norm_sq()));
+        self.scale(k)
+    }
+
     /// `self · s + o`, fused.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -516,6 +533,84 @@ fn forward_turn_coincident(
         (relative, ok)
     };
     (clamped, Vc::select(keep, unit, dir.mul(clamped)))
+}
+
+/// The generic `plain_ccd` on one block: one sweep from the free end to the base, each
+/// joint turned to point the free end at `aim` and clamped to its arc. The joint positions
+/// go through `p`; each group's free end stays in registers between the joint steps.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) fn ccd_sweep<const CAP: usize>(
+    s: &[F],
+    lay: Layout,
+    n: usize,
+    limits: &[Arcs; CAP],
+    r: &mut [C; CAP],
+    p: &mut [C; CAP],
+    aim: C,
+) {
+    let tiny = V::splat(f32::MIN_POSITIVE);
+    let zero = V::splat(0.0);
+    // Forward kinematics: the joint positions (the base is the origin) and the free end.
+    let mut end = [Vc { re: zero, im: zero }; GROUPS];
+    let mut dir = [Vc {
+        re: V::splat(1.0),
+        im: zero,
+    }; GROUPS];
+    for j in 0..n {
+        for (g, (end, dir)) in end.iter_mut().zip(&mut dir).enumerate() {
+            let len = V::get(&s[lay.length(j)], g);
+            end.put(&mut p[j], g);
+            *dir = dir.mul(Vc::get(&r[j], g));
+            *end = dir.scale_add(len, *end);
+        }
+    }
+    for j in (0..n).rev() {
+        let limit = limits[j];
+        for (g, end) in end.iter_mut().enumerate() {
+            let pivot = Vc::get(&p[j], g);
+            let to_end = end.sub(pivot);
+            let to_target = Vc::get(&aim, g).sub(pivot);
+            let (end_sq, target_sq) = (to_end.norm_sq(), to_target.norm_sq());
+            let ok = end_sq.gt(tiny).and(target_sq.gt(tiny));
+            // The turn that points the free end at the target: (dot, cross) over
+            // |to_end| |to_target|, the length of (dot, cross).
+            let raw = Vc {
+                re: to_end.dot(to_target),
+                im: to_end.cross(to_target),
+            };
+            let k = end_sq.mul(target_sq).rsqrt();
+            let old = Vc::get(&r[j], g);
+            let free = old.mul(raw.scale(k)).renormalize();
+            // Where the turn stays in the arc, the end lands on the line to the target, as
+            // far from the pivot as it was: `pivot + to_target |to_end| / |to_target|`.
+            // Where it is clamped, the end turns with the joint from `old` to the arc's end.
+            // Neither waits for the new rotation's normalisation, and the arc tests read
+            // `old · raw`, a positive multiple of it, so they run while the root is
+            // computed: the step's chain of dependent operations is less than half the
+            // generic one's. Both agree with the generic step but for rounding.
+            let reached = to_target.scale_add(end_sq.mul(k), pivot);
+            let (turned, moved) = if limit.limited {
+                let (inside, nearer) = arc_tests(s, lay, j, limit, g, old.mul(raw));
+                let clamped = nearer.mul(to_end.mul_conj(old)).add(pivot);
+                (
+                    Vc::select(inside, free, nearer),
+                    Vc::select(inside, reached, clamped),
+                )
+            } else {
+                (free, reached)
+            };
+            // A lane whose end or target sits on the pivot keeps its joint as it is: rare,
+            // and a group without one skips the blends.
+            if ok.all() {
+                turned.put(&mut r[j], g);
+                *end = moved;
+            } else {
+                Vc::select(ok, turned, old).put(&mut r[j], g);
+                *end = Vc::select(ok, moved, *end);
+            }
+        }
+    }
 }
 
 /// The generic `two_link_lanes` (the closed form on compact two-link blocks, see

@@ -128,8 +128,8 @@ pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
 /// carries the module's target feature, so the whole solve compiles for it.
 macro_rules! kernels {
     (
-        $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident, $two_link:ident
-        $(, $feature:literal)?
+        $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident, $plain_ccd:ident,
+        $two_link:ident $(, $feature:literal)?
         $(; $($extra:item)*)?
     ) => {
         pub(super) mod $module {
@@ -553,7 +553,7 @@ macro_rules! kernels {
                 Solver::Fabrik => plain_fabrik(&block, &mut r, aim, iterations),
                 Solver::Ccd => {
                     for _ in 0..iterations {
-                        plain_ccd(&block, &mut r, aim);
+                        $plain_ccd(&block, &mut r, aim);
                     }
                 }
                 _ => {
@@ -925,6 +925,7 @@ macro_rules! kernels {
         }
 
         /// One plain CCD sweep from the free end to the base (no pattern move).
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
         $(#[target_feature(enable = $feature)])?
         #[inline]
         fn plain_ccd<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C) {
@@ -1410,9 +1411,25 @@ macro_rules! kernels {
     };
 }
 
-kernels!(portable, rsqrt_exact, generic, fabrik_pass, two_link_lanes);
+kernels!(
+    portable,
+    rsqrt_exact,
+    generic,
+    fabrik_pass,
+    plain_ccd,
+    two_link_lanes
+);
 #[cfg(target_arch = "x86_64")]
-kernels!(avx2, rsqrt_avx2, avx, grouped_pass, grouped_two_link, "avx2,fma";
+kernels!(avx2, rsqrt_avx2, avx, grouped_pass, grouped_ccd, grouped_two_link, "avx2,fma";
+    /// One plain CCD sweep eight chains at a time (see [`crate::batch::groups`]).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline(never)]
+    fn grouped_ccd<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C) {
+        super::align_frame();
+        let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+        crate::batch::groups::ccd_sweep(b.s(), b.lay(), b.links(), &b.arcs, r, &mut p, aim);
+    }
+
     /// The two-link closed form eight limbs at a time (see [`crate::batch::groups`]).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -1439,6 +1456,7 @@ kernels!(
     rsqrt_avx512,
     generic,
     fabrik_pass,
+    plain_ccd,
     two_link_lanes,
     "avx512f,fma"
 );
