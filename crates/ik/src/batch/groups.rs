@@ -1,16 +1,20 @@
-//! The plain FABRIK pass for the AVX2 kernels, worked through a block eight chains (one
-//! register) at a time inside each joint step.
+//! The AVX2 kernels' plain FABRIK pass, plain CCD sweep and two-link closed form, worked
+//! through a block eight chains (one register) at a time inside each joint step.
 //!
 //! The generic kernels compute every operation for all of a block's lanes before the next,
 //! so a 32-lane float is four of AVX2's sixteen registers and a step's values do not fit:
 //! about half of the generic pass's instructions move spilled values to and from the
 //! stack. Here each step runs to its end for one group of eight chains before the next
 //! group starts. A group's values fit the registers, and the groups, which do not depend on
-//! each other, still overlap in the core. The operations are the generic pass's but for
-//! one: the joint-limit test reads the sign of the unnormalised rotation, which it can
-//! start before the square root is done, so a lane whose rotation sits on an arc's end may
-//! round the other way. The unit test `instruction_sets_agree_on_blocks_with_one_shape_of_arc`
-//! checks the grouped pass against the portable kernels on every shape of arc.
+//! each other, still overlap in the core. The operations are the generic kernels' but where
+//! a step's chain of dependent operations could be shortened: the joint-limit tests read
+//! the sign of the unnormalised rotation, which they can start before the square root is
+//! done, and CCD moves the free end straight onto the line to the target instead of
+//! turning it by the new rotation. Those agree with the generic kernels but for rounding
+//! (a lane whose rotation sits on an arc's end may round the other way); the unit tests
+//! `instruction_sets_agree_on_blocks_with_one_shape_of_arc`,
+//! `every_instruction_set_agrees_with_the_portable_kernels` and
+//! `every_instruction_set_agrees_on_two_link_limbs` check them against the portable kernels.
 //!
 //! Only code that runs after the CPU was found to have AVX2 and FMA may call into this
 //! module (the AVX2 kernels, chosen at run time): that is the safety argument of every
