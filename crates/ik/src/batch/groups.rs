@@ -42,6 +42,18 @@ const LANES: usize = 8 * K;
 /// Groups per block.
 const GROUPS: usize = WIDTH / LANES;
 
+/// `1/√x` from AVX's 12-bit estimate and one Newton step, `y (1.5 - 0.5 x y²)` with the
+/// last two steps fused: relative error below 3e-7. Not for zero or infinite `x`. The AVX2
+/// kernels' `rsqrt_avx2` is this on each register of a block.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) fn rsqrt_ps(x: __m256) -> __m256 {
+    let y = _mm256_rsqrt_ps(x);
+    let half_x_y = _mm256_mul_ps(_mm256_mul_ps(x, _mm256_set1_ps(0.5)), y);
+    let t = _mm256_fnmadd_ps(half_x_y, y, _mm256_set1_ps(1.5));
+    _mm256_mul_ps(y, t)
+}
+
 /// One group's lanes of a float.
 #[derive(Clone, Copy)]
 struct V([__m256; K]);
@@ -84,18 +96,6 @@ impl V {
         Self([_mm256_set1_ps(x); K])
     }
 
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn sub(self, o: Self) -> Self {
-        Self(std::array::from_fn(|k| _mm256_sub_ps(self.0[k], o.0[k])))
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn mul(self, o: Self) -> Self {
-        Self(std::array::from_fn(|k| _mm256_mul_ps(self.0[k], o.0[k])))
-    }
-
     /// `self · a + b`, fused.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -121,50 +121,8 @@ impl V {
         Self(std::array::from_fn(|k| _mm256_xor_ps(self.0[k], sign)))
     }
 
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn gt(self, o: Self) -> V {
-        Self(std::array::from_fn(|k| {
-            _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[k], o.0[k])
-        }))
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn ge(self, o: Self) -> V {
-        Self(std::array::from_fn(|k| {
-            _mm256_cmp_ps::<_CMP_GE_OQ>(self.0[k], o.0[k])
-        }))
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn eq(self, o: Self) -> V {
-        Self(std::array::from_fn(|k| {
-            _mm256_cmp_ps::<_CMP_EQ_OQ>(self.0[k], o.0[k])
-        }))
-    }
-
     /// Mask `and`.
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn and(self, o: Self) -> Self {
-        Self(std::array::from_fn(|k| _mm256_and_ps(self.0[k], o.0[k])))
-    }
-
     /// Mask `or`.
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn or(self, o: Self) -> Self {
-        Self(std::array::from_fn(|k| _mm256_or_ps(self.0[k], o.0[k])))
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn add(self, o: Self) -> Self {
-        Self(std::array::from_fn(|k| _mm256_add_ps(self.0[k], o.0[k])))
-    }
-
     /// The absolute value (the sign bit cleared, as the generic `abs`).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -174,35 +132,7 @@ impl V {
     }
 
     /// The smaller of each pair, the second where either is NaN (as the generic `min`).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn min(self, o: Self) -> Self {
-        Self(std::array::from_fn(|k| _mm256_min_ps(self.0[k], o.0[k])))
-    }
-
     /// The larger of each pair, the second where either is NaN (as the generic `max`).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn max(self, o: Self) -> Self {
-        Self(std::array::from_fn(|k| _mm256_max_ps(self.0[k], o.0[k])))
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn lt(self, o: Self) -> V {
-        Self(std::array::from_fn(|k| {
-            _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[k], o.0[k])
-        }))
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn le(self, o: Self) -> V {
-        Self(std::array::from_fn(|k| {
-            _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[k], o.0[k])
-        }))
-    }
-
     /// With `self` a mask: whether any lane is set.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -232,18 +162,67 @@ impl V {
         _mm256_movemask_ps(m) == 0xff
     }
 
-    /// `1/√x` as `rsqrt_avx2` computes it: the estimate and one Newton step.
+    /// `1/√x`: the estimate and one Newton step ([`rsqrt_ps`]).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     fn rsqrt(self) -> Self {
-        Self(std::array::from_fn(|k| {
-            let x = self.0[k];
-            let y = _mm256_rsqrt_ps(x);
-            let half_x_y = _mm256_mul_ps(_mm256_mul_ps(x, _mm256_set1_ps(0.5)), y);
-            let t = _mm256_fnmadd_ps(half_x_y, y, _mm256_set1_ps(1.5));
-            _mm256_mul_ps(y, t)
-        }))
+        Self(std::array::from_fn(|k| rsqrt_ps(self.0[k])))
     }
+}
+
+/// Lane-wise binary operations of `V`, one intrinsic per register.
+macro_rules! lanewise {
+    ($($(#[$doc:meta])* $name:ident $op:ident),* $(,)?) => {
+        impl V {
+            $(
+                $(#[$doc])*
+                #[target_feature(enable = "avx2,fma")]
+                #[inline]
+                fn $name(self, o: Self) -> Self {
+                    Self(std::array::from_fn(|k| $op(self.0[k], o.0[k])))
+                }
+            )*
+        }
+    };
+}
+
+lanewise! {
+    sub _mm256_sub_ps,
+    mul _mm256_mul_ps,
+    add _mm256_add_ps,
+    /// The smaller of each pair, the second where either is NaN (as the generic `min`).
+    min _mm256_min_ps,
+    /// The larger of each pair, the second where either is NaN (as the generic `max`).
+    max _mm256_max_ps,
+    /// Mask `and`.
+    and _mm256_and_ps,
+    /// Mask `or`.
+    or _mm256_or_ps,
+}
+
+/// Lane-wise comparisons of `V` (ordered, quiet: never set for NaN), as masks.
+macro_rules! compare {
+    ($($name:ident $predicate:ident),* $(,)?) => {
+        impl V {
+            $(
+                #[target_feature(enable = "avx2,fma")]
+                #[inline]
+                fn $name(self, o: Self) -> Self {
+                    Self(std::array::from_fn(|k| {
+                        _mm256_cmp_ps::<$predicate>(self.0[k], o.0[k])
+                    }))
+                }
+            )*
+        }
+    };
+}
+
+compare! {
+    gt _CMP_GT_OQ,
+    ge _CMP_GE_OQ,
+    eq _CMP_EQ_OQ,
+    lt _CMP_LT_OQ,
+    le _CMP_LE_OQ,
 }
 
 impl Vc {

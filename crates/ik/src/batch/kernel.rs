@@ -1518,21 +1518,14 @@ fn rsqrt_exact(x: F) -> F {
 #[inline]
 #[allow(unsafe_code)]
 fn rsqrt_avx2(x: F) -> F {
-    use std::arch::x86_64::{
-        _mm256_fnmadd_ps, _mm256_loadu_ps, _mm256_mul_ps, _mm256_rsqrt_ps, _mm256_set1_ps,
-        _mm256_storeu_ps,
-    };
+    use std::arch::x86_64::{_mm256_loadu_ps, _mm256_storeu_ps};
     let mut out = F::ZERO;
     for (x, out) in x.0.chunks_exact(8).zip(out.0.chunks_exact_mut(8)) {
         // SAFETY: each chunk is 8 `f32`s, one unaligned 256-bit load and store within it;
         // the CPU has AVX2 and FMA (this function's target features, checked by the caller).
         unsafe {
-            let v = _mm256_loadu_ps(x.as_ptr());
-            let y = _mm256_rsqrt_ps(v);
-            // y (1.5 - 0.5 x y²), with the last two steps fused.
-            let half_x_y = _mm256_mul_ps(_mm256_mul_ps(v, _mm256_set1_ps(0.5)), y);
-            let t = _mm256_fnmadd_ps(half_x_y, y, _mm256_set1_ps(1.5));
-            _mm256_storeu_ps(out.as_mut_ptr(), _mm256_mul_ps(y, t));
+            let y = crate::batch::groups::rsqrt_ps(_mm256_loadu_ps(x.as_ptr()));
+            _mm256_storeu_ps(out.as_mut_ptr(), y);
         }
     }
     out
