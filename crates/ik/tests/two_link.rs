@@ -57,40 +57,84 @@ fn positions_match_in_blocks_with_and_without_a_target_on_the_base() {
     assert_matches_scalar(&set);
 }
 
-/// Solves `set` as one batch with each elbow and checks every limb against the scalar
-/// closed form.
-fn assert_matches_scalar(set: &[(Chain, Vec2)]) {
-    for elbow in [Elbow::Positive, Elbow::Negative] {
+/// One limb of a set, solved by the batch and by the scalar closed form with one elbow.
+struct Solved<'a> {
+    index: usize,
+    chain: &'a Chain,
+    target: Vec2,
+    bend: Elbow,
+    /// The batch's elbow and end.
+    elbow: Vec2,
+    end: Vec2,
+    /// The scalar solver's joint positions: base, elbow, end.
+    scalar: Vec<Vec2>,
+    /// `1e-4` of the limb's reach.
+    tolerance: f32,
+}
+
+/// Solves `set` as one batch with each elbow, and every limb with the scalar closed form,
+/// and hands each limb's two answers to `check`.
+fn for_each_solved(set: &[(Chain, Vec2)], check: impl Fn(&Solved<'_>)) {
+    for bend in [Elbow::Positive, Elbow::Negative] {
         let mut batch = TwoLinkBatch::new();
         for (chain, target) in set {
             batch.push(chain, *target).unwrap();
         }
-        batch.solve(elbow);
+        batch.solve(bend);
         let params = SolveParams {
-            elbow,
+            elbow: bend,
             ..SolveParams::default()
         };
-        for (i, (chain, target)) in set.iter().enumerate() {
+        for (index, (chain, target)) in set.iter().enumerate() {
             let mut scalar = chain.clone();
             Solver::ClosedForm
                 .solve(&mut scalar, *target, &params)
                 .unwrap();
-            let joints = scalar.joint_positions();
-            let tolerance = 1e-4 * scalar.reach();
-            let (e, f) = (batch.elbow(i).unwrap(), batch.end(i).unwrap());
-            assert!(
-                e.distance(joints[1]) < tolerance && f.distance(joints[2]) < tolerance,
-                "limb {i} of {}, {elbow:?}: batch {e} {f}, scalar {} {}",
-                set.len(),
-                joints[1],
-                joints[2]
-            );
-            // The elbow is a link length from the base, and the end one from the elbow.
-            let lengths = chain.lengths();
-            assert!((e.distance(chain.base()) - lengths[0]).abs() < tolerance);
-            assert!((f.distance(e) - lengths[1]).abs() < tolerance);
+            check(&Solved {
+                index,
+                chain,
+                target: *target,
+                bend,
+                elbow: batch.elbow(index).unwrap(),
+                end: batch.end(index).unwrap(),
+                scalar: scalar.joint_positions(),
+                tolerance: 1e-4 * chain.reach(),
+            });
         }
     }
+}
+
+/// Checks that each limb's elbow is a link length from the base and its end one from the
+/// elbow.
+fn assert_links_keep_their_lengths(limb: &Solved<'_>) {
+    let (i, lengths) = (limb.index, limb.chain.lengths());
+    let (e, f) = (limb.elbow, limb.end);
+    assert!(
+        (e.distance(limb.chain.base()) - lengths[0]).abs() < limb.tolerance,
+        "limb {i}"
+    );
+    assert!(
+        (f.distance(e) - lengths[1]).abs() < limb.tolerance,
+        "limb {i}"
+    );
+}
+
+/// Solves `set` as one batch with each elbow and checks every limb against the scalar
+/// closed form.
+fn assert_matches_scalar(set: &[(Chain, Vec2)]) {
+    for_each_solved(set, |limb| {
+        let (i, joints, tolerance) = (limb.index, &limb.scalar, limb.tolerance);
+        let (e, f) = (limb.elbow, limb.end);
+        assert!(
+            e.distance(joints[1]) < tolerance && f.distance(joints[2]) < tolerance,
+            "limb {i} of {}, {:?}: batch {e} {f}, scalar {} {}",
+            set.len(),
+            limb.bend,
+            joints[1],
+            joints[2]
+        );
+        assert_links_keep_their_lengths(limb);
+    });
 }
 
 #[test]
@@ -190,46 +234,27 @@ fn positions_match_at_the_edges_of_reach() {
     // moves it by up to a percent of the reach, in the scalar solver as here), so it is not
     // compared; the pose must still be whole: finite, both links their length, the end
     // where the scalar puts it, and the elbow on the side asked for.
-    for elbow in [Elbow::Positive, Elbow::Negative] {
-        let mut batch = TwoLinkBatch::new();
-        for (chain, target) in &set {
-            batch.push(chain, *target).unwrap();
-        }
-        batch.solve(elbow);
-        let params = SolveParams {
-            elbow,
-            ..SolveParams::default()
+    for_each_solved(&set, |limb| {
+        let (i, e, f, tolerance) = (limb.index, limb.elbow, limb.end, limb.tolerance);
+        assert!(e.is_finite() && f.is_finite(), "limb {i}: {e} {f}");
+        assert_links_keep_their_lengths(limb);
+        let end = limb.scalar[2];
+        assert!(
+            f.distance(end) < tolerance,
+            "limb {i}: end {f}, scalar {end}"
+        );
+        // Positive turns clockwise from the line to the target.
+        let base = limb.chain.base();
+        let side = (limb.target - base).perp_dot(e - base);
+        let wrong = if limb.bend == Elbow::Positive {
+            side
+        } else {
+            -side
         };
-        for (i, (chain, target)) in set.iter().enumerate() {
-            let mut scalar = chain.clone();
-            Solver::ClosedForm
-                .solve(&mut scalar, *target, &params)
-                .unwrap();
-            let tolerance = 1e-4 * chain.reach();
-            let (e, f) = (batch.elbow(i).unwrap(), batch.end(i).unwrap());
-            let lengths = chain.lengths();
-            assert!(e.is_finite() && f.is_finite(), "limb {i}: {e} {f}");
-            assert!(
-                (e.distance(chain.base()) - lengths[0]).abs() < tolerance,
-                "limb {i}"
-            );
-            assert!((f.distance(e) - lengths[1]).abs() < tolerance, "limb {i}");
-            let end = scalar.joint_positions()[2];
-            assert!(
-                f.distance(end) < tolerance,
-                "limb {i}: end {f}, scalar {end}"
-            );
-            // Positive turns clockwise from the line to the target.
-            let side = (*target - chain.base()).perp_dot(e - chain.base());
-            let wrong = if elbow == Elbow::Positive {
-                side
-            } else {
-                -side
-            };
-            assert!(
-                wrong <= tolerance * chain.reach(),
-                "limb {i}, {elbow:?}: side {side}"
-            );
-        }
-    }
+        assert!(
+            wrong <= tolerance * limb.chain.reach(),
+            "limb {i}, {:?}: side {side}",
+            limb.bend
+        );
+    });
 }
