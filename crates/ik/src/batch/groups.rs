@@ -24,10 +24,10 @@
 
 use std::arch::x86_64::{
     __m256, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_add_ps,
-    _mm256_and_ps, _mm256_blendv_ps, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_fmadd_ps,
-    _mm256_fmsub_ps, _mm256_fnmadd_ps, _mm256_load_ps, _mm256_max_ps, _mm256_min_ps,
-    _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_rsqrt_ps, _mm256_set1_epi32,
-    _mm256_set1_ps, _mm256_store_ps, _mm256_sub_ps, _mm256_xor_ps,
+    _mm256_and_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_castsi256_ps, _mm256_cmp_ps,
+    _mm256_div_ps, _mm256_fmadd_ps, _mm256_fmsub_ps, _mm256_fnmadd_ps, _mm256_load_ps,
+    _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_rsqrt_ps,
+    _mm256_set1_epi32, _mm256_set1_ps, _mm256_store_ps, _mm256_sub_ps, _mm256_xor_ps,
 };
 
 use super::Layout;
@@ -143,13 +143,21 @@ impl V {
         _mm256_movemask_ps(m) != 0
     }
 
-    /// With `self` a mask: `a` where set, else `b`.
+    /// With `self` a mask: `a` where set, else `b` (a lane's sign bit decides).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     fn select(self, a: Self, b: Self) -> Self {
         Self(std::array::from_fn(|k| {
             _mm256_blendv_ps(b.0[k], a.0[k], self.0[k])
         }))
+    }
+
+    /// With `self` a comparison's mask (every bit of a lane set or none): `x` where clear,
+    /// zero where set.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn and_not(self, x: Self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_andnot_ps(self.0[k], x.0[k])))
     }
 
     /// With `self` a mask: whether every lane is set.
@@ -189,6 +197,7 @@ macro_rules! lanewise {
 lanewise! {
     sub _mm256_sub_ps,
     mul _mm256_mul_ps,
+    div _mm256_div_ps,
     add _mm256_add_ps,
     /// The smaller of each pair, the second where either is NaN (as the generic `min`).
     min _mm256_min_ps,
@@ -198,6 +207,8 @@ lanewise! {
     and _mm256_and_ps,
     /// Mask `or`.
     or _mm256_or_ps,
+    /// Bitwise `xor` (with `-0.0`, a sign flip).
+    xor _mm256_xor_ps,
 }
 
 /// Lane-wise comparisons of `V` (ordered, quiet: never set for NaN), as masks.
@@ -434,26 +445,39 @@ pub(super) fn fabrik_pass<const CAP: usize>(
 
 /// The tests of the generic `clamp_inside` for joint `j`'s arc, on `r` or on any positive
 /// multiple of it: whether it is inside, and the end it is nearer.
+///
+/// "Inside" is a mask for [`V::select`] and the mask operations, which read each lane's sign
+/// bit only. Where every lane's arc has one shape, it is built from the signs of the two
+/// crosses themselves, without comparisons (which take the multipliers' ports on the cores
+/// measured): "after the lower end" is a cross whose sign bit is clear. The comparisons'
+/// `>= 0` and the sign bit differ only for `-0.0`, a cross that rounds to zero, where the
+/// rotation lies on the arc's end to rounding either way.
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 fn arc_tests(s: &[F], lay: Layout, j: usize, limit: Arcs, g: usize, r: Vc) -> (V, Vc) {
     let zero = V::splat(0.0);
+    let sign = V::splat(-0.0);
     let lo = Vc::of(s, lay.lo_re(j), lay.lo_im(j), g);
     let hi = Vc::of(s, lay.hi_re(j), lay.hi_im(j), g);
-    let after_lo = lo.cross(r).ge(zero);
-    let before_hi = r.cross(hi).ge(zero);
+    let from_lo = lo.cross(r);
+    let to_hi = r.cross(hi);
     let inside = if limit.narrow {
-        after_lo.and(before_hi)
+        // Neither cross negative.
+        from_lo.or(to_hi).xor(sign)
     } else if limit.wide {
-        after_lo.or(before_hi)
+        // Not both negative.
+        from_lo.and(to_hi).xor(sign)
     } else {
+        let (after_lo, before_hi) = (from_lo.ge(zero), to_hi.ge(zero));
         let mode = V::get(&s[lay.mode(j)], g);
         mode.eq(zero)
             .or(after_lo.and(before_hi))
             .or(mode.eq(V::splat(2.0)).and(after_lo.or(before_hi)))
     };
-    let to_hi = r.dot(hi).ge(r.dot(lo));
-    (inside, Vc::select(to_hi, hi, lo))
+    // The generic `r·hi >= r·lo` in one product (the two subtractions take the adder, which
+    // the kernels leave idle more than the multipliers), its sign the mask: the lower end
+    // where it is negative.
+    (inside, Vc::select(r.dot(hi.sub(lo)), lo, hi))
 }
 
 /// The forward pass's turn at joint `j` for a group whose lanes all point somewhere
@@ -593,6 +617,267 @@ pub(super) fn ccd_sweep<const CAP: usize>(
                 *end = Vc::select(ok, moved, *end);
             }
         }
+    }
+}
+
+/// `(cos x, sin x)` for `|x| <= π/4`: the generic `cos_sin_small`'s polynomials, each
+/// Horner step fused.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn cos_sin_small(x: V) -> Vc {
+    let z = x.mul(x);
+    let odd = z.mul_add(
+        z.mul_add(V::splat(-1.951_529_6e-4), V::splat(8.332_161e-3)),
+        V::splat(-1.666_665_5e-1),
+    );
+    let even = z.mul_add(
+        z.mul_add(V::splat(2.443_315_7e-5), V::splat(-1.388_731_6e-3)),
+        V::splat(4.166_664_6e-2),
+    );
+    Vc {
+        re: z
+            .mul(z)
+            .mul_add(even, V::splat(-0.5).mul_add(z, V::splat(1.0))),
+        im: x.mul(z).mul_add(odd, x),
+    }
+}
+
+/// `(cos x, sin x)` for `|x| <= 0.5` (the default `max_step`): polynomials a degree
+/// shorter than [`cos_sin_small`]'s, fitted to within 4e-8 (sine) and 2e-9 (cosine) on that
+/// range, under a unit in the last place.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn cos_sin_half(x: V) -> Vc {
+    let z = x.mul(x);
+    let odd = z.mul_add(V::splat(8.259_795_9e-3), V::splat(-1.666_603_2e-1));
+    let even = z.mul_add(V::splat(-1.379_258_1e-3), V::splat(4.166_577_6e-2));
+    Vc {
+        re: z
+            .mul(z)
+            .mul_add(even, V::splat(-0.5).mul_add(z, V::splat(1.0))),
+        im: x.mul(z).mul_add(odd, x),
+    }
+}
+
+/// What the grouped Jacobian step keeps between its phases, for a whole block.
+pub(super) struct JacobianScratch<const CAP: usize> {
+    /// Joint positions relative to the base, then the joint steps.
+    p: [C; CAP],
+    /// The Jacobian's columns, zeroed for a joint its limit blocks.
+    cols: [C; CAP],
+    /// The columns' products with the error (`Jᵀe`).
+    dots: [F; CAP],
+    /// The free end and the error `aim - end`.
+    end: C,
+    e: C,
+}
+
+impl<const CAP: usize> JacobianScratch<CAP> {
+    /// Zeroed scratch.
+    pub(super) fn new() -> Self {
+        let zero = C::new(F::ZERO, F::ZERO);
+        Self {
+            p: [zero; CAP],
+            cols: [zero; CAP],
+            dots: [F::ZERO; CAP],
+            end: zero,
+            e: zero,
+        }
+    }
+}
+
+/// The generic `plain_jacobian` on one block, for steps capped at `max_step <= π/4`: one
+/// step of the Jacobian transpose (`damped` is `None`) or of damped least squares
+/// (`damped` is `λ²` and a quarter of the reach), capped at `max_step` per joint, clamped to
+/// the arcs.
+///
+/// The generic step runs as one long chain of dependent operations per block, and its
+/// 32-lane values do not fit the registers. Here it runs in four phases, each a short chain
+/// per group of eight chains, and the groups of a phase, which do not depend on each other,
+/// overlap in the core: forward kinematics joint by joint; the columns and the limit tests
+/// joint by joint; the step's scale group by group; the turns joint by joint. The turn's
+/// arc tests read the rotation before its normalisation (a positive multiple of it), as
+/// in [`fabrik_pass`].
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) fn jacobian_step<const CAP: usize>(
+    s: &[F],
+    lay: Layout,
+    n: usize,
+    limits: &[Arcs; CAP],
+    r: &mut [C; CAP],
+    aim: C,
+    damped: Option<(F, F)>,
+    max_step: f32,
+    w: &mut JacobianScratch<CAP>,
+) {
+    let zero = V::splat(0.0);
+    // Forward kinematics: the joint positions (the base is the origin) and the free end.
+    let mut end = [Vc { re: zero, im: zero }; GROUPS];
+    let mut dir = end;
+    for j in 0..n {
+        for (g, (end, dir)) in end.iter_mut().zip(&mut dir).enumerate() {
+            let len = V::get(&s[lay.length(j)], g);
+            end.put(&mut w.p[j], g);
+            *dir = if j == 0 {
+                Vc::get(&r[0], g)
+            } else {
+                dir.mul(Vc::get(&r[j], g))
+            };
+            *end = dir.scale_add(len, *end);
+        }
+    }
+    for (g, end) in end.iter().enumerate() {
+        end.put(&mut w.end, g);
+        Vc::get(&aim, g).sub(*end).put(&mut w.e, g);
+    }
+    // The columns `ẑ × (end - pⱼ)` and their products with the error, zeroed where the
+    // joint sits on a limit (within 1e-6 rad) that the error pushes it past. The generic
+    // test, `|sin(max - a)| <= 1e-6` with `cos(max - a) > 0`, is here the chord from the
+    // rotation to the limit's, `|r - hi|² <= 1e-12`: the same but for rounding (the chord of
+    // 1e-6 rad is 1e-6 to twelve digits), in two products instead of four.
+    let near_sq = V::splat(1e-12);
+    for j in 0..n {
+        let limit = limits[j];
+        for g in 0..GROUPS {
+            let arm = Vc::get(&w.end, g).sub(Vc::get(&w.p[j], g));
+            let e = Vc::get(&w.e, g);
+            let col = Vc {
+                re: arm.im.neg(),
+                im: arm.re,
+            };
+            let dot = col.dot(e);
+            let (col, dot) = if limit.limited {
+                let rj = Vc::get(&r[j], g);
+                let lo = Vc::of(s, lay.lo_re(j), lay.lo_im(j), g);
+                let hi = Vc::of(s, lay.hi_re(j), lay.hi_im(j), g);
+                let at_max = rj.sub(hi).norm_sq().le(near_sq);
+                let at_min = rj.sub(lo).norm_sq().le(near_sq);
+                let limited = V::get(&s[lay.mode(j)], g).gt(zero);
+                let blocked = limited.and(dot.gt(zero).and(at_max).or(dot.lt(zero).and(at_min)));
+                // Zeroed by clearing every bit (the mask is a comparison's, all ones or
+                // none): no blend.
+                (
+                    Vc {
+                        re: blocked.and_not(col.re),
+                        im: blocked.and_not(col.im),
+                    },
+                    blocked.and_not(dot),
+                )
+            } else {
+                (col, dot)
+            };
+            col.put(&mut w.cols[j], g);
+            dot.put(&mut w.dots[j], g);
+        }
+    }
+    // The step, group by group, capped at `max_step`, into `p`.
+    let cap = V::splat(max_step);
+    for g in 0..GROUPS {
+        let e = Vc::get(&w.e, g);
+        let mut step = [zero; CAP];
+        match damped {
+            None => transpose_group(w, e, n, g, &mut step),
+            Some((lambda_sq, reach_cap)) => {
+                let (lambda_sq, reach_cap) = (V::get(&lambda_sq, g), V::get(&reach_cap, g));
+                let len_sq = e.norm_sq();
+                let e_aim = Vc::select(
+                    len_sq.gt(reach_cap.mul(reach_cap)),
+                    e.scale(reach_cap.mul(len_sq.rsqrt())),
+                    e,
+                );
+                let (mut a, mut bb, mut c) = (lambda_sq, zero, lambda_sq);
+                for col in &w.cols[..n] {
+                    let col = Vc::get(col, g);
+                    a = col.re.mul_add(col.re, a);
+                    bb = col.re.mul_add(col.im, bb);
+                    c = col.im.mul_add(col.im, c);
+                }
+                let det = a.mul_sub(c, bb.mul(bb));
+                let trace = a.add(c);
+                let regular = det
+                    .abs()
+                    .lt(V::splat(f32::INFINITY))
+                    .and(det.gt(V::splat(1e-7).mul(trace).mul(trace)));
+                let inv_det = V::splat(1.0).div(det);
+                let towards = Vc {
+                    re: c.mul_sub(e_aim.re, bb.mul(e_aim.im)).mul(inv_det),
+                    im: a.mul_sub(e_aim.im, bb.mul(e_aim.re)).mul(inv_det),
+                };
+                for (step, col) in step.iter_mut().zip(&w.cols[..n]) {
+                    *step = Vc::get(col, g).dot(towards);
+                }
+                // The matrix is singular only in degenerate poses: a group without one
+                // skips the transpose step it falls back on.
+                if !regular.all() {
+                    let mut fallback = [zero; CAP];
+                    transpose_group(w, e, n, g, &mut fallback);
+                    for (step, fallback) in step.iter_mut().zip(&fallback).take(n) {
+                        *step = regular.select(*step, *fallback);
+                    }
+                }
+            }
+        }
+        let mut largest = zero;
+        for step in &step[..n] {
+            largest = largest.max(step.abs());
+        }
+        // The generic `over.select(cap / largest, 1)` with `over = largest > cap`, without the
+        // branch on whether any lane is over, which varies from group to group: `min`
+        // takes 1 where the quotient is at least 1, infinite (a zero step) or NaN.
+        let scale = cap.div(largest).min(V::splat(1.0));
+        for (j, step) in step.iter().enumerate().take(n) {
+            step.mul(scale).put(&mut w.p[j].re, g);
+        }
+    }
+    // The turns, each clamped to its joint's arc.
+    let half = max_step <= 0.5;
+    for j in 0..n {
+        let limit = limits[j];
+        for g in 0..GROUPS {
+            let x = V::get(&w.p[j].re, g);
+            let turn = if half {
+                cos_sin_half(x)
+            } else {
+                cos_sin_small(x)
+            };
+            let raw = Vc::get(&r[j], g).mul(turn);
+            // One Newton step towards unit length, fused (the generic `renormalize`).
+            let unit = raw.scale(V::splat(-0.5).mul_add(raw.norm_sq(), V::splat(1.5)));
+            let turned = if limit.limited {
+                let (inside, nearer) = arc_tests(s, lay, j, limit, g, raw);
+                Vc::select(inside, unit, nearer)
+            } else {
+                unit
+            };
+            turned.put(&mut r[j], g);
+        }
+    }
+}
+
+/// The transpose step `α Jᵀe` of group `g` (the generic `transpose_step`), into `step`.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn transpose_group<const CAP: usize>(
+    w: &JacobianScratch<CAP>,
+    e: Vc,
+    n: usize,
+    g: usize,
+    step: &mut [V; CAP],
+) {
+    let zero = V::splat(0.0);
+    let mut jjte = Vc { re: zero, im: zero };
+    for j in 0..n {
+        step[j] = V::get(&w.dots[j], g);
+        jjte = Vc::get(&w.cols[j], g).scale_add(step[j], jjte);
+    }
+    let denom = jjte.norm_sq();
+    // Zero where `JJᵀe` vanishes: the comparison's mask clears every bit of those lanes.
+    let alpha = denom
+        .gt(V::splat(f32::MIN_POSITIVE))
+        .and(e.dot(jjte).div(denom));
+    for step in &mut step[..n] {
+        *step = alpha.mul(*step);
     }
 }
 

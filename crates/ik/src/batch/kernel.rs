@@ -129,7 +129,7 @@ pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
 macro_rules! kernels {
     (
         $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident, $plain_ccd:ident,
-        $two_link:ident $(, $feature:literal)?
+        $plain_jacobian:ident, $two_link:ident $(, $feature:literal)?
         $(; $($extra:item)*)?
     ) => {
         pub(super) mod $module {
@@ -380,9 +380,10 @@ macro_rules! kernels {
             /// The free end (forward kinematics with rotations: no trigonometry).
             #[inline(always)]
             fn end(&self, r: &[C; CAP]) -> C {
-                let mut u = C::new(F::ONE, F::ZERO);
-                let mut p = C::new(F::ZERO, F::ZERO);
-                for (j, &rj) in r.iter().enumerate().take(self.links()) {
+                // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
+                let mut u = r[0];
+                let mut p = u.scale(self.length(0));
+                for (j, &rj) in r.iter().enumerate().take(self.links()).skip(1) {
                     u = u.mul(rj);
                     p = u.scale_add(self.length(j), p);
                 }
@@ -393,9 +394,12 @@ macro_rules! kernels {
             /// and the free end.
             #[inline(always)]
             fn fk(&self, r: &[C; CAP], p: &mut [C; CAP], u: &mut [C; CAP]) -> C {
-                let mut dir = C::new(F::ONE, F::ZERO);
-                let mut pos = C::new(F::ZERO, F::ZERO);
-                for j in 0..self.links() {
+                // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
+                let mut dir = r[0];
+                p[0] = C::new(F::ZERO, F::ZERO);
+                u[0] = dir;
+                let mut pos = dir.scale(self.length(0));
+                for j in 1..self.links() {
                     p[j] = pos;
                     dir = dir.mul(r[j]);
                     u[j] = dir;
@@ -405,9 +409,16 @@ macro_rules! kernels {
             }
 
             /// The scalar `jacobian`: columns `ẑ × (end - pᵢ)`, zeroed for joints on a limit that
-            /// the error pushes outwards, and the error `aim - end`.
+            /// the error pushes outwards, their products with the error (`dots`), and the error
+            /// `aim - end`.
             #[inline(always)]
-            fn jacobian(&self, r: &[C; CAP], aim: C, cols: &mut [C; CAP]) -> (C, C) {
+            fn jacobian(
+                &self,
+                r: &[C; CAP],
+                aim: C,
+                cols: &mut [C; CAP],
+                dots: &mut [F; CAP],
+            ) -> (C, C) {
                 let mut p = [C::new(F::ZERO, F::ZERO); CAP];
                 let mut u = p;
                 let end = self.fk(r, &mut p, &mut u);
@@ -415,8 +426,9 @@ macro_rules! kernels {
                 let lay = self.lay();
                 for j in 0..self.links() {
                     let col = end.sub(p[j]).perp();
+                    let g = col.dot(e);
+                    dots[j] = g;
                     cols[j] = if self.arcs[j].limited {
-                        let g = col.dot(e);
                         let (lo, hi) = self.ends(j);
                         let near = F::splat(1e-6);
                         // |sin(max - a)| <= 1e-6 with cos(max - a) > 0: a >= max - 1e-6 (a is in the arc).
@@ -428,6 +440,8 @@ macro_rules! kernels {
                                 .and(at_max)
                                 .or(g.lt(F::ZERO).and(at_min)),
                         );
+                        // A zeroed column's product with the error is zero.
+                        dots[j] = blocked.select(F::ZERO, g);
                         C::select(blocked, C::new(F::ZERO, F::ZERO), col)
                     } else {
                         col
@@ -565,9 +579,7 @@ macro_rules! kernels {
                             Some(lambda * lambda)
                         }
                     };
-                    for _ in 0..iterations {
-                        plain_jacobian(&block, &mut r, aim, lambda_sq, F::splat(params.max_step));
-                    }
+                    $plain_jacobian(&block, &mut r, aim, lambda_sq, params.max_step, iterations);
                 }
             }
             let counters = Counters {
@@ -950,13 +962,18 @@ macro_rules! kernels {
         }
 
         /// The Jacobian-transpose step `α Jᵀe` over the first `n` columns, with Buss's
-        /// `α = ⟨e, JJᵀe⟩ / |JJᵀe|²` (zero where `JJᵀe` vanishes).
+        /// `α = ⟨e, JJᵀe⟩ / |JJᵀe|²` (zero where `JJᵀe` vanishes); `dots` are the columns'
+        /// products with `e` (`Jᵀe`).
         #[inline(always)]
-        fn transpose_step<const CAP: usize>(cols: &[C; CAP], e: C, n: usize) -> [F; CAP] {
-            let mut step = [F::ZERO; CAP];
+        fn transpose_step<const CAP: usize>(
+            cols: &[C; CAP],
+            dots: &[F; CAP],
+            e: C,
+            n: usize,
+        ) -> [F; CAP] {
+            let mut step = *dots;
             let mut jjte = C::new(F::ZERO, F::ZERO);
             for j in 0..n {
-                step[j] = cols[j].dot(e);
                 jjte = cols[j].scale_add(step[j], jjte);
             }
             let denom = jjte.norm_sq();
@@ -1001,7 +1018,8 @@ macro_rules! kernels {
             super::align_frame();
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
-            let (e, _) = b.jacobian(r, aim, &mut cols);
+            let mut dots = [F::ZERO; CAP];
+            let (e, _) = b.jacobian(r, aim, &mut cols, &mut dots);
             let step = if let Some(lambda_sq) = lambda_sq {
                 let cap = F::splat(0.25) * b.reach();
                 let len_sq = e.norm_sq();
@@ -1030,14 +1048,14 @@ macro_rules! kernels {
                 // Damped, the matrix is regular in every lane but in degenerate poses: the
                 // fallback is computed only for a block that needs it.
                 if regular.not().any() {
-                    let fallback = transpose_step(&cols, e, n);
+                    let fallback = transpose_step(&cols, &dots, e, n);
                     for j in 0..n {
                         step[j] = regular.select(step[j], fallback[j]);
                     }
                 }
                 step
             } else {
-                transpose_step(&cols, e, n)
+                transpose_step(&cols, &dots, e, n)
             };
             let scale = step_scale(&step, n, max_step);
             // Every turn is within ±max_step: the short polynomial does for up to π/4.
@@ -1046,6 +1064,23 @@ macro_rules! kernels {
                 let x = step[j] * scale;
                 let turn = if small { cos_sin_small(x) } else { cos_sin(x) };
                 r[j] = b.clamp(j, r[j].mul(turn).renormalize());
+            }
+        }
+
+        /// `iterations` steps of [`plain_jacobian`].
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        $(#[target_feature(enable = $feature)])?
+        #[inline]
+        fn plain_jacobians<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            lambda_sq: Option<F>,
+            max_step: f32,
+            iterations: u32,
+        ) {
+            for _ in 0..iterations {
+                plain_jacobian(b, r, aim, lambda_sq, F::splat(max_step));
             }
         }
 
@@ -1118,7 +1153,8 @@ macro_rules! kernels {
             let n = b.links();
             let lay = b.lay();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
-            let (e, _) = b.jacobian(r, aim, &mut cols);
+            let mut dots = [F::ZERO; CAP];
+            let (e, _) = b.jacobian(r, aim, &mut cols, &mut dots);
             let before_sq = e.norm_sq();
             // d = net change over two sweeps: the short way round for a free joint, inside the
             // arc for a limited one (both angles measured from the arc's middle).
@@ -1182,11 +1218,9 @@ macro_rules! kernels {
             super::align_frame();
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
-            let (e, end) = b.jacobian(r, d.aim, &mut cols);
-            let mut g = [F::ZERO; CAP];
-            for j in 0..n {
-                g[j] = cols[j].dot(e);
-            }
+            let mut dots = [F::ZERO; CAP];
+            let (e, end) = b.jacobian(r, d.aim, &mut cols, &mut dots);
+            let g = dots;
             let fresh = h
                 .has
                 .not()
@@ -1246,7 +1280,8 @@ macro_rules! kernels {
             super::align_frame();
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
-            let (e, end) = b.jacobian(r, d.aim, &mut cols);
+            let mut dots = [F::ZERO; CAP];
+            let (e, end) = b.jacobian(r, d.aim, &mut cols, &mut dots);
             let error = e.norm_sq().sqrt();
             let max_step = F::splat(params.max_step);
             let pseudo = solver == Solver::PseudoInverse;
@@ -1289,7 +1324,7 @@ macro_rules! kernels {
                 active.and(moved.not())
             };
             if transpose.any() {
-                let step = transpose_step(&cols, e, n);
+                let step = transpose_step(&cols, &dots, e, n);
                 let (moved2, new2, end2) = b.apply_step(r, end, &step, d.aim, error, max_step, transpose);
                 let take = if pseudo {
                     // Keep the pseudo-inverse pose when it moved and is no worse.
@@ -1417,10 +1452,47 @@ kernels!(
     generic,
     fabrik_pass,
     plain_ccd,
+    plain_jacobians,
     two_link_lanes
 );
 #[cfg(target_arch = "x86_64")]
-kernels!(avx2, rsqrt_avx2, avx, grouped_pass, grouped_ccd, grouped_two_link, "avx2,fma";
+kernels!(
+    avx2, rsqrt_avx2, avx, grouped_pass, grouped_ccd, grouped_jacobian, grouped_two_link,
+    "avx2,fma";
+    /// `iterations` plain Jacobian steps eight chains at a time (see
+    /// [`crate::batch::groups`]), for steps of at most π/4; [`plain_jacobians`] for larger.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline(never)]
+    fn grouped_jacobian<const CAP: usize>(
+        b: &Block<'_, CAP>,
+        r: &mut [C; CAP],
+        aim: C,
+        lambda_sq: Option<F>,
+        max_step: f32,
+        iterations: u32,
+    ) {
+        super::align_frame();
+        if !(max_step <= std::f32::consts::FRAC_PI_4) {
+            plain_jacobians(b, r, aim, lambda_sq, max_step, iterations);
+            return;
+        }
+        let damped = lambda_sq.map(|lambda_sq| (lambda_sq, F::splat(0.25) * b.reach()));
+        let mut scratch = crate::batch::groups::JacobianScratch::new();
+        for _ in 0..iterations {
+            crate::batch::groups::jacobian_step(
+                b.s(),
+                b.lay(),
+                b.links(),
+                &b.arcs,
+                r,
+                aim,
+                damped,
+                max_step,
+                &mut scratch,
+            );
+        }
+    }
+
     /// One plain CCD sweep eight chains at a time (see [`crate::batch::groups`]).
     #[target_feature(enable = "avx2,fma")]
     #[inline(never)]
@@ -1457,6 +1529,7 @@ kernels!(
     generic,
     fabrik_pass,
     plain_ccd,
+    plain_jacobians,
     two_link_lanes,
     "avx512f,fma"
 );
