@@ -771,21 +771,26 @@ pub(super) fn jacobian_step<const CAP: usize>(
             dot.put(&mut w.dots[j], g);
         }
     }
-    // The step, group by group, capped at `max_step`, into `p`.
+    // The step, group by group, capped at `max_step`, into `p`. Each step is a direction
+    // `d` times a factor per chain (Buss's `α` for the transpose), and the cap,
+    // `min(max_step / max|dⱼ·coef|, 1)`, is folded into the factor as
+    // `sign(coef) min(max_step / max|dⱼ|, |coef|)`: the two divides run side by side
+    // instead of one after the other, and a zero or NaN step gives what the generic cap does.
     let cap = V::splat(max_step);
+    let sign = V::splat(-0.0);
     for g in 0..GROUPS {
         let e = Vc::get(&w.e, g);
-        let mut step = [zero; CAP];
-        match damped {
-            None => transpose_group(w, e, n, g, &mut step),
+        let mut d = [zero; CAP];
+        let coef = match damped {
+            None => transpose_group(w, e, n, g, &mut d),
             Some((lambda_sq, reach_cap)) => {
                 let (lambda_sq, reach_cap) = (V::get(&lambda_sq, g), V::get(&reach_cap, g));
+                // The error, at most a quarter of the reach ahead: the system is linear in it,
+                // so its scale joins the factor and its root runs beside the matrix.
                 let len_sq = e.norm_sq();
-                let e_aim = Vc::select(
-                    len_sq.gt(reach_cap.mul(reach_cap)),
-                    e.scale(reach_cap.mul(len_sq.rsqrt())),
-                    e,
-                );
+                let shorten = len_sq
+                    .gt(reach_cap.mul(reach_cap))
+                    .select(reach_cap.mul(len_sq.rsqrt()), V::splat(1.0));
                 let (mut a, mut bb, mut c) = (lambda_sq, zero, lambda_sq);
                 for col in &w.cols[..n] {
                     let col = Vc::get(col, g);
@@ -799,35 +804,36 @@ pub(super) fn jacobian_step<const CAP: usize>(
                     .abs()
                     .lt(V::splat(f32::INFINITY))
                     .and(det.gt(V::splat(1e-7).mul(trace).mul(trace)));
-                let inv_det = V::splat(1.0).div(det);
+                // (JJᵀ + λ²I)⁻¹ e is `towards / det`.
                 let towards = Vc {
-                    re: c.mul_sub(e_aim.re, bb.mul(e_aim.im)).mul(inv_det),
-                    im: a.mul_sub(e_aim.im, bb.mul(e_aim.re)).mul(inv_det),
+                    re: c.mul_sub(e.re, bb.mul(e.im)),
+                    im: a.mul_sub(e.im, bb.mul(e.re)),
                 };
-                for (step, col) in step.iter_mut().zip(&w.cols[..n]) {
-                    *step = Vc::get(col, g).dot(towards);
+                for (d, col) in d.iter_mut().zip(&w.cols[..n]) {
+                    *d = Vc::get(col, g).dot(towards);
                 }
-                // The matrix is singular only in degenerate poses: a group without one
-                // skips the transpose step it falls back on.
-                if !regular.all() {
+                let coef = shorten.div(det);
+                if regular.all() {
+                    coef
+                } else {
+                    // The matrix is singular only in degenerate poses: a group with one
+                    // falls back on the transpose step there, and caps the blend.
                     let mut fallback = [zero; CAP];
-                    transpose_group(w, e, n, g, &mut fallback);
-                    for (step, fallback) in step.iter_mut().zip(&fallback).take(n) {
-                        *step = regular.select(*step, *fallback);
+                    let alpha = transpose_group(w, e, n, g, &mut fallback);
+                    for (d, fallback) in d.iter_mut().zip(&fallback).take(n) {
+                        *d = regular.select(d.mul(coef), fallback.mul(alpha));
                     }
+                    V::splat(1.0)
                 }
             }
-        }
+        };
         let mut largest = zero;
-        for step in &step[..n] {
-            largest = largest.max(step.abs());
+        for d in &d[..n] {
+            largest = largest.max(d.abs());
         }
-        // The generic `over.select(cap / largest, 1)` with `over = largest > cap`, without the
-        // branch on whether any lane is over, which varies from group to group: `min`
-        // takes 1 where the quotient is at least 1, infinite (a zero step) or NaN.
-        let scale = cap.div(largest).min(V::splat(1.0));
-        for (j, step) in step.iter().enumerate().take(n) {
-            step.mul(scale).put(&mut w.p[j].re, g);
+        let factor = cap.div(largest).min(coef.abs()).or(coef.and(sign));
+        for (j, d) in d.iter().enumerate().take(n) {
+            d.mul(factor).put(&mut w.p[j].re, g);
         }
     }
     // The turns, each clamped to its joint's arc.
@@ -855,7 +861,8 @@ pub(super) fn jacobian_step<const CAP: usize>(
     }
 }
 
-/// The transpose step `α Jᵀe` of group `g` (the generic `transpose_step`), into `step`.
+/// Buss's `α` for group `g`'s transpose step `α Jᵀe` (the generic `transpose_step`), with
+/// `Jᵀe` into `step`.
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 fn transpose_group<const CAP: usize>(
@@ -864,7 +871,7 @@ fn transpose_group<const CAP: usize>(
     n: usize,
     g: usize,
     step: &mut [V; CAP],
-) {
+) -> V {
     let zero = V::splat(0.0);
     let mut jjte = Vc { re: zero, im: zero };
     for j in 0..n {
@@ -873,12 +880,9 @@ fn transpose_group<const CAP: usize>(
     }
     let denom = jjte.norm_sq();
     // Zero where `JJᵀe` vanishes: the comparison's mask clears every bit of those lanes.
-    let alpha = denom
+    denom
         .gt(V::splat(f32::MIN_POSITIVE))
-        .and(e.dot(jjte).div(denom));
-    for step in &mut step[..n] {
-        *step = alpha.mul(*step);
-    }
+        .and(e.dot(jjte).div(denom))
 }
 
 /// The generic `two_link_lanes` (the closed form on compact two-link blocks, see
