@@ -24,10 +24,11 @@
 
 use std::arch::x86_64::{
     __m256, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_add_ps,
-    _mm256_and_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_castsi256_ps, _mm256_cmp_ps,
-    _mm256_div_ps, _mm256_fmadd_ps, _mm256_fmsub_ps, _mm256_fnmadd_ps, _mm256_load_ps,
-    _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps, _mm256_rsqrt_ps,
-    _mm256_set1_epi32, _mm256_set1_ps, _mm256_store_ps, _mm256_sub_ps, _mm256_xor_ps,
+    _mm256_and_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_castps_si256, _mm256_castsi256_ps,
+    _mm256_cmp_ps, _mm256_div_ps, _mm256_fmadd_ps, _mm256_fmsub_ps, _mm256_fnmadd_ps,
+    _mm256_load_ps, _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps,
+    _mm256_rsqrt_ps, _mm256_set1_epi32, _mm256_set1_ps, _mm256_srai_epi32, _mm256_store_ps,
+    _mm256_sub_ps, _mm256_xor_ps,
 };
 
 use super::Layout;
@@ -158,6 +159,15 @@ impl V {
     #[inline]
     fn and_not(self, x: Self) -> Self {
         Self(std::array::from_fn(|k| _mm256_andnot_ps(self.0[k], x.0[k])))
+    }
+
+    /// A comparison's mask (every bit of a lane set or none) from each lane's sign bit.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn spread_sign(self) -> Self {
+        Self(std::array::from_fn(|k| {
+            _mm256_castsi256_ps(_mm256_srai_epi32::<31>(_mm256_castps_si256(self.0[k])))
+        }))
     }
 
     /// With `self` a mask: whether every lane is set.
@@ -652,9 +662,7 @@ fn cos_sin_half(x: V) -> Vc {
     let odd = z.mul_add(V::splat(8.259_795_9e-3), V::splat(-1.666_603_2e-1));
     let even = z.mul_add(V::splat(-1.379_258_1e-3), V::splat(4.166_577_6e-2));
     Vc {
-        re: z
-            .mul(z)
-            .mul_add(even, V::splat(-0.5).mul_add(z, V::splat(1.0))),
+        re: z.mul_add(z.mul_add(even, V::splat(-0.5)), V::splat(1.0)),
         im: x.mul(z).mul_add(odd, x),
     }
 }
@@ -670,18 +678,29 @@ pub(super) struct JacobianScratch<const CAP: usize> {
     /// The free end and the error `aim - end`.
     end: C,
     e: C,
+    /// The lanes that limit each joint, as sign bits.
+    limited: [F; CAP],
 }
 
 impl<const CAP: usize> JacobianScratch<CAP> {
-    /// Zeroed scratch.
-    pub(super) fn new() -> Self {
+    /// Scratch for a block with `n` links, laid out as `lay`, in the slab `s`.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(super) fn new(s: &[F], lay: Layout, n: usize) -> Self {
         let zero = C::new(F::ZERO, F::ZERO);
+        let mut limited = [F::ZERO; CAP];
+        for (j, limited) in limited.iter_mut().enumerate().take(n) {
+            for g in 0..GROUPS {
+                V::get(&s[lay.mode(j)], g).gt(V::splat(0.0)).put(limited, g);
+            }
+        }
         Self {
             p: [zero; CAP],
             cols: [zero; CAP],
             dots: [F::ZERO; CAP],
             end: zero,
             e: zero,
+            limited,
         }
     }
 }
@@ -732,10 +751,16 @@ pub(super) fn jacobian_step<const CAP: usize>(
         Vc::get(&aim, g).sub(*end).put(&mut w.e, g);
     }
     // The columns `ẑ × (end - pⱼ)` and their products with the error, zeroed where the
-    // joint sits on a limit (within 1e-6 rad) that the error pushes it past. The generic
-    // test, `|sin(max - a)| <= 1e-6` with `cos(max - a) > 0`, is here the chord from the
-    // rotation to the limit's, `|r - hi|² <= 1e-12`: the same but for rounding (the chord of
-    // 1e-6 rad is 1e-6 to twelve digits), in two products instead of four.
+    // joint sits on a limit (within 1e-6 rad) that the error pushes it past.
+    //
+    // The generic test, `|sin(max - a)| <= 1e-6` with `cos(max - a) > 0`, is here the chord
+    // from the rotation to the limit's, `|r - hi|² - 1e-12`, negative at the limit: the same
+    // but for rounding (the chord of 1e-6 rad is 1e-6 to twelve digits). The tests are
+    // sign bits combined with bitwise operations, no comparisons (which take the
+    // multipliers' ports): pushed past the upper limit is a product with its sign bit clear,
+    // past the lower one set. A product of exactly zero counts as a push here (and not in the
+    // generic test), which changes nothing: it is zero only where the error is, and a zero
+    // error makes a zero step either way.
     let near_sq = V::splat(1e-12);
     for j in 0..n {
         let limit = limits[j];
@@ -749,14 +774,20 @@ pub(super) fn jacobian_step<const CAP: usize>(
             let dot = col.dot(e);
             let (col, dot) = if limit.limited {
                 let rj = Vc::get(&r[j], g);
-                let lo = Vc::of(s, lay.lo_re(j), lay.lo_im(j), g);
-                let hi = Vc::of(s, lay.hi_re(j), lay.hi_im(j), g);
-                let at_max = rj.sub(hi).norm_sq().le(near_sq);
-                let at_min = rj.sub(lo).norm_sq().le(near_sq);
-                let limited = V::get(&s[lay.mode(j)], g).gt(zero);
-                let blocked = limited.and(dot.gt(zero).and(at_max).or(dot.lt(zero).and(at_min)));
-                // Zeroed by clearing every bit (the mask is a comparison's, all ones or
-                // none): no blend.
+                let to_max = rj.sub(Vc::of(s, lay.hi_re(j), lay.hi_im(j), g));
+                let to_min = rj.sub(Vc::of(s, lay.lo_re(j), lay.lo_im(j), g));
+                let at_max = to_max
+                    .re
+                    .mul_add(to_max.re, to_max.im.mul_sub(to_max.im, near_sq));
+                let at_min = to_min
+                    .re
+                    .mul_add(to_min.re, to_min.im.mul_sub(to_min.im, near_sq));
+                let blocked = dot
+                    .and_not(at_max)
+                    .or(at_min.and(dot))
+                    .and(V::get(&w.limited[j], g))
+                    .spread_sign();
+                // Zeroed by clearing every bit: no blend.
                 (
                     Vc {
                         re: blocked.and_not(col.re),

@@ -1477,7 +1477,7 @@ kernels!(
             return;
         }
         let damped = lambda_sq.map(|lambda_sq| (lambda_sq, F::splat(0.25) * b.reach()));
-        let mut scratch = crate::batch::groups::JacobianScratch::new();
+        let mut scratch = crate::batch::groups::JacobianScratch::new(b.s(), b.lay(), b.links());
         for _ in 0..iterations {
             crate::batch::groups::jacobian_step(
                 b.s(),
