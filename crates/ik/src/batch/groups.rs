@@ -578,7 +578,12 @@ pub(super) fn ccd_sweep<const CAP: usize>(
         for (g, (end, dir)) in end.iter_mut().zip(&mut dir).enumerate() {
             let len = V::get(&s[lay.length(j)], g);
             end.put(&mut p[j], g);
-            *dir = dir.mul(Vc::get(&r[j], g));
+            // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
+            *dir = if j == 0 {
+                Vc::get(&r[0], g)
+            } else {
+                dir.mul(Vc::get(&r[j], g))
+            };
             *end = dir.scale_add(len, *end);
         }
     }
@@ -598,7 +603,11 @@ pub(super) fn ccd_sweep<const CAP: usize>(
             };
             let k = end_sq.mul(target_sq).rsqrt();
             let old = Vc::get(&r[j], g);
-            let free = old.mul(raw.scale(k)).renormalize();
+            // The new rotation before its normalisation: a positive multiple of it, which
+            // the arc tests read.
+            let turned_raw = old.mul(raw);
+            let free = turned_raw.scale(k);
+            let free = free.scale(V::splat(-0.5).mul_add(free.norm_sq(), V::splat(1.5)));
             // Where the turn stays in the arc, the end lands on the line to the target, as
             // far from the pivot as it was: `pivot + to_target |to_end| / |to_target|`.
             // Where it is clamped, the end turns with the joint from `old` to the arc's end.
@@ -608,12 +617,17 @@ pub(super) fn ccd_sweep<const CAP: usize>(
             // generic one's. Both agree with the generic step but for rounding.
             let reached = to_target.scale_add(end_sq.mul(k), pivot);
             let (turned, moved) = if limit.limited {
-                let (inside, nearer) = arc_tests(s, lay, j, limit, g, old.mul(raw));
-                let clamped = nearer.mul(to_end.mul_conj(old)).add(pivot);
-                (
-                    Vc::select(inside, free, nearer),
-                    Vc::select(inside, reached, clamped),
-                )
+                let (inside, nearer) = arc_tests(s, lay, j, limit, g, turned_raw);
+                // A group with no lane clamped skips the clamped end and the blends.
+                if inside.all() {
+                    (free, reached)
+                } else {
+                    let clamped = nearer.mul(to_end.mul_conj(old)).add(pivot);
+                    (
+                        Vc::select(inside, free, nearer),
+                        Vc::select(inside, reached, clamped),
+                    )
+                }
             } else {
                 (free, reached)
             };
