@@ -832,10 +832,9 @@ pub(super) fn jacobian_step<const CAP: usize>(
                 let (lambda_sq, reach_cap) = (V::get(&lambda_sq, g), V::get(&reach_cap, g));
                 // The error, at most a quarter of the reach ahead: the system is linear in it,
                 // so its scale joins the factor and its root runs beside the matrix.
-                let len_sq = e.norm_sq();
-                let shorten = len_sq
-                    .gt(reach_cap.mul(reach_cap))
-                    .select(reach_cap.mul(len_sq.rsqrt()), V::splat(1.0));
+                // `min` takes 1 where the error is shorter, and where the root is NaN (a zero
+                // error).
+                let shorten = reach_cap.mul(e.norm_sq().rsqrt()).min(V::splat(1.0));
                 let (mut a, mut bb, mut c) = (lambda_sq, zero, lambda_sq);
                 for col in &w.cols[..n] {
                     let col = Vc::get(col, g);
@@ -845,10 +844,9 @@ pub(super) fn jacobian_step<const CAP: usize>(
                 }
                 let det = a.mul_sub(c, bb.mul(bb));
                 let trace = a.add(c);
-                let regular = det
-                    .abs()
-                    .lt(V::splat(f32::INFINITY))
-                    .and(det.gt(V::splat(1e-7).mul(trace).mul(trace)));
+                // The generic test also asks for a finite determinant, which this one implies:
+                // it is at most trace²/4, and an infinite trace fails it.
+                let regular = det.gt(V::splat(1e-7).mul(trace).mul(trace));
                 // (JJᵀ + λ²I)⁻¹ e is `towards / det`.
                 let towards = Vc {
                     re: c.mul_sub(e.re, bb.mul(e.im)),
