@@ -1,19 +1,26 @@
-//! The AVX2 kernels' plain FABRIK pass, plain CCD sweep and two-link closed form, worked
-//! through a block eight chains (one register) at a time inside each joint step.
+//! The AVX2 kernels' plain FABRIK pass, plain CCD sweep, plain Jacobian-transpose and
+//! damped-least-squares step and two-link closed form, worked through a block eight chains
+//! (one register) at a time inside each step.
 //!
 //! The generic kernels compute every operation for all of a block's lanes before the next,
 //! so a 32-lane float is four of AVX2's sixteen registers and a step's values do not fit:
 //! about half of the generic pass's instructions move spilled values to and from the
 //! stack. Here each step runs to its end for one group of eight chains before the next
 //! group starts. A group's values fit the registers, and the groups, which do not depend on
-//! each other, still overlap in the core. The operations are the generic kernels' but where
-//! a step's chain of dependent operations could be shortened: the joint-limit tests read
-//! the sign of the unnormalised rotation, which they can start before the square root is
-//! done, and CCD moves the free end straight onto the line to the target instead of
-//! turning it by the new rotation. Those agree with the generic kernels but for rounding
-//! (a lane whose rotation sits on an arc's end may round the other way); the unit tests
-//! `instruction_sets_agree_on_blocks_with_one_shape_of_arc`,
-//! `every_instruction_set_agrees_with_the_portable_kernels` and
+//! each other, still overlap in the core. The Jacobian step runs in phases (the columns
+//! joint by joint, the step's scale group by group, the turns joint by joint), each a short
+//! chain per group. The operations are the generic kernels' but where a step's chain of
+//! dependent operations could be shortened or its multiplications and comparisons (which
+//! share the multipliers' ports) thinned: the joint-limit tests read the sign of the
+//! unnormalised rotation, which they can start before the square root is done, and take
+//! their answers from sign bits instead of comparisons; CCD moves the free end straight
+//! onto the line to the target instead of turning it by the new rotation; the Jacobian
+//! step folds its cap into one factor per chain, tests "at a limit" as a chord, and turns
+//! by a polynomial a degree shorter where the turns are at most 0.5 rad. Those agree with
+//! the generic kernels but for rounding (a lane whose rotation sits on an arc's end may
+//! round the other way); the unit tests `instruction_sets_agree_on_blocks_with_one_shape_of_arc`,
+//! `every_instruction_set_agrees_with_the_portable_kernels`,
+//! `every_instruction_set_agrees_on_jacobian_steps_of_every_size` and
 //! `every_instruction_set_agrees_on_two_link_limbs` check them against the portable kernels.
 //!
 //! Only code that runs after the CPU was found to have AVX2 and FMA may call into this
@@ -299,11 +306,12 @@ impl Vc {
         }
     }
 
-    /// One Newton step towards unit length, as the generic `renormalize`.
+    /// One Newton step towards unit length, `1.5 - 0.5 |z|²` fused (the generic
+    /// `renormalize`, but for its rounding).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
     fn renormalize(self) -> Self {
-        let k = V::splat(1.5).sub(V::splat(0.5).mul(self.norm_sq()));
+        let k = V::splat(-0.5).mul_add(self.norm_sq(), V::splat(1.5));
         self.scale(k)
     }
 
@@ -606,8 +614,7 @@ pub(super) fn ccd_sweep<const CAP: usize>(
             // The new rotation before its normalisation: a positive multiple of it, which
             // the arc tests read.
             let turned_raw = old.mul(raw);
-            let free = turned_raw.scale(k);
-            let free = free.scale(V::splat(-0.5).mul_add(free.norm_sq(), V::splat(1.5)));
+            let free = turned_raw.scale(k).renormalize();
             // Where the turn stays in the arc, the end lands on the line to the target, as
             // far from the pivot as it was: `pivot + to_target |to_end| / |to_target|`.
             // Where it is clamped, the end turns with the joint from `old` to the arc's end.
@@ -817,12 +824,13 @@ pub(super) fn jacobian_step<const CAP: usize>(
         }
     }
     // The step, group by group, capped at `max_step`, into `p`. Each step is a direction
-    // `d` times a factor per chain (Buss's `α` for the transpose), and the cap,
+    // `d` times a factor per chain, `coef`, which is never negative: Buss's `α` for the
+    // transpose is `|Jᵀe|² / |JJᵀe|²`, and damped least squares divides by the determinant
+    // only where the matrix is regular, which makes it positive. The cap,
     // `min(max_step / max|dⱼ·coef|, 1)`, is folded into the factor as
-    // `sign(coef) min(max_step / max|dⱼ|, |coef|)`: the two divides run side by side
-    // instead of one after the other, and a zero or NaN step gives what the generic cap does.
+    // `min(max_step / max|dⱼ|, coef)`: the two divides run side by side instead of one after
+    // the other, and a zero or NaN step gives what the generic cap does.
     let cap = V::splat(max_step);
-    let sign = V::splat(-0.0);
     for g in 0..GROUPS {
         let e = Vc::get(&w.e, g);
         let mut d = [zero; CAP];
@@ -874,7 +882,7 @@ pub(super) fn jacobian_step<const CAP: usize>(
         for d in &d[..n] {
             largest = largest.max(d.abs());
         }
-        let factor = cap.div(largest).min(coef.abs()).or(coef.and(sign));
+        let factor = cap.div(largest).min(coef);
         for (j, d) in d.iter().enumerate().take(n) {
             d.mul(factor).put(&mut w.p[j].re, g);
         }
@@ -891,8 +899,7 @@ pub(super) fn jacobian_step<const CAP: usize>(
                 cos_sin_small(x)
             };
             let raw = Vc::get(&r[j], g).mul(turn);
-            // One Newton step towards unit length, fused (the generic `renormalize`).
-            let unit = raw.scale(V::splat(-0.5).mul_add(raw.norm_sq(), V::splat(1.5)));
+            let unit = raw.renormalize();
             let turned = if limit.limited {
                 let (inside, nearer) = arc_tests(s, lay, j, limit, g, raw);
                 Vc::select(inside, unit, nearer)
@@ -989,6 +996,49 @@ pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
             elbow.im.put(&mut b[field::ELBOW_Y], g);
             end.re.put(&mut b[field::END_X], g);
             end.im.put(&mut b[field::END_Y], g);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{V, cos_sin_half, cos_sin_small};
+
+    /// The worst error of `f`'s angle (against `x`) and of its length (against 1) on
+    /// `x ∈ [-limit, limit]`, in eight lanes at a time.
+    fn worst(f: unsafe fn(V) -> super::Vc, limit: f64) -> (f64, f64) {
+        let (mut angle, mut length) = (0.0_f64, 0.0_f64);
+        for k in -4000..=4000 {
+            let x = (limit * f64::from(k) / 4000.0) as f32;
+            // SAFETY: the callers run this only where the CPU has AVX2 and FMA.
+            let cs = unsafe { f(V::splat(x)) };
+            let (mut re, mut im) = ([0.0_f32; 8], [0.0_f32; 8]);
+            // SAFETY: as above; eight floats each.
+            unsafe {
+                std::arch::x86_64::_mm256_storeu_ps(re.as_mut_ptr(), cs.re.0[0]);
+                std::arch::x86_64::_mm256_storeu_ps(im.as_mut_ptr(), cs.im.0[0]);
+            }
+            let (re, im) = (f64::from(re[0]), f64::from(im[0]));
+            angle = angle.max((im.atan2(re) - f64::from(x)).abs());
+            length = length.max((re.hypot(im) - 1.0).abs());
+        }
+        (angle, length)
+    }
+
+    /// The turn polynomials keep the angle to within a few units in the last place and
+    /// the length well inside what one Newton step brings back to 1, each on its range.
+    #[test]
+    fn turn_polynomials_are_within_rounding_on_their_ranges() {
+        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+            return;
+        }
+        for (name, f, limit) in [
+            ("half", cos_sin_half as unsafe fn(V) -> super::Vc, 0.5),
+            ("small", cos_sin_small, std::f64::consts::FRAC_PI_4),
+        ] {
+            let (angle, length) = worst(f, limit);
+            assert!(angle < 1.5e-7, "{name}: angle off by {angle:e}");
+            assert!(length < 3e-7, "{name}: length off by {length:e}");
         }
     }
 }

@@ -1713,7 +1713,17 @@ mod tests {
     /// `1e-3` of the reach (for a full solve, unless the two ends are as far from the
     /// target, to that much).
     fn paths_differ(batch: &ChainBatch, solver: Solver, plain: Option<u32>) -> Vec<(Isa, usize)> {
-        let params = SolveParams::default();
+        paths_differ_with(batch, solver, plain, &SolveParams::default())
+    }
+
+    /// [`paths_differ`] with `params`.
+    fn paths_differ_with(
+        batch: &ChainBatch,
+        solver: Solver,
+        plain: Option<u32>,
+        params: &SolveParams,
+    ) -> Vec<(Isa, usize)> {
+        let params = *params;
         let run = |isa: Isa| {
             let mut b = batch.clone();
             match plain {
@@ -1862,6 +1872,44 @@ mod tests {
                             assert!(
                                 differ <= (batch.len() * allowed).div_ceil(100),
                                 "{isa:?} {solver}, {links} links, arc {arc:?}, {plain:?}: {differ} of {} chains differ",
+                                batch.len()
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The plain Jacobian steps (transpose, pseudo-inverse, damped least squares) of every
+    /// instruction set against the portable ones, with every size of step cap the kernels
+    /// treat apart: up to 0.5 rad (AVX2's shorter polynomial), up to π/4, and larger (AVX2
+    /// falls back on the generic step); on blocks of mixed, narrow and wide arcs, the
+    /// pseudo-inverse's singular matrices among them.
+    #[test]
+    fn every_instruction_set_agrees_on_jacobian_steps_of_every_size() {
+        let batches = [
+            seeded_batch(3, 3 * WIDTH + 5, 7),
+            uniform_batch(3, 3 * WIDTH + 5, 8, Some((-1.2, 1.4))),
+            uniform_batch(4, 2 * WIDTH + 3, 9, Some((-2.6, 2.6))),
+        ];
+        for max_step in [0.2, 0.5, 0.7, 1.5] {
+            let params = SolveParams {
+                max_step,
+                ..SolveParams::default()
+            };
+            for batch in &batches {
+                for solver in [
+                    Solver::JacobianTranspose,
+                    Solver::PseudoInverse,
+                    Solver::DampedLeastSquares,
+                ] {
+                    for plain in [1, 10, 40] {
+                        for (isa, differ) in paths_differ_with(batch, solver, Some(plain), &params)
+                        {
+                            assert!(
+                                differ <= batch.len().div_ceil(100),
+                                "{isa:?} {solver}, max_step {max_step}, {plain} steps: {differ} of {} chains differ",
                                 batch.len()
                             );
                         }
