@@ -779,9 +779,10 @@ pub(super) fn jacobian_step<const CAP: usize>(
     // but for rounding (the chord of 1e-6 rad is 1e-6 to twelve digits). The tests are
     // sign bits combined with bitwise operations, no comparisons (which take the
     // multipliers' ports): pushed past the upper limit is a product with its sign bit clear,
-    // past the lower one set. A product of exactly zero counts as a push here (and not in the
-    // generic test), which changes nothing: it is zero only where the error is, and a zero
-    // error makes a zero step either way.
+    // past the lower one set. A product of exactly zero counts as a push here (not in the
+    // generic test). For the transpose that changes nothing (the joint's share of the step is
+    // zero either way); damped least squares, whose matrix the column enters, differs only
+    // where the error is exactly perpendicular to a column at its limit.
     let near_sq = V::splat(1e-12);
     for j in 0..n {
         let limit = limits[j];
