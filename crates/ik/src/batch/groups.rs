@@ -680,7 +680,7 @@ fn cos_sin_small(x: V) -> Vc {
 #[inline]
 fn cos_sin_half(x: V) -> Vc {
     let z = x.mul(x);
-    let odd = z.mul_add(V::splat(8.259_795_9e-3), V::splat(-1.666_603_2e-1));
+    let odd = z.mul_add(V::splat(8.259_796e-3), V::splat(-1.666_603_2e-1));
     let even = z.mul_add(V::splat(-1.379_258_1e-3), V::splat(4.166_577_6e-2));
     Vc {
         re: z.mul_add(z.mul_add(even, V::splat(-0.5)), V::splat(1.0)),
@@ -747,7 +747,7 @@ pub(super) fn jacobian_step<const CAP: usize>(
     limits: &[Arcs; CAP],
     r: &mut [C; CAP],
     aim: C,
-    damped: Option<(F, F)>,
+    damped: Option<&(F, F)>,
     max_step: f32,
     w: &mut JacobianScratch<CAP>,
 ) {
@@ -838,7 +838,7 @@ pub(super) fn jacobian_step<const CAP: usize>(
         let coef = match damped {
             None => transpose_group(w, e, n, g, &mut d),
             Some((lambda_sq, reach_cap)) => {
-                let (lambda_sq, reach_cap) = (V::get(&lambda_sq, g), V::get(&reach_cap, g));
+                let (lambda_sq, reach_cap) = (V::get(lambda_sq, g), V::get(reach_cap, g));
                 // The error, at most a quarter of the reach ahead: the system is linear in it,
                 // so its scale joins the factor and its root runs beside the matrix.
                 // `min` takes 1 where the error is shorter, and where the root is NaN (a zero
@@ -925,9 +925,9 @@ fn transpose_group<const CAP: usize>(
 ) -> V {
     let zero = V::splat(0.0);
     let mut jjte = Vc { re: zero, im: zero };
-    for j in 0..n {
-        step[j] = V::get(&w.dots[j], g);
-        jjte = Vc::get(&w.cols[j], g).scale_add(step[j], jjte);
+    for ((step, dots), col) in step.iter_mut().zip(&w.dots).zip(&w.cols).take(n) {
+        *step = V::get(dots, g);
+        jjte = Vc::get(col, g).scale_add(*step, jjte);
     }
     let denom = jjte.norm_sq();
     // Zero where `JJᵀe` vanishes: the comparison's mask clears every bit of those lanes.

@@ -1472,7 +1472,8 @@ kernels!(
         iterations: u32,
     ) {
         super::align_frame();
-        if !(max_step <= std::f32::consts::FRAC_PI_4) {
+        let small = max_step <= std::f32::consts::FRAC_PI_4;
+        if !small {
             plain_jacobians(b, r, aim, lambda_sq, max_step, iterations);
             return;
         }
@@ -1486,7 +1487,7 @@ kernels!(
                 &b.arcs,
                 r,
                 aim,
-                damped,
+                damped.as_ref(),
                 max_step,
                 &mut scratch,
             );
