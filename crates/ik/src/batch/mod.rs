@@ -29,9 +29,10 @@
 //! is picked at run time (AVX-512, AVX2, else SSE2); the AVX-512 and AVX2 paths normalise
 //! vectors with the hardware reciprocal-square-root estimate and one Newton step, so the
 //! three paths agree to rounding (about `1e-7` relative), not bit for bit. On AVX2 the plain
-//! FABRIK pass, the plain CCD sweep and the two-link closed form also work through a block
-//! eight chains at a time, with a few steps reordered so that fewer operations wait on each
-//! other; they too agree with the other paths to rounding.
+//! FABRIK pass, the plain CCD sweep, the plain Jacobian-transpose, pseudo-inverse and DLS
+//! steps (for a `max_step` up to π/4) and the two-link closed form also work through a
+//! block eight chains at a time, with a few steps reordered so that fewer operations wait on
+//! each other; they too agree with the other paths to rounding.
 //!
 //! The closed form gives positions with no trigonometry at all: angles are only computed
 //! (one `atan2` per joint) when asked for with [`ChainBatch::angles`]. Limbs that need no
