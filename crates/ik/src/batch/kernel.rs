@@ -1067,8 +1067,7 @@ macro_rules! kernels {
             }
         }
 
-        /// `iterations` steps of [`plain_jacobian`].
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        /// `iterations` steps of [`plain_jacobian`] (on AVX2, for steps capped above π/4).
         $(#[target_feature(enable = $feature)])?
         #[inline]
         fn plain_jacobians<const CAP: usize>(
