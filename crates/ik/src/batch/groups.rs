@@ -726,10 +726,51 @@ impl<const CAP: usize> JacobianScratch<CAP> {
     }
 }
 
+/// What a damped-least-squares (or pseudo-inverse) step needs besides the Jacobian.
+pub(super) struct Damping {
+    /// `λ²`, zero for the pseudo-inverse.
+    pub(super) lambda_sq: F,
+    /// A quarter of the reach: how far ahead the step aims at most; and its square.
+    pub(super) reach_cap: F,
+    pub(super) reach_cap_sq: F,
+    /// Whether `JJᵀ + λ²I` is regular in every pose of every lane of the block (see
+    /// [`Damping::new`]): the step then skips the test.
+    pub(super) always_regular: bool,
+}
+
+impl Damping {
+    /// The damping of a block whose lanes have reach `reach` and `n` links.
+    ///
+    /// With the columns' squares summing to `T`, `det / trace²` of `JJᵀ + λ²I` is at least
+    /// `(1 + u) / (2 + u)²` for `u = T / λ²`, which falls as `u` grows; each column is at
+    /// most the reach long, so `u <= n reach² / λ²`. Where `λ² >= 1e-5 n reach²` (a damping
+    /// of at least `√(1e-5 n)` of the reach: 0.0055 for three links, the default is 0.05)
+    /// the ratio stays above 1e-5, a hundred times the test's 1e-7 and far above the
+    /// determinant's rounding; and where the trace cannot overflow, it is finite. The
+    /// generic test then always passes, so skipping it changes nothing.
+    pub(super) fn new(lambda_sq: F, reach: F, n: usize) -> Self {
+        let links = n as f32;
+        let always_regular = lambda_sq
+            .0
+            .iter()
+            .zip(&reach.0)
+            .all(|(&lambda_sq, &reach)| {
+                let reach_sq = reach * reach;
+                lambda_sq >= 1e-5 * links * reach_sq && 2.0 * lambda_sq + links * reach_sq < 1e37
+            });
+        let reach_cap = F::splat(0.25) * reach;
+        Self {
+            lambda_sq,
+            reach_cap,
+            reach_cap_sq: reach_cap * reach_cap,
+            always_regular,
+        }
+    }
+}
+
 /// The generic `plain_jacobian` on one block, for steps capped at `max_step <= π/4`: one
-/// step of the Jacobian transpose (`damped` is `None`) or of damped least squares
-/// (`damped` is `λ²` and a quarter of the reach), capped at `max_step` per joint, clamped to
-/// the arcs.
+/// step of the Jacobian transpose (`damped` is `None`) or of damped least squares,
+/// capped at `max_step` per joint, clamped to the arcs.
 ///
 /// The generic step runs as one long chain of dependent operations per block, and its
 /// 32-lane values do not fit the registers. Here it runs in four phases, each a short chain
@@ -747,7 +788,7 @@ pub(super) fn jacobian_step<const CAP: usize>(
     limits: &[Arcs; CAP],
     r: &mut [C; CAP],
     aim: C,
-    damped: Option<&(F, F)>,
+    damped: Option<&Damping>,
     max_step: f32,
     w: &mut JacobianScratch<CAP>,
 ) {
@@ -837,13 +878,21 @@ pub(super) fn jacobian_step<const CAP: usize>(
         let mut d = [zero; CAP];
         let coef = match damped {
             None => transpose_group(w, e, n, g, &mut d),
-            Some((lambda_sq, reach_cap)) => {
-                let (lambda_sq, reach_cap) = (V::get(lambda_sq, g), V::get(reach_cap, g));
+            Some(damping) => {
+                let lambda_sq = V::get(&damping.lambda_sq, g);
                 // The error, at most a quarter of the reach ahead: the system is linear in it,
-                // so its scale joins the factor and its root runs beside the matrix.
-                // `min` takes 1 where the error is shorter, and where the root is NaN (a zero
-                // error).
-                let shorten = reach_cap.mul(e.norm_sq().rsqrt()).min(V::splat(1.0));
+                // so its scale joins the factor and its root runs beside the matrix. A group
+                // whose errors are all that short (most, once a solve has got near) skips the
+                // root; `min` takes 1 where the error is shorter, and where the root is NaN (a
+                // zero error).
+                let e_sq = e.norm_sq();
+                let shorten = if e_sq.gt(V::get(&damping.reach_cap_sq, g)).any() {
+                    V::get(&damping.reach_cap, g)
+                        .mul(e_sq.rsqrt())
+                        .min(V::splat(1.0))
+                } else {
+                    V::splat(1.0)
+                };
                 let (mut a, mut bb, mut c) = (lambda_sq, zero, lambda_sq);
                 for col in &w.cols[..n] {
                     let col = Vc::get(col, g);
@@ -852,10 +901,6 @@ pub(super) fn jacobian_step<const CAP: usize>(
                     c = col.im.mul_add(col.im, c);
                 }
                 let det = a.mul_sub(c, bb.mul(bb));
-                let trace = a.add(c);
-                // The generic test also asks for a finite determinant, which this one implies:
-                // it is at most trace²/4, and an infinite trace fails it.
-                let regular = det.gt(V::splat(1e-7).mul(trace).mul(trace));
                 // (JJᵀ + λ²I)⁻¹ e is `towards / det`.
                 let towards = Vc {
                     re: c.mul_sub(e.re, bb.mul(e.im)),
@@ -865,17 +910,25 @@ pub(super) fn jacobian_step<const CAP: usize>(
                     *d = Vc::get(col, g).dot(towards);
                 }
                 let coef = shorten.div(det);
-                if regular.all() {
+                if damping.always_regular {
                     coef
                 } else {
-                    // The matrix is singular only in degenerate poses: a group with one
-                    // falls back on the transpose step there, and caps the blend.
-                    let mut fallback = [zero; CAP];
-                    let alpha = transpose_group(w, e, n, g, &mut fallback);
-                    for (d, fallback) in d.iter_mut().zip(&fallback).take(n) {
-                        *d = regular.select(d.mul(coef), fallback.mul(alpha));
+                    let trace = a.add(c);
+                    // The generic test also asks for a finite determinant, which this one
+                    // implies: it is at most trace²/4, and an infinite trace fails it.
+                    let regular = det.gt(V::splat(1e-7).mul(trace).mul(trace));
+                    if regular.all() {
+                        coef
+                    } else {
+                        // The matrix is singular only in degenerate poses: a group with one
+                        // falls back on the transpose step there, and caps the blend.
+                        let mut fallback = [zero; CAP];
+                        let alpha = transpose_group(w, e, n, g, &mut fallback);
+                        for (d, fallback) in d.iter_mut().zip(&fallback).take(n) {
+                            *d = regular.select(d.mul(coef), fallback.mul(alpha));
+                        }
+                        V::splat(1.0)
                     }
-                    V::splat(1.0)
                 }
             }
         };
@@ -1003,7 +1056,70 @@ pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
 
 #[cfg(test)]
 mod tests {
-    use super::{V, cos_sin_half, cos_sin_small};
+    use super::{Damping, F, V, cos_sin_half, cos_sin_small};
+    use rand::{RngExt, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    /// `Damping::new` vouches for a regular matrix only where the damping is large enough
+    /// against the reach and nothing can overflow.
+    #[test]
+    fn damping_vouches_only_for_what_it_can_prove() {
+        let vouches = |damping: f32, reach: f32, n: usize| {
+            let lambda = damping * reach;
+            Damping::new(F::splat(lambda * lambda), F::splat(reach), n).always_regular
+        };
+        assert!(vouches(0.05, 3.0, 3), "the default damping");
+        assert!(vouches(0.05, 1e6, 32));
+        assert!(!vouches(0.0, 3.0, 3), "the pseudo-inverse");
+        assert!(!vouches(1e-3, 3.0, 3), "too little damping");
+        assert!(!vouches(0.05, 1e19, 3), "a trace that may overflow");
+        // One lane that cannot be vouched for spoils the block.
+        let mut lambda_sq = F::splat(0.01);
+        lambda_sq.0[5] = 0.0;
+        assert!(!Damping::new(lambda_sq, F::splat(2.0), 3).always_regular);
+    }
+
+    /// Where `Damping::new` vouches, the generic test `det > 1e-7 trace²` holds in every
+    /// pose, singular ones (straight, folded) included: seeded chains at the least damping
+    /// it vouches for, the matrix built in `f32` as the generic step builds it.
+    #[test]
+    fn vouched_matrices_pass_the_generic_test() {
+        let mut rng = Pcg64::seed_from_u64(3);
+        for n in [1, 2, 3, 6, 32] {
+            for case in 0..2000 {
+                let lengths: Vec<f32> = (0..n).map(|_| rng.random_range(0.01..3.0)).collect();
+                let angles: Vec<f32> = (0..n)
+                    .map(|_| match case % 4 {
+                        0 => 0.0,
+                        1 => std::f32::consts::PI,
+                        _ => rng.random_range(-3.2..3.2),
+                    })
+                    .collect();
+                let reach: f32 = lengths.iter().sum();
+                // The least λ² that `Damping::new` vouches for, rounded up.
+                let lambda_sq = 1e-5 * n as f32 * reach * reach * (1.0 + 1e-6);
+                assert!(Damping::new(F::splat(lambda_sq), F::splat(reach), n).always_regular);
+                let (mut points, mut at, mut heading) = (Vec::new(), (0.0_f32, 0.0_f32), 0.0);
+                for (&length, &angle) in lengths.iter().zip(&angles) {
+                    points.push(at);
+                    heading += angle;
+                    at = (at.0 + length * heading.cos(), at.1 + length * heading.sin());
+                }
+                let (mut a, mut b, mut c) = (lambda_sq, 0.0_f32, lambda_sq);
+                for p in &points {
+                    let col = (p.1 - at.1, at.0 - p.0);
+                    a += col.0 * col.0;
+                    b += col.0 * col.1;
+                    c += col.1 * col.1;
+                }
+                let (det, trace) = (a * c - b * b, a + c);
+                assert!(
+                    det.is_finite() && det > 1e-7 * trace * trace,
+                    "{n} links, case {case}: det {det}, trace {trace}"
+                );
+            }
+        }
+    }
 
     /// The worst error of `f`'s angle (against `x`) and of its length (against 1) on
     /// `x ∈ [-limit, limit]`, in eight lanes at a time.

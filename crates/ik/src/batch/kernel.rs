@@ -1476,7 +1476,8 @@ kernels!(
             plain_jacobians(b, r, aim, lambda_sq, max_step, iterations);
             return;
         }
-        let damped = lambda_sq.map(|lambda_sq| (lambda_sq, F::splat(0.25) * b.reach()));
+        let damped = lambda_sq
+            .map(|lambda_sq| crate::batch::groups::Damping::new(lambda_sq, b.reach(), b.links()));
         let mut scratch = crate::batch::groups::JacobianScratch::new(b.s(), b.lay(), b.links());
         for _ in 0..iterations {
             crate::batch::groups::jacobian_step(
