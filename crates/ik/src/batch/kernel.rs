@@ -245,7 +245,22 @@ macro_rules! kernels {
             params: &SolveParams,
         ) {
             super::align_frame();
-            for block in slab.chunks_exact_mut(layout.stride()) {
+            let stride = layout.stride();
+            let (start, len) = (slab.as_ptr(), slab.len());
+            // The fields that plain iterations read or write: the lengths, the pose and the
+            // arcs' ends; the modes; the per-chain fields. Not the arcs' middles or the
+            // angles of their ends, which only the full driver reads.
+            let used = [
+                layout.length(0)..layout.mid_re(0),
+                layout.mode(0)..layout.min(0),
+                layout.base_x()..stride,
+            ];
+            for (k, block) in slab.chunks_exact_mut(stride).enumerate() {
+                // Two blocks ahead: one was measured too late for the memory, four no better.
+                let ahead = (k + 2) * stride;
+                for fields in &used {
+                    super::prefetch(start, len, ahead + fields.start, fields.len());
+                }
                 match layout.n {
                     1 => iterate_block::<1>(1, block, solver, iterations, params),
                     2 => iterate_block::<2>(2, block, solver, iterations, params),
@@ -1559,6 +1574,35 @@ impl Arcs {
             wide: all(2.0),
         }
     }
+}
+
+/// Asks the second-level cache for the `count` fields (lanes of every chain of a block) of
+/// the slab at `start` (`len` fields long) from field `from` on; nothing past the slab.
+/// Nothing is read and nothing can fault.
+///
+/// Without it, once a batch outgrows the caches (100,000 3-link chains are 18 MB), a block's
+/// first iteration waited on the memory, one joint's arcs after another: CCD ran 44% slower
+/// per chain at 100,000 chains than at 10,000, FABRIK 23% (criterion). Into the
+/// second-level cache: a little faster at 100,000 chains than into the first in the runs
+/// measured, and no slower below.
+#[inline(always)]
+fn prefetch(start: *const F, len: usize, from: usize, count: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
+        const LINE: usize = 64;
+        let bytes = count.min(len.saturating_sub(from)) * size_of::<F>();
+        let first = start.wrapping_add(from).cast::<i8>();
+        for offset in (0..bytes).step_by(LINE) {
+            // SAFETY: a prefetch reads nothing and cannot fault; the address lies in the slab.
+            #[allow(unsafe_code)]
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T1>(first.wrapping_add(offset));
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (start, len, from, count);
 }
 
 /// Makes the calling kernel realign its stack frame to 64 bytes, by keeping a 64-byte
