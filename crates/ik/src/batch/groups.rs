@@ -726,6 +726,18 @@ impl<const CAP: usize> JacobianScratch<CAP> {
     }
 }
 
+/// How often the Jacobian steps bring their turned rotations back to unit length: every
+/// this many steps, and after the last step of a call, so that the slab always holds unit
+/// rotations.
+///
+/// A turn's polynomial is of unit length to within 3e-7 (a unit test checks it) and the
+/// product rounds once more, so between renormalisations a rotation's length drifts by at
+/// most about 1.5e-6 (3e-8 to 4e-8 a step on the seeded test batches), and the one Newton
+/// step that follows brings it back to within rounding. The steps in between see joint positions off by that much of the reach, far
+/// inside what the kernels are tested to. A clamped joint takes its arc's end, which is
+/// of unit length. Renormalising every step was a fifth of the turns' multiplies.
+pub(super) const RENORMALIZE_EVERY: u32 = 4;
+
 /// What a damped-least-squares (or pseudo-inverse) step needs besides the Jacobian.
 pub(super) struct Damping {
     /// `λ²`, zero for the pseudo-inverse.
@@ -770,7 +782,8 @@ impl Damping {
 
 /// The generic `plain_jacobian` on one block, for steps capped at `max_step <= π/4`: one
 /// step of the Jacobian transpose (`damped` is `None`) or of damped least squares,
-/// capped at `max_step` per joint, clamped to the arcs.
+/// capped at `max_step` per joint, clamped to the arcs. The turned rotations are brought
+/// back to unit length only where `renormalize` is set (see [`RENORMALIZE_EVERY`]).
 ///
 /// The generic step runs as one long chain of dependent operations per block, and its
 /// 32-lane values do not fit the registers. Here it runs in four phases, each a short chain
@@ -790,6 +803,7 @@ pub(super) fn jacobian_step<const CAP: usize>(
     aim: C,
     damped: Option<&Damping>,
     max_step: f32,
+    renormalize: bool,
     w: &mut JacobianScratch<CAP>,
 ) {
     let zero = V::splat(0.0);
@@ -953,7 +967,7 @@ pub(super) fn jacobian_step<const CAP: usize>(
                 cos_sin_small(x)
             };
             let raw = Vc::get(&r[j], g).mul(turn);
-            let unit = raw.renormalize();
+            let unit = if renormalize { raw.renormalize() } else { raw };
             let turned = if limit.limited {
                 let (inside, nearer) = arc_tests(s, lay, j, limit, g, raw);
                 Vc::select(inside, unit, nearer)
@@ -1140,6 +1154,59 @@ mod tests {
             length = length.max((re.hypot(im) - 1.0).abs());
         }
         (angle, length)
+    }
+
+    /// Between renormalisations (see `RENORMALIZE_EVERY`) a rotation turned by either
+    /// polynomial stays within 1.5e-6 of unit length, and the Newton step after brings it
+    /// back to within rounding.
+    #[test]
+    fn rotations_between_renormalisations_stay_near_unit_length() {
+        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+            return;
+        }
+        let mut rng = Pcg64::seed_from_u64(5);
+        for (f, limit) in [
+            (cos_sin_half as unsafe fn(V) -> super::Vc, 0.5_f32),
+            (cos_sin_small, std::f32::consts::FRAC_PI_4),
+        ] {
+            for _ in 0..2000 {
+                let start = rng.random_range(-3.2_f32..3.2);
+                // SAFETY: the CPU has AVX2 and FMA (checked above).
+                let lanes = |x: f32| unsafe { V::splat(x) };
+                let mut r = super::Vc {
+                    re: lanes(start.cos()),
+                    im: lanes(start.sin()),
+                };
+                let length = |r: super::Vc| {
+                    let (mut re, mut im) = ([0.0_f32; 8], [0.0_f32; 8]);
+                    // SAFETY: as above; eight floats each.
+                    unsafe {
+                        std::arch::x86_64::_mm256_storeu_ps(re.as_mut_ptr(), r.re.0[0]);
+                        std::arch::x86_64::_mm256_storeu_ps(im.as_mut_ptr(), r.im.0[0]);
+                    }
+                    f64::from(re[0]).hypot(f64::from(im[0]))
+                };
+                for step in 1..=super::RENORMALIZE_EVERY {
+                    let x = rng.random_range(-limit..limit);
+                    // SAFETY: as above.
+                    r = unsafe {
+                        let turned = r.mul(f(lanes(x)));
+                        if step == super::RENORMALIZE_EVERY {
+                            turned.renormalize()
+                        } else {
+                            turned
+                        }
+                    };
+                    let off = (length(r) - 1.0).abs();
+                    let bound = if step == super::RENORMALIZE_EVERY {
+                        2.5e-7
+                    } else {
+                        1.5e-6
+                    };
+                    assert!(off < bound, "step {step}: length off by {off:e}");
+                }
+            }
+        }
     }
 
     /// The turn polynomials keep the angle to within a few units in the last place and

@@ -1494,7 +1494,10 @@ kernels!(
         let damped = lambda_sq
             .map(|lambda_sq| crate::batch::groups::Damping::new(lambda_sq, b.reach(), b.links()));
         let mut scratch = crate::batch::groups::JacobianScratch::new(b.s(), b.lay(), b.links());
-        for _ in 0..iterations {
+        for i in 0..iterations {
+            // Every fourth step and the last (see `groups::RENORMALIZE_EVERY`).
+            let renormalize = (i + 1) % crate::batch::groups::RENORMALIZE_EVERY == 0
+                || i + 1 == iterations;
             crate::batch::groups::jacobian_step(
                 b.s(),
                 b.lay(),
@@ -1504,6 +1507,7 @@ kernels!(
                 aim,
                 damped.as_ref(),
                 max_step,
+                renormalize,
                 &mut scratch,
             );
         }
@@ -1960,6 +1964,44 @@ mod tests {
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// After any number of plain Jacobian steps the slab holds rotations of unit length to
+    /// rounding, though the AVX2 steps renormalise only every few steps (and after the last).
+    #[test]
+    fn jacobian_steps_leave_unit_rotations() {
+        let batch = seeded_batch(3, 2 * WIDTH + 3, 21);
+        for solver in [Solver::JacobianTranspose, Solver::DampedLeastSquares] {
+            for iterations in 1..=9 {
+                let mut b = batch.clone();
+                Isa::widest().iterate_slab(
+                    &mut b.slab,
+                    b.layout,
+                    solver,
+                    iterations,
+                    &SolveParams::default(),
+                );
+                let lay = b.layout;
+                let worst = b
+                    .slab
+                    .chunks_exact(lay.stride())
+                    .flat_map(|s| {
+                        (0..lay.n).flat_map(move |j| {
+                            (0..WIDTH).map(move |l| {
+                                let (re, im) = (s[lay.rot_re(j)].0[l], s[lay.rot_im(j)].0[l]);
+                                (f64::from(re).hypot(f64::from(im)) - 1.0).abs()
+                            })
+                        })
+                    })
+                    .fold(0.0_f64, f64::max);
+                // Rounding a unit vector's two floats leaves up to about 9e-8 here; three
+                // steps without a renormalisation left 1.4e-7 to 1.5e-7.
+                assert!(
+                    worst < 1.2e-7,
+                    "{solver}, {iterations} steps: a rotation off unit length by {worst:e}"
+                );
             }
         }
     }

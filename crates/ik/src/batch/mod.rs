@@ -32,7 +32,9 @@
 //! FABRIK pass, the plain CCD sweep, the plain Jacobian-transpose, pseudo-inverse and DLS
 //! steps (for a `max_step` up to π/4) and the two-link closed form also work through a
 //! block eight chains at a time, with a few steps reordered so that fewer operations wait on
-//! each other; they too agree with the other paths to rounding.
+//! each other (and the Jacobian steps bring their rotations back to unit length every
+//! fourth step and after the last, not after every step); they too agree with the other
+//! paths to rounding.
 //!
 //! The closed form gives positions with no trigonometry at all: angles are only computed
 //! (one `atan2` per joint) when asked for with [`ChainBatch::angles`]. Limbs that need no
