@@ -561,8 +561,9 @@ fn forward_turn_coincident(
 }
 
 /// The generic `plain_ccd` on one block: one sweep from the free end to the base, each
-/// joint turned to point the free end at `aim` and clamped to its arc. The joint positions
-/// go through `p`; each group's free end stays in registers between the joint steps.
+/// joint turned to point the free end at `aim` and clamped to its arc, the turned rotations
+/// brought back to unit length where `renormalize` is set. The joint positions go through
+/// `p`; each group's free end stays in registers between the joint steps.
 #[target_feature(enable = "avx2,fma")]
 #[inline]
 pub(super) fn ccd_sweep<const CAP: usize>(
@@ -573,6 +574,7 @@ pub(super) fn ccd_sweep<const CAP: usize>(
     r: &mut [C; CAP],
     p: &mut [C; CAP],
     aim: C,
+    renormalize: bool,
 ) {
     let tiny = V::splat(f32::MIN_POSITIVE);
     let zero = V::splat(0.0);
@@ -614,7 +616,11 @@ pub(super) fn ccd_sweep<const CAP: usize>(
             // The new rotation before its normalisation: a positive multiple of it, which
             // the arc tests read.
             let turned_raw = old.mul(raw);
-            let free = turned_raw.scale(k).renormalize();
+            let free = if renormalize {
+                turned_raw.scale(k).renormalize()
+            } else {
+                turned_raw.scale(k)
+            };
             // Where the turn stays in the arc, the end lands on the line to the target, as
             // far from the pivot as it was: `pivot + to_target |to_end| / |to_target|`.
             // Where it is clamped, the end turns with the joint from `old` to the arc's end.
@@ -726,18 +732,6 @@ impl<const CAP: usize> JacobianScratch<CAP> {
     }
 }
 
-/// How often the Jacobian steps bring their turned rotations back to unit length: every
-/// this many steps, and after the last step of a call, so that the slab always holds unit
-/// rotations.
-///
-/// A turn's polynomial is of unit length to within 3e-7 (a unit test checks it) and the
-/// product rounds once more, so between renormalisations a rotation's length drifts by at
-/// most about 1.5e-6 (3e-8 to 4e-8 a step on the seeded test batches), and the one Newton
-/// step that follows brings it back to within rounding. The steps in between see joint positions off by that much of the reach, far
-/// inside what the kernels are tested to. A clamped joint takes its arc's end, which is
-/// of unit length. Renormalising every step was a fifth of the turns' multiplies.
-pub(super) const RENORMALIZE_EVERY: u32 = 4;
-
 /// What a damped-least-squares (or pseudo-inverse) step needs besides the Jacobian.
 pub(super) struct Damping {
     /// `λ²`, zero for the pseudo-inverse.
@@ -783,7 +777,8 @@ impl Damping {
 /// The generic `plain_jacobian` on one block, for steps capped at `max_step <= π/4`: one
 /// step of the Jacobian transpose (`damped` is `None`) or of damped least squares,
 /// capped at `max_step` per joint, clamped to the arcs. The turned rotations are brought
-/// back to unit length only where `renormalize` is set (see [`RENORMALIZE_EVERY`]).
+/// back to unit length only where `renormalize` is set (see
+/// [`RENORMALIZE_EVERY`](super::kernel::RENORMALIZE_EVERY)).
 ///
 /// The generic step runs as one long chain of dependent operations per block, and its
 /// 32-lane values do not fit the registers. Here it runs in four phases, each a short chain
@@ -1156,7 +1151,7 @@ mod tests {
         (angle, length)
     }
 
-    /// Between renormalisations (see `RENORMALIZE_EVERY`) a rotation turned by either
+    /// Between renormalisations (see `kernel::RENORMALIZE_EVERY`) a rotation turned by either
     /// polynomial stays within 1.5e-6 of unit length, and the Newton step after brings it
     /// back to within rounding.
     #[test]
@@ -1186,19 +1181,19 @@ mod tests {
                     }
                     f64::from(re[0]).hypot(f64::from(im[0]))
                 };
-                for step in 1..=super::RENORMALIZE_EVERY {
+                for step in 1..=crate::batch::kernel::RENORMALIZE_EVERY {
                     let x = rng.random_range(-limit..limit);
                     // SAFETY: as above.
                     r = unsafe {
                         let turned = r.mul(f(lanes(x)));
-                        if step == super::RENORMALIZE_EVERY {
+                        if step == crate::batch::kernel::RENORMALIZE_EVERY {
                             turned.renormalize()
                         } else {
                             turned
                         }
                     };
                     let off = (length(r) - 1.0).abs();
-                    let bound = if step == super::RENORMALIZE_EVERY {
+                    let bound = if step == crate::batch::kernel::RENORMALIZE_EVERY {
                         2.5e-7
                     } else {
                         1.5e-6

@@ -581,8 +581,8 @@ macro_rules! kernels {
             match solver {
                 Solver::Fabrik => plain_fabrik(&block, &mut r, aim, iterations),
                 Solver::Ccd => {
-                    for _ in 0..iterations {
-                        $plain_ccd(&block, &mut r, aim);
+                    for i in 0..iterations {
+                        $plain_ccd(&block, &mut r, aim, super::renormalizes(i, iterations));
                     }
                 }
                 _ => {
@@ -955,7 +955,12 @@ macro_rules! kernels {
         #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
         $(#[target_feature(enable = $feature)])?
         #[inline]
-        fn plain_ccd<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C) {
+        fn plain_ccd<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            renormalize: bool,
+        ) {
             super::align_frame();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
@@ -970,7 +975,8 @@ macro_rules! kernels {
                 let w = C::new(to_end.dot(to_target), to_end.cross(to_target));
                 let w = w.scale(rsqrt(w.norm_sq()));
                 let old = r[j];
-                let turned = C::select(ok, b.clamp(j, old.mul(w).renormalize()), old);
+                let unit = if renormalize { old.mul(w).renormalize() } else { old.mul(w) };
+                let turned = C::select(ok, b.clamp(j, unit), old);
                 r[j] = turned;
                 end = C::select(ok, pivot.add(turned.mul_conj(old).mul(to_end)), end);
             }
@@ -1495,9 +1501,7 @@ kernels!(
             .map(|lambda_sq| crate::batch::groups::Damping::new(lambda_sq, b.reach(), b.links()));
         let mut scratch = crate::batch::groups::JacobianScratch::new(b.s(), b.lay(), b.links());
         for i in 0..iterations {
-            // Every fourth step and the last (see `groups::RENORMALIZE_EVERY`).
-            let renormalize = (i + 1) % crate::batch::groups::RENORMALIZE_EVERY == 0
-                || i + 1 == iterations;
+            let renormalize = super::renormalizes(i, iterations);
             crate::batch::groups::jacobian_step(
                 b.s(),
                 b.lay(),
@@ -1516,10 +1520,24 @@ kernels!(
     /// One plain CCD sweep eight chains at a time (see [`crate::batch::groups`]).
     #[target_feature(enable = "avx2,fma")]
     #[inline(never)]
-    fn grouped_ccd<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C) {
+    fn grouped_ccd<const CAP: usize>(
+        b: &Block<'_, CAP>,
+        r: &mut [C; CAP],
+        aim: C,
+        renormalize: bool,
+    ) {
         super::align_frame();
         let mut p = [C::new(F::ZERO, F::ZERO); CAP];
-        crate::batch::groups::ccd_sweep(b.s(), b.lay(), b.links(), &b.arcs, r, &mut p, aim);
+        crate::batch::groups::ccd_sweep(
+            b.s(),
+            b.lay(),
+            b.links(),
+            &b.arcs,
+            r,
+            &mut p,
+            aim,
+            renormalize,
+        );
     }
 
     /// The two-link closed form eight limbs at a time (see [`crate::batch::groups`]).
@@ -1607,6 +1625,26 @@ fn prefetch(start: *const F, len: usize, from: usize, count: usize) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = (start, len, from, count);
+}
+
+/// How often plain CCD sweeps and the AVX2 Jacobian steps bring their turned rotations back
+/// to unit length: every this many iterations, and after the last of a call, so that the
+/// slab always holds unit rotations.
+///
+/// A turn is of unit length to within 3e-7 (a CCD turn by its reciprocal square root, a
+/// Jacobian turn by its polynomial; unit tests check both), and the product rounds once
+/// more. Between renormalisations a rotation's length drifts by at most about 1.5e-6, and
+/// the one Newton step that follows brings it back to within rounding. The iterations in
+/// between see joint positions off by that much of the reach, far inside what the kernels
+/// are tested to. A clamped joint takes its arc's end, which is of unit length.
+/// Renormalising every step was a fifth of the Jacobian turns' multiplies.
+pub(super) const RENORMALIZE_EVERY: u32 = 4;
+
+/// Whether iteration `i` (from 0) of a call with `iterations` renormalises its rotations
+/// (see [`RENORMALIZE_EVERY`]).
+#[inline(always)]
+pub(super) fn renormalizes(i: u32, iterations: u32) -> bool {
+    (i + 1).is_multiple_of(RENORMALIZE_EVERY) || i + 1 == iterations
 }
 
 /// Makes the calling kernel realign its stack frame to 64 bytes, by keeping a 64-byte
@@ -1968,15 +2006,23 @@ mod tests {
         }
     }
 
-    /// After any number of plain Jacobian steps the slab holds rotations of unit length to
-    /// rounding, though the AVX2 steps renormalise only every few steps (and after the last).
+    /// After any number of plain CCD sweeps or Jacobian steps the slab holds rotations of
+    /// unit length to rounding, though the kernels renormalise only every few iterations
+    /// (and after the last), on every instruction set.
     #[test]
-    fn jacobian_steps_leave_unit_rotations() {
+    fn plain_iterations_leave_unit_rotations() {
         let batch = seeded_batch(3, 2 * WIDTH + 3, 21);
-        for solver in [Solver::JacobianTranspose, Solver::DampedLeastSquares] {
+        for (isa, solver) in Isa::available().flat_map(|isa| {
+            [
+                Solver::Ccd,
+                Solver::JacobianTranspose,
+                Solver::DampedLeastSquares,
+            ]
+            .map(|solver| (isa, solver))
+        }) {
             for iterations in 1..=9 {
                 let mut b = batch.clone();
-                Isa::widest().iterate_slab(
+                isa.iterate_slab(
                     &mut b.slab,
                     b.layout,
                     solver,
@@ -1996,11 +2042,11 @@ mod tests {
                         })
                     })
                     .fold(0.0_f64, f64::max);
-                // Rounding a unit vector's two floats leaves up to about 9e-8 here; three
-                // steps without a renormalisation left 1.4e-7 to 1.5e-7.
+                // Rounding a unit vector's two floats left up to 1.0e-7 here; three CCD
+                // sweeps without a renormalisation left 1.9e-7.
                 assert!(
-                    worst < 1.2e-7,
-                    "{solver}, {iterations} steps: a rotation off unit length by {worst:e}"
+                    worst < 1.5e-7,
+                    "{isa:?} {solver}, {iterations} steps: a rotation off unit length by {worst:e}"
                 );
             }
         }
