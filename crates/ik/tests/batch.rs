@@ -84,6 +84,19 @@ fn compare_with(
             assert_eq!(got.iterations, want.iterations);
             assert_eq!((got.restarts, got.stalls), (0, 0));
         }
+        // The report's distance is the free end's, and "reached" follows from it.
+        let scale = chain.reach() + case.target.length();
+        assert!(
+            (got.distance - got.end.distance(case.target)).abs() <= 1e-5 * scale,
+            "{solver}: reported distance {} for an end {} away",
+            got.distance,
+            got.end.distance(case.target)
+        );
+        assert_eq!(
+            got.reached,
+            got.distance <= params.tolerance * chain.reach(),
+            "{solver}: {got:?}"
+        );
         let gap = got.end.distance(chain.end_effector()) / chain.reach();
         // Joint limits hold.
         let angles = batch.angles(i).expect("chain in batch");

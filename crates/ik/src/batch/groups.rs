@@ -34,8 +34,8 @@ use std::arch::x86_64::{
     _mm256_and_ps, _mm256_andnot_ps, _mm256_blendv_ps, _mm256_castps_si256, _mm256_castsi256_ps,
     _mm256_cmp_ps, _mm256_div_ps, _mm256_fmadd_ps, _mm256_fmsub_ps, _mm256_fnmadd_ps,
     _mm256_load_ps, _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps, _mm256_mul_ps, _mm256_or_ps,
-    _mm256_rsqrt_ps, _mm256_set1_epi32, _mm256_set1_ps, _mm256_srai_epi32, _mm256_store_ps,
-    _mm256_sub_ps, _mm256_xor_ps,
+    _mm256_rsqrt_ps, _mm256_set1_epi32, _mm256_set1_ps, _mm256_sqrt_ps, _mm256_srai_epi32,
+    _mm256_store_ps, _mm256_sub_ps, _mm256_xor_ps,
 };
 
 use super::Layout;
@@ -129,8 +129,6 @@ impl V {
         Self(std::array::from_fn(|k| _mm256_xor_ps(self.0[k], sign)))
     }
 
-    /// Mask `and`.
-    /// Mask `or`.
     /// The absolute value (the sign bit cleared, as the generic `abs`).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -139,8 +137,6 @@ impl V {
         Self(std::array::from_fn(|k| _mm256_and_ps(self.0[k], magnitude)))
     }
 
-    /// The smaller of each pair, the second where either is NaN (as the generic `min`).
-    /// The larger of each pair, the second where either is NaN (as the generic `max`).
     /// With `self` a mask: whether any lane is set.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -185,6 +181,13 @@ impl V {
             .iter()
             .fold(self.0[0], |m, &x| _mm256_and_ps(m, x));
         _mm256_movemask_ps(m) == 0xff
+    }
+
+    /// `√x`, correctly rounded (as the generic `sqrt`).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn sqrt(self) -> Self {
+        Self(std::array::from_fn(|k| _mm256_sqrt_ps(self.0[k])))
     }
 
     /// `1/√x`: the estimate and one Newton step ([`rsqrt_ps`]).
@@ -657,6 +660,50 @@ pub(super) fn ccd_sweep<const CAP: usize>(
     }
 }
 
+/// The end of `iterations` plain iterations on one block (the generic `store` with a
+/// plain solve's counters): the pose `r` back into the slab, the distance from the free end
+/// to `target` (relative to the base), whether it is within `tolerance` of the reach, and
+/// the counters (`iterations`, no restarts, no stalls). Group by group, the forward
+/// kinematics stays in registers; the generic store spilled its 32-lane values.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) fn store_plain<const CAP: usize>(
+    s: &mut [F],
+    lay: Layout,
+    n: usize,
+    r: &[C; CAP],
+    target: C,
+    tolerance: f32,
+    iterations: u32,
+) {
+    let zero = V::splat(0.0);
+    let one = V::splat(1.0);
+    let counted = V::splat(f32::from_bits(iterations));
+    let tolerance = V::splat(tolerance);
+    for g in 0..GROUPS {
+        let mut u = Vc { re: one, im: zero };
+        let mut end = Vc { re: zero, im: zero };
+        let mut reach = zero;
+        for (j, rj) in r.iter().enumerate().take(n) {
+            let rj = Vc::get(rj, g);
+            let len = V::get(&s[lay.length(j)], g);
+            u = u.mul(rj);
+            end = u.scale_add(len, end);
+            reach = reach.add(len);
+            rj.re.put(&mut s[lay.rot_re(j)], g);
+            rj.im.put(&mut s[lay.rot_im(j)], g);
+        }
+        let distance = end.sub(Vc::get(&target, g)).norm_sq().sqrt();
+        // A comparison's mask is every bit or none: with 1.0, the generic `to_f`.
+        let reached = distance.le(tolerance.mul(reach)).and(one);
+        distance.put(&mut s[lay.distance()], g);
+        reached.put(&mut s[lay.reached()], g);
+        counted.put(&mut s[lay.iterations()], g);
+        zero.put(&mut s[lay.restarts()], g);
+        zero.put(&mut s[lay.stalls()], g);
+    }
+}
+
 /// `(cos x, sin x)` for `|x| <= π/4`: the generic `cos_sin_small`'s polynomials, each
 /// Horner step fused.
 #[target_feature(enable = "avx2,fma")]
@@ -754,16 +801,25 @@ impl Damping {
     /// the ratio stays above 1e-5, a hundred times the test's 1e-7 and far above the
     /// determinant's rounding; and where the trace cannot overflow, it is finite. The
     /// generic test then always passes, so skipping it changes nothing.
+    ///
+    /// The test runs on whole registers and folds the lanes' answers at the end (lane by
+    /// lane it was a tenth of a plain solve's fixed cost per block).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
     pub(super) fn new(lambda_sq: F, reach: F, n: usize) -> Self {
         let links = n as f32;
-        let always_regular = lambda_sq
-            .0
-            .iter()
-            .zip(&reach.0)
-            .all(|(&lambda_sq, &reach)| {
-                let reach_sq = reach * reach;
-                lambda_sq >= 1e-5 * links * reach_sq && 2.0 * lambda_sq + links * reach_sq < 1e37
-            });
+        let mut regular = V::splat(-0.0);
+        for g in 0..GROUPS {
+            let (lambda_sq, reach) = (V::get(&lambda_sq, g), V::get(&reach, g));
+            let reach_sq = reach.mul(reach);
+            let damped = lambda_sq.ge(V::splat(1e-5 * links).mul(reach_sq));
+            let finite = V::splat(2.0)
+                .mul(lambda_sq)
+                .add(V::splat(links).mul(reach_sq))
+                .lt(V::splat(1e37));
+            regular = regular.and(damped).and(finite);
+        }
+        let always_regular = regular.all();
         let reach_cap = F::splat(0.25) * reach;
         Self {
             lambda_sq,
@@ -1069,13 +1125,28 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_pcg::Pcg64;
 
+    /// Whether the CPU runs the module's code.
+    fn has_avx2() -> bool {
+        is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
+    }
+
+    /// `Damping::new`'s verdict; only where [`has_avx2`].
+    fn always_regular(lambda_sq: F, reach: F, n: usize) -> bool {
+        assert!(has_avx2());
+        // SAFETY: the CPU has AVX2 and FMA, asserted above.
+        unsafe { Damping::new(lambda_sq, reach, n) }.always_regular
+    }
+
     /// `Damping::new` vouches for a regular matrix only where the damping is large enough
     /// against the reach and nothing can overflow.
     #[test]
     fn damping_vouches_only_for_what_it_can_prove() {
+        if !has_avx2() {
+            return;
+        }
         let vouches = |damping: f32, reach: f32, n: usize| {
             let lambda = damping * reach;
-            Damping::new(F::splat(lambda * lambda), F::splat(reach), n).always_regular
+            always_regular(F::splat(lambda * lambda), F::splat(reach), n)
         };
         assert!(vouches(0.05, 3.0, 3), "the default damping");
         assert!(vouches(0.05, 1e6, 32));
@@ -1085,7 +1156,7 @@ mod tests {
         // One lane that cannot be vouched for spoils the block.
         let mut lambda_sq = F::splat(0.01);
         lambda_sq.0[5] = 0.0;
-        assert!(!Damping::new(lambda_sq, F::splat(2.0), 3).always_regular);
+        assert!(!always_regular(lambda_sq, F::splat(2.0), 3));
     }
 
     /// Where `Damping::new` vouches, the generic test `det > 1e-7 trace²` holds in every
@@ -1093,6 +1164,9 @@ mod tests {
     /// it vouches for, the matrix built in `f32` as the generic step builds it.
     #[test]
     fn vouched_matrices_pass_the_generic_test() {
+        if !has_avx2() {
+            return;
+        }
         let mut rng = Pcg64::seed_from_u64(3);
         for n in [1, 2, 3, 6, 32] {
             for case in 0..2000 {
@@ -1107,7 +1181,7 @@ mod tests {
                 let reach: f32 = lengths.iter().sum();
                 // The least λ² that `Damping::new` vouches for, rounded up.
                 let lambda_sq = 1e-5 * n as f32 * reach * reach * (1.0 + 1e-6);
-                assert!(Damping::new(F::splat(lambda_sq), F::splat(reach), n).always_regular);
+                assert!(always_regular(F::splat(lambda_sq), F::splat(reach), n));
                 let (mut points, mut at, mut heading) = (Vec::new(), (0.0_f32, 0.0_f32), 0.0);
                 for (&length, &angle) in lengths.iter().zip(&angles) {
                     points.push(at);

@@ -129,7 +129,7 @@ pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
 macro_rules! kernels {
     (
         $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident, $plain_ccd:ident,
-        $plain_jacobian:ident, $two_link:ident $(, $feature:literal)?
+        $plain_jacobian:ident, $two_link:ident, $plain_store:ident $(, $feature:literal)?
         $(; $($extra:item)*)?
     ) => {
         pub(super) mod $module {
@@ -577,15 +577,17 @@ macro_rules! kernels {
                 slab: &*s,
                 arcs,
             };
-            let (aim, _) = aim_of(&block, solver, target);
+            // FABRIK and CCD aim at the target itself (`aim_of` projects it only for the
+            // Jacobian solvers); they skip its roots and divide.
             match solver {
-                Solver::Fabrik => plain_fabrik(&block, &mut r, aim, iterations),
+                Solver::Fabrik => plain_fabrik(&block, &mut r, target, iterations),
                 Solver::Ccd => {
                     for i in 0..iterations {
-                        $plain_ccd(&block, &mut r, aim, super::renormalizes(i, iterations));
+                        $plain_ccd(&block, &mut r, target, super::renormalizes(i, iterations));
                     }
                 }
                 _ => {
+                    let (aim, _) = aim_of(&block, solver, target);
                     let lambda_sq = match solver {
                         Solver::JacobianTranspose => None,
                         Solver::PseudoInverse => Some(F::ZERO),
@@ -597,11 +599,25 @@ macro_rules! kernels {
                     $plain_jacobian(&block, &mut r, aim, lambda_sq, params.max_step, iterations);
                 }
             }
+            $plain_store(n, s, &r, target, params, iterations);
+        }
+
+        /// [`store`] with the counters of `iterations` plain iterations.
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        #[inline(always)]
+        fn store_plain<const CAP: usize>(
+            n: usize,
+            s: &mut [F],
+            r: &[C; CAP],
+            target: C,
+            params: &SolveParams,
+            iterations: u32,
+        ) {
             let counters = Counters {
                 iterations: [iterations; WIDTH],
                 ..Counters::default()
             };
-            store(n, s, &r, target, params, &counters);
+            store(n, s, r, target, params, &counters);
         }
 
         /// A block's pose, its target relative to the base, which joints some lane limits, and
@@ -650,11 +666,15 @@ macro_rules! kernels {
             s[lay.distance()] = distance;
             s[lay.reached()] = reached.to_f();
             for (field, values) in [
-                (lay.iterations(), counters.iterations),
-                (lay.restarts(), counters.restarts),
-                (lay.stalls(), counters.stalls),
+                (lay.iterations(), &counters.iterations),
+                (lay.restarts(), &counters.restarts),
+                (lay.stalls(), &counters.stalls),
             ] {
-                s[field] = F(values.map(f32::from_bits));
+                // A copy of the bits, which compiles to vector moves (an array `map` here
+                // was a call per counter and block).
+                for (out, &value) in s[field].0.iter_mut().zip(values) {
+                    *out = f32::from_bits(value);
+                }
             }
         }
 
@@ -1473,12 +1493,27 @@ kernels!(
     fabrik_pass,
     plain_ccd,
     plain_jacobians,
-    two_link_lanes
+    two_link_lanes,
+    store_plain
 );
 #[cfg(target_arch = "x86_64")]
 kernels!(
     avx2, rsqrt_avx2, avx, grouped_pass, grouped_ccd, grouped_jacobian, grouped_two_link,
-    "avx2,fma";
+    grouped_store, "avx2,fma";
+    /// [`store_plain`] eight chains at a time (see [`crate::batch::groups`]).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn grouped_store<const CAP: usize>(
+        n: usize,
+        s: &mut [F],
+        r: &[C; CAP],
+        target: C,
+        params: &SolveParams,
+        iterations: u32,
+    ) {
+        let (n, lay) = if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) };
+        crate::batch::groups::store_plain(&mut s[..lay.stride()], lay, n, r, target, params.tolerance, iterations);
+    }
     /// `iterations` plain Jacobian steps eight chains at a time (see
     /// [`crate::batch::groups`]), for steps of at most π/4; [`plain_jacobians`] for larger.
     #[target_feature(enable = "avx2,fma")]
@@ -1569,6 +1604,7 @@ kernels!(
     plain_ccd,
     plain_jacobians,
     two_link_lanes,
+    store_plain,
     "avx512f,fma"
 );
 
@@ -1588,12 +1624,25 @@ pub(super) struct Arcs {
 
 impl Arcs {
     /// The flags of one joint's `mode` field (the exact values 0, 1 and 2).
+    ///
+    /// One pass of bit folds over the lanes, which compiles to a few vector instructions;
+    /// tests that stop at the first lane that decides them were a loop of scalar
+    /// comparisons per joint and block, a sixth of a plain solve's fixed cost per block.
+    #[inline(always)]
     fn of(mode: &F) -> Self {
-        let all = |m: f32| mode.0.iter().all(|&x| x.to_bits() == m.to_bits());
+        let (one, two) = (1.0_f32.to_bits(), 2.0_f32.to_bits());
+        let (mut set, mut not_one, mut not_two) = (0_u32, 0_u32, 0_u32);
+        for &m in &mode.0 {
+            let bits = m.to_bits();
+            set |= bits;
+            not_one |= bits ^ one;
+            not_two |= bits ^ two;
+        }
         Self {
-            limited: mode.0.iter().any(|&m| m != 0.0),
-            narrow: all(1.0),
-            wide: all(2.0),
+            // Any bit but the sign's: some lane is not ±0.
+            limited: set & !(1 << 31) != 0,
+            narrow: not_one == 0,
+            wide: not_two == 0,
         }
     }
 }
