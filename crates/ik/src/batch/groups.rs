@@ -660,6 +660,34 @@ pub(super) fn ccd_sweep<const CAP: usize>(
     }
 }
 
+/// The generic `Block::fk` on one block: joint positions `p` (the base is the origin) and
+/// link directions `u` of the pose `r`, group by group in registers.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+pub(super) fn fk<const CAP: usize>(
+    s: &[F],
+    lay: Layout,
+    n: usize,
+    r: &[C; CAP],
+    p: &mut [C; CAP],
+    u: &mut [C; CAP],
+) {
+    let zero = V::splat(0.0);
+    for g in 0..GROUPS {
+        // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
+        let mut dir = Vc::get(&r[0], g);
+        let mut pos = Vc { re: zero, im: zero };
+        for j in 0..n {
+            if j > 0 {
+                dir = dir.mul(Vc::get(&r[j], g));
+            }
+            pos.put(&mut p[j], g);
+            dir.put(&mut u[j], g);
+            pos = dir.scale_add(V::get(&s[lay.length(j)], g), pos);
+        }
+    }
+}
+
 /// The end of `iterations` plain iterations on one block (the generic `store` with a
 /// plain solve's counters): the pose `r` back into the slab, the distance from the free end
 /// to `target` (relative to the base), whether it is within `tolerance` of the reach, and

@@ -129,7 +129,8 @@ pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
 macro_rules! kernels {
     (
         $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident, $plain_ccd:ident,
-        $plain_jacobian:ident, $two_link:ident, $plain_store:ident $(, $feature:literal)?
+        $plain_jacobian:ident, $two_link:ident, $plain_store:ident, $plain_fk:ident
+        $(, $feature:literal)?
         $(; $($extra:item)*)?
     ) => {
         pub(super) mod $module {
@@ -602,6 +603,18 @@ macro_rules! kernels {
             $plain_store(n, s, &r, target, params, iterations);
         }
 
+        /// [`Block::fk`], the free end dropped.
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        #[inline(always)]
+        fn block_fk<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &[C; CAP],
+            p: &mut [C; CAP],
+            u: &mut [C; CAP],
+        ) {
+            b.fk(r, p, u);
+        }
+
         /// [`store`] with the counters of `iterations` plain iterations.
         #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
         #[inline(always)]
@@ -624,7 +637,9 @@ macro_rules! kernels {
         /// which every lane limits to an arc of at most π.
         #[inline(always)]
         fn load<const CAP: usize>(n: usize, s: &[F]) -> ([C; CAP], C, [super::Arcs; CAP]) {
-            let lay = Layout { n };
+            // A constant layout for the counts with their own copy (see `Block::lay`).
+            let (n, lay) = if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) };
+            let s = &s[..lay.stride()];
             let mut arcs = [super::Arcs::default(); CAP];
             for (j, arcs) in arcs.iter_mut().enumerate().take(n) {
                 *arcs = super::Arcs::of(&s[lay.mode(j)]);
@@ -648,7 +663,8 @@ macro_rules! kernels {
             params: &SolveParams,
             counters: &Counters,
         ) {
-            let lay = Layout { n };
+            let (n, lay) = if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) };
+            let s = &mut s[..lay.stride()];
             let mut u = C::new(F::ONE, F::ZERO);
             let mut end = C::new(F::ZERO, F::ZERO);
             let mut reach = F::ZERO;
@@ -912,7 +928,7 @@ macro_rules! kernels {
             super::align_frame();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
-            b.fk(r, &mut p, &mut u);
+            $plain_fk(b, r, &mut p, &mut u);
             for _ in 0..iterations {
                 $plain_pass(b, r, &mut p, &mut u, aim);
             }
@@ -1494,12 +1510,24 @@ kernels!(
     plain_ccd,
     plain_jacobians,
     two_link_lanes,
-    store_plain
+    store_plain,
+    block_fk
 );
 #[cfg(target_arch = "x86_64")]
 kernels!(
     avx2, rsqrt_avx2, avx, grouped_pass, grouped_ccd, grouped_jacobian, grouped_two_link,
-    grouped_store, "avx2,fma";
+    grouped_store, grouped_fk, "avx2,fma";
+    /// [`Block::fk`] eight chains at a time (see [`crate::batch::groups`]).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn grouped_fk<const CAP: usize>(
+        b: &Block<'_, CAP>,
+        r: &[C; CAP],
+        p: &mut [C; CAP],
+        u: &mut [C; CAP],
+    ) {
+        crate::batch::groups::fk(b.s(), b.lay(), b.links(), r, p, u);
+    }
     /// [`store_plain`] eight chains at a time (see [`crate::batch::groups`]).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -1605,6 +1633,7 @@ kernels!(
     plain_jacobians,
     two_link_lanes,
     store_plain,
+    block_fk,
     "avx512f,fma"
 );
 
