@@ -633,12 +633,18 @@ macro_rules! kernels {
             store(n, s, r, target, params, &counters);
         }
 
+        /// The link count and layout of a block of `n` links: constants for the counts that
+        /// get their own copy of the kernels (see `Block::lay`).
+        #[inline(always)]
+        fn shape<const CAP: usize>(n: usize) -> (usize, Layout) {
+            if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) }
+        }
+
         /// A block's pose, its target relative to the base, which joints some lane limits, and
         /// which every lane limits to an arc of at most π.
         #[inline(always)]
         fn load<const CAP: usize>(n: usize, s: &[F]) -> ([C; CAP], C, [super::Arcs; CAP]) {
-            // A constant layout for the counts with their own copy (see `Block::lay`).
-            let (n, lay) = if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) };
+            let (n, lay) = shape::<CAP>(n);
             let s = &s[..lay.stride()];
             let mut arcs = [super::Arcs::default(); CAP];
             for (j, arcs) in arcs.iter_mut().enumerate().take(n) {
@@ -663,7 +669,7 @@ macro_rules! kernels {
             params: &SolveParams,
             counters: &Counters,
         ) {
-            let (n, lay) = if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) };
+            let (n, lay) = shape::<CAP>(n);
             let s = &mut s[..lay.stride()];
             let mut u = C::new(F::ONE, F::ZERO);
             let mut end = C::new(F::ZERO, F::ZERO);
@@ -1539,7 +1545,7 @@ kernels!(
         params: &SolveParams,
         iterations: u32,
     ) {
-        let (n, lay) = if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) };
+        let (n, lay) = shape::<CAP>(n);
         crate::batch::groups::store_plain(&mut s[..lay.stride()], lay, n, r, target, params.tolerance, iterations);
     }
     /// `iterations` plain Jacobian steps eight chains at a time (see
