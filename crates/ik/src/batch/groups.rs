@@ -1258,7 +1258,7 @@ mod tests {
     /// back to within rounding.
     #[test]
     fn rotations_between_renormalisations_stay_near_unit_length() {
-        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+        if !has_avx2() {
             return;
         }
         let mut rng = Pcg64::seed_from_u64(5);
@@ -1310,7 +1310,7 @@ mod tests {
     /// the length well inside what one Newton step brings back to 1, each on its range.
     #[test]
     fn turn_polynomials_are_within_rounding_on_their_ranges() {
-        if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
+        if !has_avx2() {
             return;
         }
         for (name, f, limit) in [

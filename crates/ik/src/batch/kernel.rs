@@ -1546,7 +1546,8 @@ kernels!(
         iterations: u32,
     ) {
         let (n, lay) = shape::<CAP>(n);
-        crate::batch::groups::store_plain(&mut s[..lay.stride()], lay, n, r, target, params.tolerance, iterations);
+        let s = &mut s[..lay.stride()];
+        crate::batch::groups::store_plain(s, lay, n, r, target, params.tolerance, iterations);
     }
     /// `iterations` plain Jacobian steps eight chains at a time (see
     /// [`crate::batch::groups`]), for steps of at most π/4; [`plain_jacobians`] for larger.
