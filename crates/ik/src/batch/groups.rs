@@ -811,9 +811,8 @@ impl<const CAP: usize> JacobianScratch<CAP> {
 pub(super) struct Damping {
     /// `λ²`, zero for the pseudo-inverse.
     pub(super) lambda_sq: F,
-    /// A quarter of the reach: how far ahead the step aims at most; and its square.
+    /// A quarter of the reach: how far ahead the step aims at most.
     pub(super) reach_cap: F,
-    pub(super) reach_cap_sq: F,
     /// Whether `JJᵀ + λ²I` is regular in every pose of every lane of the block (see
     /// [`Damping::new`]): the step then skips the test.
     pub(super) always_regular: bool,
@@ -848,11 +847,9 @@ impl Damping {
             regular = regular.and(damped).and(finite);
         }
         let always_regular = regular.all();
-        let reach_cap = F::splat(0.25) * reach;
         Self {
             lambda_sq,
-            reach_cap,
-            reach_cap_sq: reach_cap * reach_cap,
+            reach_cap: F::splat(0.25) * reach,
             always_regular,
         }
     }
@@ -974,18 +971,16 @@ pub(super) fn jacobian_step<const CAP: usize>(
             Some(damping) => {
                 let lambda_sq = V::get(&damping.lambda_sq, g);
                 // The error, at most a quarter of the reach ahead: the system is linear in it,
-                // so its scale joins the factor and its root runs beside the matrix. A group
-                // whose errors are all that short (most, once a solve has got near) skips the
-                // root; `min` takes 1 where the error is shorter, and where the root is NaN (a
-                // zero error).
+                // so its scale joins the factor and its root runs beside the matrix. `min`
+                // takes 1 where the error is shorter, and where the root is NaN (a zero
+                // error). Every group takes the root: skipping it for a group whose errors
+                // were all short saved a few operations once a solve had got near, but the
+                // branch mispredicted while errors shrank past the cap, and cost 6-12% of
+                // a 10-iteration solve from random poses.
                 let e_sq = e.norm_sq();
-                let shorten = if e_sq.gt(V::get(&damping.reach_cap_sq, g)).any() {
-                    V::get(&damping.reach_cap, g)
-                        .mul(e_sq.rsqrt())
-                        .min(V::splat(1.0))
-                } else {
-                    V::splat(1.0)
-                };
+                let shorten = V::get(&damping.reach_cap, g)
+                    .mul(e_sq.rsqrt())
+                    .min(V::splat(1.0));
                 let (mut a, mut bb, mut c) = (lambda_sq, zero, lambda_sq);
                 for col in &w.cols[..n] {
                     let col = Vc::get(col, g);
