@@ -975,8 +975,9 @@ pub(super) fn jacobian_step<const CAP: usize>(
                 // takes 1 where the error is shorter, and where the root is NaN (a zero
                 // error). Every group takes the root: skipping it for a group whose errors
                 // were all short saved a few operations once a solve had got near, but the
-                // branch mispredicted while errors shrank past the cap, and cost 6-12% of
-                // a 10-iteration solve from random poses.
+                // branch mispredicted while errors shrank past the cap: without it a
+                // 10-iteration solve from random poses is no slower at 1,000 and 10,000
+                // chains and 9% faster at 100,000 (paired runs, BENCHMARKS.md).
                 let e_sq = e.norm_sq();
                 let shorten = V::get(&damping.reach_cap, g)
                     .mul(e_sq.rsqrt())
