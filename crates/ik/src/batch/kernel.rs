@@ -286,7 +286,6 @@ macro_rules! kernels {
         /// A block's fixed data, read from the slab.
         struct Block<'a, const CAP: usize> {
             n: usize,
-            layout: Layout,
             slab: &'a [F],
             /// How the block's lanes limit each joint: the limit tests are skipped where no
             /// lane limits it, and shortened where every lane's arc has the same shape.
@@ -298,7 +297,7 @@ macro_rules! kernels {
             /// kernels, so that every field's place is known when they compile.
             #[inline(always)]
             fn lay(&self) -> Layout {
-                if CAP <= 6 { Layout { n: CAP } } else { self.layout }
+                shape::<CAP>(self.n).1
             }
 
             /// The block's slab, cut to its stride: with a constant layout, every index
@@ -317,7 +316,7 @@ macro_rules! kernels {
             /// kernels, so their loops over joints unroll completely.
             #[inline(always)]
             fn links(&self) -> usize {
-                if CAP <= 6 { CAP } else { self.n }
+                shape::<CAP>(self.n).0
             }
 
             /// The sum of the link lengths.
@@ -548,7 +547,6 @@ macro_rules! kernels {
             let (mut r, target, arcs) = load::<CAP>(n, s);
             let block = Block::<CAP> {
                 n,
-                layout: Layout { n },
                 slab: &*s,
                 arcs,
             };
@@ -574,7 +572,6 @@ macro_rules! kernels {
             let (mut r, target, arcs) = load::<CAP>(n, s);
             let block = Block::<CAP> {
                 n,
-                layout: Layout { n },
                 slab: &*s,
                 arcs,
             };
@@ -634,7 +631,8 @@ macro_rules! kernels {
         }
 
         /// The link count and layout of a block of `n` links: constants for the counts that
-        /// get their own copy of the kernels (see `Block::lay`).
+        /// get their own copy of the kernels (`CAP` up to 6), so that their loops over joints
+        /// unroll and every field's place is known when they compile.
         #[inline(always)]
         fn shape<const CAP: usize>(n: usize) -> (usize, Layout) {
             if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) }
