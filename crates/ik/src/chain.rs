@@ -73,6 +73,11 @@ impl JointLimit {
     #[inline]
     #[must_use]
     pub fn clamp(self, angle: f32) -> f32 {
+        // Inside, exactly as it is: the turn about the middle below rounds (0 in
+        // [-1.2, 1.4] came back as 6e-8), and a straight chain would no longer be straight.
+        if (self.min..=self.max).contains(&angle) {
+            return angle;
+        }
         let mid = 0.5 * (self.min + self.max);
         (mid + wrap_angle(angle - mid)).clamp(self.min, self.max)
     }

@@ -382,3 +382,24 @@ fn solver_ids_round_trip_and_unknown_ones_are_named() {
     let err = "newton".parse::<Solver>().unwrap_err();
     assert!(err.to_string().contains("`newton`"));
 }
+
+/// An angle inside its limit is left exactly as it is, so a straight chain stays straight:
+/// `clamp` used to turn it about the arc's middle and back, and 0 in `[-1.2, 1.4]` came
+/// back as 6e-8.
+#[test]
+fn clamp_leaves_an_angle_inside_its_limit_exactly_as_it_is() {
+    let limit = JointLimit::new(-1.2, 1.4).expect("valid limit");
+    for angle in [0.0, -1.2, 1.4, 0.3, -0.7, 1e-9, 1.399_999_9] {
+        assert_eq!(limit.clamp(angle).to_bits(), angle.to_bits(), "{angle}");
+    }
+    // Outside, the nearer end still.
+    assert_eq!(limit.clamp(2.0).to_bits(), 1.4_f32.to_bits());
+    assert_eq!(limit.clamp(-2.0).to_bits(), (-1.2_f32).to_bits());
+    // A whole turn away, the turn inside (to rounding).
+    assert!(limit.clamp(2.0 * std::f32::consts::PI).abs() < 1e-6);
+    let straight = Chain::new(Vec2::ZERO, &[1.0; 3], &[0.0; 3])
+        .and_then(|c| c.with_limits(&[None, Some(limit), Some(limit)]))
+        .expect("valid chain");
+    assert_eq!(straight.angles(), &[0.0; 3]);
+    assert_eq!(straight.end_effector(), Vec2::new(3.0, 0.0));
+}
