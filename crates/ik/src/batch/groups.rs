@@ -390,8 +390,9 @@ pub(super) fn fabrik_pass<const CAP: usize>(
     p: &mut [C; CAP],
     u: &mut [C; CAP],
     aim: C,
+    // The squared gap under which two points count as one (`kernel::coincident_sq`).
+    coincident: &F,
 ) -> C {
-    let tiny = V::splat(f32::MIN_POSITIVE);
     let zero = V::splat(0.0);
     // Backward, from the target.
     let mut next: [Vc; GROUPS] = std::array::from_fn(|g| Vc::get(&aim, g));
@@ -400,7 +401,7 @@ pub(super) fn fabrik_pass<const CAP: usize>(
             let len = V::get(&s[lay.length(j)], g);
             let dv = Vc::get(&p[j], g).sub(*next);
             let len_sq = dv.norm_sq();
-            let ok = len_sq.gt(tiny);
+            let ok = len_sq.gt(V::get(coincident, g));
             let mut dir = dv.scale(len_sq.rsqrt());
             // Coincident points keep the link's current direction. They are rare, and a
             // group without one skips the blend.
@@ -433,7 +434,7 @@ pub(super) fn fabrik_pass<const CAP: usize>(
             };
             let dv = towards.sub(pos[g]);
             let len_sq = dv.norm_sq();
-            let ok = len_sq.gt(tiny);
+            let ok = len_sq.gt(V::get(coincident, g));
             let (clamped, d) = if ok.all() {
                 forward_turn(s, lay, j, limit, dv, len_sq, dir[g], g)
             } else {
@@ -578,8 +579,9 @@ pub(super) fn ccd_sweep<const CAP: usize>(
     p: &mut [C; CAP],
     aim: C,
     renormalize: bool,
+    // As in `fabrik_pass`.
+    coincident: &F,
 ) {
-    let tiny = V::splat(f32::MIN_POSITIVE);
     let zero = V::splat(0.0);
     // Forward kinematics: the joint positions (the base is the origin) and the free end.
     let mut end = [Vc { re: zero, im: zero }; GROUPS];
@@ -607,6 +609,7 @@ pub(super) fn ccd_sweep<const CAP: usize>(
             let to_end = end.sub(pivot);
             let to_target = Vc::get(&aim, g).sub(pivot);
             let (end_sq, target_sq) = (to_end.norm_sq(), to_target.norm_sq());
+            let tiny = V::get(coincident, g);
             let ok = end_sq.gt(tiny).and(target_sq.gt(tiny));
             // The turn that points the free end at the target: (dot, cross) over
             // |to_end| |to_target|, the length of (dot, cross).

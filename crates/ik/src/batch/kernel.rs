@@ -68,19 +68,19 @@ impl Isa {
         solver: Solver,
         iterations: u32,
         params: &SolveParams,
+        prefetch: bool,
     ) {
+        let (s, lay, it) = (slab, layout, iterations);
         match self {
-            Self::Portable => portable::iterate_slab(slab, layout, solver, iterations, params),
+            Self::Portable => portable::iterate_slab(s, lay, solver, it, params, prefetch),
             // SAFETY: the CPU has the set (see the type's docs).
             #[cfg(target_arch = "x86_64")]
             #[allow(unsafe_code)]
-            Self::Avx2 => unsafe { avx2::iterate_slab(slab, layout, solver, iterations, params) },
+            Self::Avx2 => unsafe { avx2::iterate_slab(s, lay, solver, it, params, prefetch) },
             // SAFETY: as above.
             #[cfg(target_arch = "x86_64")]
             #[allow(unsafe_code)]
-            Self::Avx512 => unsafe {
-                avx512::iterate_slab(slab, layout, solver, iterations, params);
-            },
+            Self::Avx512 => unsafe { avx512::iterate_slab(s, lay, solver, it, params, prefetch) },
         }
     }
 
@@ -107,15 +107,18 @@ pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params:
 
 /// Runs `iterations` plain iterations (see [`Solver::iterate`](crate::Solver::iterate)) on
 /// every block of `slab`, with the instruction set [`solve_slab`] picks. Not for the
-/// closed form (the caller solves it instead).
+/// closed form (the caller solves it instead). `prefetch` asks for each block's fields
+/// while earlier blocks work (see [`Ahead`]): for a batch of more than
+/// [`Ahead::SMALL_BATCH`] fields, whether `slab` is all of it or a part.
 pub(crate) fn iterate_slab(
     slab: &mut [F],
     layout: Layout,
     solver: Solver,
     iterations: u32,
     params: &SolveParams,
+    prefetch: bool,
 ) {
-    Isa::widest().iterate_slab(slab, layout, solver, iterations, params);
+    Isa::widest().iterate_slab(slab, layout, solver, iterations, params, prefetch);
 }
 
 /// Solves every compact two-link block of `slab` (see [`super::TwoLinkBatch`]) in closed
@@ -244,32 +247,25 @@ macro_rules! kernels {
             solver: Solver,
             iterations: u32,
             params: &SolveParams,
+            prefetch: bool,
         ) {
             super::align_frame();
             let stride = layout.stride();
             let (start, len) = (slab.as_ptr(), slab.len());
-            // The fields that plain iterations read or write: the lengths, the pose and the
-            // arcs' ends; the modes; the per-chain fields. Not the arcs' middles or the
-            // angles of their ends, which only the full driver reads.
-            let used = [
-                layout.length(0)..layout.mid_re(0),
-                layout.mode(0)..layout.min(0),
-                layout.base_x()..stride,
-            ];
+            let per_iteration = super::Ahead::per_iteration(layout, iterations);
             for (k, block) in slab.chunks_exact_mut(stride).enumerate() {
-                // Two blocks ahead: one was measured too late for the memory, four no better.
-                let ahead = (k + 2) * stride;
-                for fields in &used {
-                    super::prefetch(start, len, ahead + fields.start, fields.len());
-                }
+                // Two blocks ahead: the last part is asked for a whole block before it is
+                // needed.
+                let from = (k + 2) * stride;
+                let ahead = &mut super::Ahead::new(start, len, from, layout, per_iteration, prefetch);
                 match layout.n {
-                    1 => iterate_block::<1>(1, block, solver, iterations, params),
-                    2 => iterate_block::<2>(2, block, solver, iterations, params),
-                    3 => iterate_block::<3>(3, block, solver, iterations, params),
-                    4 => iterate_block::<4>(4, block, solver, iterations, params),
-                    5 => iterate_block::<5>(5, block, solver, iterations, params),
-                    6 => iterate_block::<6>(6, block, solver, iterations, params),
-                    n => iterate_block::<32>(n, block, solver, iterations, params),
+                    1 => iterate_block::<1>(1, block, solver, iterations, params, ahead),
+                    2 => iterate_block::<2>(2, block, solver, iterations, params, ahead),
+                    3 => iterate_block::<3>(3, block, solver, iterations, params, ahead),
+                    4 => iterate_block::<4>(4, block, solver, iterations, params, ahead),
+                    5 => iterate_block::<5>(5, block, solver, iterations, params, ahead),
+                    6 => iterate_block::<6>(6, block, solver, iterations, params, ahead),
+                    n => iterate_block::<32>(n, block, solver, iterations, params, ahead),
                 }
             }
         }
@@ -290,9 +286,21 @@ macro_rules! kernels {
             /// How the block's lanes limit each joint: the limit tests are skipped where no
             /// lane limits it, and shortened where every lane's arc has the same shape.
             arcs: [super::Arcs; CAP],
+            /// The squared gap under which the AVX2 FABRIK pass and CCD sweep count two points
+            /// as one (see `groups::coincident_sq`).
+            #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code, reason = "AVX2 reads it"))]
+            coincident: F,
         }
 
-        impl<const CAP: usize> Block<'_, CAP> {
+        impl<'a, const CAP: usize> Block<'a, CAP> {
+            /// The block of `n` links in `slab`, whose arcs are `arcs`.
+            #[inline(always)]
+            fn new(n: usize, slab: &'a [F], arcs: [super::Arcs; CAP]) -> Self {
+                let mut block = Self { n, slab, arcs, coincident: F::ZERO };
+                block.coincident = super::coincident_sq(block.reach());
+                block
+            }
+
             /// The layout: a constant for the small counts that get their own copy of the
             /// kernels, so that every field's place is known when they compile.
             #[inline(always)]
@@ -545,11 +553,7 @@ macro_rules! kernels {
         #[inline]
         fn solve_block<const CAP: usize>(n: usize, s: &mut [F], solver: Solver, params: &SolveParams) {
             let (mut r, target, arcs) = load::<CAP>(n, s);
-            let block = Block::<CAP> {
-                n,
-                slab: &*s,
-                arcs,
-            };
+            let block = Block::<CAP>::new(n, &*s, arcs);
             let mut counters = Counters::default();
             if solver == Solver::ClosedForm {
                 closed_form(&block, &mut r, target, params, &mut counters);
@@ -568,19 +572,20 @@ macro_rules! kernels {
             solver: Solver,
             iterations: u32,
             params: &SolveParams,
+            ahead: &mut super::Ahead,
         ) {
+            if iterations == 0 {
+                ahead.next();
+            }
             let (mut r, target, arcs) = load::<CAP>(n, s);
-            let block = Block::<CAP> {
-                n,
-                slab: &*s,
-                arcs,
-            };
+            let block = Block::<CAP>::new(n, &*s, arcs);
             // FABRIK and CCD aim at the target itself (`aim_of` projects it only for the
             // Jacobian solvers); they skip its roots and divide.
             match solver {
-                Solver::Fabrik => plain_fabrik(&block, &mut r, target, iterations),
+                Solver::Fabrik => plain_fabrik(&block, &mut r, target, iterations, ahead),
                 Solver::Ccd => {
                     for i in 0..iterations {
+                        ahead.next();
                         $plain_ccd(&block, &mut r, target, super::renormalizes(i, iterations));
                     }
                 }
@@ -594,7 +599,15 @@ macro_rules! kernels {
                             Some(lambda * lambda)
                         }
                     };
-                    $plain_jacobian(&block, &mut r, aim, lambda_sq, params.max_step, iterations);
+                    $plain_jacobian(
+                        &block,
+                        &mut r,
+                        aim,
+                        lambda_sq,
+                        params.max_step,
+                        iterations,
+                        ahead,
+                    );
                 }
             }
             $plain_store(n, s, &r, target, params, iterations);
@@ -928,12 +941,19 @@ macro_rules! kernels {
         /// runs once, and no lane is masked: every lane iterates.
         $(#[target_feature(enable = $feature)])?
         #[inline(never)]
-        fn plain_fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, iterations: u32) {
+        fn plain_fabrik<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            iterations: u32,
+            ahead: &mut super::Ahead,
+        ) {
             super::align_frame();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
             $plain_fk(b, r, &mut p, &mut u);
             for _ in 0..iterations {
+                ahead.next();
                 $plain_pass(b, r, &mut p, &mut u, aim);
             }
         }
@@ -1138,8 +1158,10 @@ macro_rules! kernels {
             lambda_sq: Option<F>,
             max_step: f32,
             iterations: u32,
+            ahead: &mut super::Ahead,
         ) {
             for _ in 0..iterations {
+                ahead.next();
                 plain_jacobian(b, r, aim, lambda_sq, F::splat(max_step));
             }
         }
@@ -1558,17 +1580,19 @@ kernels!(
         lambda_sq: Option<F>,
         max_step: f32,
         iterations: u32,
+        ahead: &mut super::Ahead,
     ) {
         super::align_frame();
         let small = max_step <= std::f32::consts::FRAC_PI_4;
         if !small {
-            plain_jacobians(b, r, aim, lambda_sq, max_step, iterations);
+            plain_jacobians(b, r, aim, lambda_sq, max_step, iterations, ahead);
             return;
         }
         let damped = lambda_sq
             .map(|lambda_sq| crate::batch::groups::Damping::new(lambda_sq, b.reach(), b.links()));
         let mut scratch = crate::batch::groups::JacobianScratch::new(b.s(), b.lay(), b.links());
         for i in 0..iterations {
+            ahead.next();
             let renormalize = super::renormalizes(i, iterations);
             crate::batch::groups::jacobian_step(
                 b.s(),
@@ -1605,6 +1629,7 @@ kernels!(
             &mut p,
             aim,
             renormalize,
+            &b.coincident,
         );
     }
 
@@ -1625,7 +1650,7 @@ kernels!(
         u: &mut [C; CAP],
         aim: C,
     ) -> C {
-        crate::batch::groups::fabrik_pass(b.s(), b.lay(), b.links(), &b.arcs, r, p, u, aim)
+        crate::batch::groups::fabrik_pass(b.s(), b.lay(), b.links(), &b.arcs, r, p, u, aim, &b.coincident)
     }
 );
 #[cfg(target_arch = "x86_64")]
@@ -1681,33 +1706,130 @@ impl Arcs {
     }
 }
 
-/// Asks the second-level cache for the `count` fields (lanes of every chain of a block) of
-/// the slab at `start` (`len` fields long) from field `from` on; nothing past the slab.
-/// Nothing is read and nothing can fault.
+/// A block's fields that plain iterations read or write, asked of the second-level cache a
+/// few lines at a time while an earlier block works: [`next`](Self::next) before each of
+/// its iterations. Nothing is read and nothing can fault.
 ///
-/// Without it, once a batch outgrows the caches (100,000 3-link chains are 18 MB), a block's
-/// first iteration waited on the memory, one joint's arcs after another: CCD ran 44% slower
-/// per chain at 100,000 chains than at 10,000, FABRIK 23% (criterion). Into the
-/// second-level cache: a little faster at 100,000 chains than into the first in the runs
-/// measured, and no slower below.
+/// The fields are the lengths, the pose and the arcs' ends; the modes; the per-chain
+/// fields. Not the arcs' middles or the angles of their ends, which only the full driver
+/// reads.
+///
+/// Without any prefetch, once a batch outgrows the caches (100,000 3-link chains are
+/// 18 MB), a block's first iteration waited on the memory, one joint's arcs after another.
+/// Asked all at once before each block (until the tenth day), a 3-link block's 66 lines
+/// outnumbered the core's line-fill buffers, and the requests that found none held up the
+/// work behind them: at 100,000 chains and 10 iterations, spreading them over the
+/// iterations took every solver 16% to 20% faster (see BENCHMARKS.md, the tenth day).
+pub(crate) struct Ahead {
+    /// The block's first field, as bytes; dangling where nothing is to be asked for (then
+    /// `fields` is zero).
+    first: *const u8,
+    /// The block's link count.
+    n: usize,
+    /// The used fields, and the next one to ask for.
+    fields: usize,
+    next: usize,
+    /// Fields asked for by each [`next`](Self::next).
+    per_call: usize,
+}
+
+impl Ahead {
+    /// Batches of at most this many fields (256 KiB: 1,450 3-link chains) are left to the
+    /// caches: the second-level cache of every core measured holds them, and asking for
+    /// lines already there cost FABRIK 6% at 1,000 chains.
+    pub(crate) const SMALL_BATCH: usize = (256 << 10) / size_of::<F>();
+
+    /// The fields a block of `layout` uses.
+    const fn fields(layout: Layout) -> usize {
+        // Lengths, pose and arcs' ends (7n), the modes (n), the per-chain fields.
+        layout.mid_re(0) + layout.min(0) - layout.mode(0) + layout.stride() - layout.base_x()
+    }
+
+    /// How many fields each of `iterations` calls of [`next`](Self::next) asks for, so
+    /// that the last call asks for the last field; all of them for no iterations (the one
+    /// call is then made before the block loads).
+    fn per_iteration(layout: Layout, iterations: u32) -> usize {
+        Self::fields(layout).div_ceil(iterations.max(1) as usize)
+    }
+
+    /// The block whose first field is field `from` of the slab at `start`, `len` fields
+    /// long, asked for `per_call` fields at a time; nothing where the block does not lie
+    /// whole in the slab or `prefetch` is off.
+    fn new(
+        start: *const F,
+        len: usize,
+        from: usize,
+        layout: Layout,
+        per_call: usize,
+        prefetch: bool,
+    ) -> Self {
+        let wanted = prefetch && from + layout.stride() <= len;
+        Self {
+            first: start.wrapping_add(from).cast::<u8>(),
+            n: layout.n,
+            fields: if wanted { Self::fields(layout) } else { 0 },
+            next: 0,
+            per_call,
+        }
+    }
+
+    /// Asks for the next fields' lines, if any are left.
+    #[inline(always)]
+    fn next(&mut self) {
+        self.next_with(prefetch_line);
+    }
+
+    /// [`next`](Self::next), each line's address given to `ask`.
+    #[inline(always)]
+    fn next_with(&mut self, mut ask: impl FnMut(*const u8)) {
+        const LINE: usize = 64;
+        let end = self.fields.min(self.next + self.per_call);
+        for used in self.next..end {
+            // Skip the arcs' middles (2n fields) after the first 7n and the ends' angles
+            // (2n) after the modes.
+            let skip =
+                2 * self.n * (usize::from(used >= 7 * self.n) + usize::from(used >= 8 * self.n));
+            let field = self.first.wrapping_add((used + skip) * size_of::<F>());
+            for line in (0..size_of::<F>()).step_by(LINE) {
+                ask(field.wrapping_add(line));
+            }
+        }
+        self.next = end.max(self.next);
+    }
+}
+
+/// Asks the second-level cache for the line at `at`. Nothing is read and nothing can fault.
 #[inline(always)]
-fn prefetch(start: *const F, len: usize, from: usize, count: usize) {
+fn prefetch_line(at: *const u8) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_MM_HINT_T1, _mm_prefetch};
-        const LINE: usize = 64;
-        let bytes = count.min(len.saturating_sub(from)) * size_of::<F>();
-        let first = start.wrapping_add(from).cast::<i8>();
-        for offset in (0..bytes).step_by(LINE) {
-            // SAFETY: a prefetch reads nothing and cannot fault; the address lies in the slab.
-            #[allow(unsafe_code)]
-            unsafe {
-                _mm_prefetch::<_MM_HINT_T1>(first.wrapping_add(offset));
-            }
+        // SAFETY: a prefetch reads nothing and cannot fault, whatever the address.
+        #[allow(unsafe_code)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T1>(at.cast::<i8>());
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (start, len, from, count);
+    let _ = at;
+}
+
+/// The squared gap under which the AVX2 FABRIK pass and CCD sweep count two points as one,
+/// for each lane of a block whose chains reach `reach`: 2⁻¹⁶ of the reach (the least
+/// normal float where that is smaller).
+///
+/// The generic kernels count only points that coincide exactly. The AVX2 kernels normalise
+/// a direction to 3e-7, not to rounding, so points that exact arithmetic puts on each other
+/// (a straight chain whose target is one of its joints) land a few times 1e-7 of the reach
+/// apart there, and the direction between them is the rounding's. Counting such gaps as
+/// none takes the generic kernels' way for them (keep the link's direction, leave the joint
+/// as it is). On an Intel core, whose estimate of the root differs from AMD's, the pass and
+/// the sweep otherwise sent about a twentieth of the chains of
+/// `instruction_sets_agree_on_blocks_with_one_shape_of_arc` elsewhere.
+#[inline(always)]
+fn coincident_sq(reach: F) -> F {
+    let gap = reach * F::splat(1.0 / 65_536.0);
+    (gap * gap).max(F::splat(f32::MIN_POSITIVE))
 }
 
 /// How often plain CCD sweeps and the AVX2 Jacobian steps bring their turned rotations back
@@ -1897,7 +2019,7 @@ mod tests {
         let run = |isa: Isa| {
             let mut b = batch.clone();
             match plain {
-                Some(n) => isa.iterate_slab(&mut b.slab, b.layout, solver, n, &params),
+                Some(n) => isa.iterate_slab(&mut b.slab, b.layout, solver, n, &params, true),
                 None => isa.solve_slab(&mut b.slab, b.layout, solver, &params),
             }
             b
@@ -2111,6 +2233,7 @@ mod tests {
                     solver,
                     iterations,
                     &SolveParams::default(),
+                    true,
                 );
                 let lay = b.layout;
                 let worst = b
@@ -2182,5 +2305,67 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The fields a plain iteration of a block of `n` links reads or writes, in slab order.
+    fn used_fields(n: usize) -> Vec<usize> {
+        let lay = Layout { n };
+        (0..lay.stride())
+            .filter(|&f| {
+                f < lay.mid_re(0) || (lay.mode(0)..lay.min(0)).contains(&f) || f >= lay.base_x()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn ahead_asks_for_each_used_line_once_spread_over_the_iterations() {
+        for n in [1, 3, 6, 32] {
+            let lay = Layout { n };
+            let stride = lay.stride();
+            // A slab of 1,000 blocks, never read: only addresses are computed.
+            let start = std::ptr::null::<F>();
+            let len = 1000 * stride;
+            let used = used_fields(n);
+            let lines: Vec<usize> = used
+                .iter()
+                .flat_map(|&f| (0..size_of::<F>() / 64).map(move |l| f * size_of::<F>() + 64 * l))
+                .collect();
+            for iterations in [0, 1, 3, 10, 100] {
+                let per = Ahead::per_iteration(lay, iterations);
+                let from = 7 * stride;
+                let mut ahead = Ahead::new(start, len, from, lay, per, true);
+                let mut asked = Vec::new();
+                let calls = iterations.max(1);
+                let mut per_call = Vec::new();
+                for _ in 0..calls {
+                    let before = asked.len();
+                    ahead.next_with(|p| asked.push(p as usize - from * size_of::<F>()));
+                    per_call.push(asked.len() - before);
+                }
+                assert_eq!(asked, lines, "n {n}, {iterations} iterations");
+                // No call asks for more than its share, so none holds up its iteration.
+                let share = 2 * used.len().div_ceil(calls as usize);
+                assert!(per_call.iter().all(|&c| c <= share), "n {n}: {per_call:?}");
+                // Nothing is left for later calls.
+                ahead.next_with(|_| panic!("asked twice"));
+            }
+        }
+    }
+
+    #[test]
+    fn ahead_asks_for_nothing_past_the_slab_or_when_off() {
+        let lay = Layout { n: 3 };
+        let stride = lay.stride();
+        let start = std::ptr::null::<F>();
+        let per = Ahead::per_iteration(lay, 1);
+        let none = |mut ahead: Ahead| ahead.next_with(|_| panic!("nothing to ask for"));
+        // The last block whole in the slab, and the one after it.
+        let len = 1000 * stride;
+        let mut asked = 0;
+        Ahead::new(start, len, 999 * stride, lay, per, true).next_with(|_| asked += 1);
+        assert_eq!(asked, 2 * used_fields(3).len());
+        none(Ahead::new(start, len, 1000 * stride, lay, per, true));
+        none(Ahead::new(start, len, 1001 * stride, lay, per, true));
+        none(Ahead::new(start, len, 0, lay, per, false));
     }
 }

@@ -455,7 +455,15 @@ impl ChainBatch {
             return self.solve(solver, params);
         }
         self.check(solver, params)?;
-        kernel::iterate_slab(&mut self.slab, self.layout, solver, iterations, params);
+        let prefetch = self.prefetches();
+        kernel::iterate_slab(
+            &mut self.slab,
+            self.layout,
+            solver,
+            iterations,
+            params,
+            prefetch,
+        );
         Ok(())
     }
 
@@ -476,12 +484,18 @@ impl ChainBatch {
             return self.solve_parallel(solver, params);
         }
         self.check(solver, params)?;
-        let layout = self.layout;
+        let (layout, prefetch) = (self.layout, self.prefetches());
         let per_task = 4 * layout.stride();
-        self.slab
-            .par_chunks_mut(per_task)
-            .for_each(|chunk| kernel::iterate_slab(chunk, layout, solver, iterations, params));
+        self.slab.par_chunks_mut(per_task).for_each(|chunk| {
+            kernel::iterate_slab(chunk, layout, solver, iterations, params, prefetch);
+        });
         Ok(())
+    }
+
+    /// Whether plain iterations ask for blocks' fields ahead of their turn: not for a
+    /// batch the second-level cache holds.
+    fn prefetches(&self) -> bool {
+        self.slab.len() > kernel::Ahead::SMALL_BATCH
     }
 
     fn check(&self, solver: Solver, params: &SolveParams) -> Result<(), IkError> {
