@@ -23,9 +23,13 @@
 //! `every_instruction_set_agrees_on_jacobian_steps_of_every_size` and
 //! `every_instruction_set_agrees_on_two_link_limbs` check them against the portable kernels.
 //!
+//! The AVX-512 kernels take the Jacobian step from here too: compiled into their
+//! `grouped_jacobian`, which enables AVX-512VL, the same code has 32 registers instead of
+//! 16, and spills less than the generic 32-lane step.
+//!
 //! Only code that runs after the CPU was found to have AVX2 and FMA may call into this
-//! module (the AVX2 kernels, chosen at run time): that is the safety argument of every
-//! `unsafe` below.
+//! module (the AVX2 kernels, and the AVX-512 ones, chosen at run time): that is the safety
+//! argument of every `unsafe` below.
 
 #![allow(unsafe_code, clippy::too_many_arguments)]
 

@@ -26,7 +26,7 @@ enum Isa {
 
 impl Isa {
     /// The sets this CPU has, narrowest first: always `Portable`, then AVX2 and AVX-512
-    /// (each with FMA) where present.
+    /// (each with FMA, AVX-512 with its VL extension) where present.
     fn available() -> impl Iterator<Item = Self> {
         #[cfg(target_arch = "x86_64")]
         let wider = {
@@ -34,7 +34,7 @@ impl Isa {
             let fma = has!("fma");
             [
                 (fma && has!("avx2")).then_some(Self::Avx2),
-                (fma && has!("avx512f")).then_some(Self::Avx512),
+                (fma && has!("avx512f") && has!("avx512vl")).then_some(Self::Avx512),
             ]
         };
         #[cfg(not(target_arch = "x86_64"))]
@@ -1539,6 +1539,55 @@ kernels!(
     store_plain,
     block_fk
 );
+/// `grouped_jacobian`, the grouped Jacobian steps' loop, for the kernels of one instruction
+/// set: the AVX2 kernels', and the AVX-512 kernels', where the same AVX2 code compiled with
+/// AVX-512VL has 32 registers instead of 16 and spills less than the 32-lane generic step.
+#[cfg(target_arch = "x86_64")]
+macro_rules! grouped_jacobian {
+    ($feature:literal) => {
+        /// `iterations` plain Jacobian steps eight chains at a time (see
+        /// [`crate::batch::groups`]), for steps of at most π/4; [`plain_jacobians`] for larger.
+        #[target_feature(enable = $feature)]
+        #[inline(never)]
+        fn grouped_jacobian<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            lambda_sq: Option<F>,
+            max_step: f32,
+            iterations: u32,
+            ahead: &mut super::Ahead,
+        ) {
+            super::align_frame();
+            let small = max_step <= std::f32::consts::FRAC_PI_4;
+            if !small {
+                plain_jacobians(b, r, aim, lambda_sq, max_step, iterations, ahead);
+                return;
+            }
+            let damped = lambda_sq.map(|lambda_sq| {
+                crate::batch::groups::Damping::new(lambda_sq, b.reach(), b.links())
+            });
+            let mut scratch = crate::batch::groups::JacobianScratch::new(b.s(), b.lay(), b.links());
+            for i in 0..iterations {
+                ahead.next();
+                let renormalize = super::renormalizes(i, iterations);
+                crate::batch::groups::jacobian_step(
+                    b.s(),
+                    b.lay(),
+                    b.links(),
+                    &b.arcs,
+                    r,
+                    aim,
+                    damped.as_ref(),
+                    max_step,
+                    renormalize,
+                    &mut scratch,
+                );
+            }
+        }
+    };
+}
+
 #[cfg(target_arch = "x86_64")]
 kernels!(
     avx2, rsqrt_avx2, avx, grouped_pass, grouped_ccd, grouped_jacobian, grouped_two_link,
@@ -1569,45 +1618,7 @@ kernels!(
         let s = &mut s[..lay.stride()];
         crate::batch::groups::store_plain(s, lay, n, r, target, params.tolerance, iterations);
     }
-    /// `iterations` plain Jacobian steps eight chains at a time (see
-    /// [`crate::batch::groups`]), for steps of at most π/4; [`plain_jacobians`] for larger.
-    #[target_feature(enable = "avx2,fma")]
-    #[inline(never)]
-    fn grouped_jacobian<const CAP: usize>(
-        b: &Block<'_, CAP>,
-        r: &mut [C; CAP],
-        aim: C,
-        lambda_sq: Option<F>,
-        max_step: f32,
-        iterations: u32,
-        ahead: &mut super::Ahead,
-    ) {
-        super::align_frame();
-        let small = max_step <= std::f32::consts::FRAC_PI_4;
-        if !small {
-            plain_jacobians(b, r, aim, lambda_sq, max_step, iterations, ahead);
-            return;
-        }
-        let damped = lambda_sq
-            .map(|lambda_sq| crate::batch::groups::Damping::new(lambda_sq, b.reach(), b.links()));
-        let mut scratch = crate::batch::groups::JacobianScratch::new(b.s(), b.lay(), b.links());
-        for i in 0..iterations {
-            ahead.next();
-            let renormalize = super::renormalizes(i, iterations);
-            crate::batch::groups::jacobian_step(
-                b.s(),
-                b.lay(),
-                b.links(),
-                &b.arcs,
-                r,
-                aim,
-                damped.as_ref(),
-                max_step,
-                renormalize,
-                &mut scratch,
-            );
-        }
-    }
+    grouped_jacobian!("avx2,fma");
 
     /// One plain CCD sweep eight chains at a time (see [`crate::batch::groups`]).
     #[target_feature(enable = "avx2,fma")]
@@ -1660,11 +1671,12 @@ kernels!(
     generic,
     fabrik_pass,
     plain_ccd,
-    plain_jacobians,
+    grouped_jacobian,
     two_link_lanes,
     store_plain,
     block_fk,
-    "avx512f,fma"
+    "avx512f,avx512vl,fma";
+    grouped_jacobian!("avx512f,avx512vl,fma");
 );
 
 /// How a block's lanes limit one joint, read once per block so that the kernels test only

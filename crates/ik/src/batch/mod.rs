@@ -34,7 +34,8 @@
 //! block eight chains at a time, with a few steps reordered so that fewer operations wait on
 //! each other (and the Jacobian steps bring their rotations back to unit length every
 //! fourth step and after the last, not after every step); they too agree with the other
-//! paths to rounding.
+//! paths to rounding. The AVX-512 path takes the same grouped Jacobian steps, compiled with
+//! AVX-512VL, whose 32 registers hold their values better than the generic 32-lane code.
 //!
 //! The closed form gives positions with no trigonometry at all: angles are only computed
 //! (one `atan2` per joint) when asked for with [`ChainBatch::angles`]. Limbs that need no
