@@ -1148,7 +1148,8 @@ macro_rules! kernels {
             }
         }
 
-        /// `iterations` steps of [`plain_jacobian`] (on AVX2, for steps capped above π/4).
+        /// `iterations` steps of [`plain_jacobian`] (on AVX2 and AVX-512, for steps capped above
+        /// π/4).
         $(#[target_feature(enable = $feature)])?
         #[inline]
         fn plain_jacobians<const CAP: usize>(
