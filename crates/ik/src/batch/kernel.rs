@@ -287,7 +287,7 @@ macro_rules! kernels {
             /// lane limits it, and shortened where every lane's arc has the same shape.
             arcs: [super::Arcs; CAP],
             /// The squared gap under which the AVX2 FABRIK pass and CCD sweep count two points
-            /// as one (see `groups::coincident_sq`).
+            /// as one (see `coincident_sq`).
             #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code, reason = "AVX2 reads it"))]
             coincident: F,
         }
@@ -1732,13 +1732,13 @@ impl Arcs {
 /// Asked all at once before each block (until the tenth day), a 3-link block's 66 lines
 /// outnumbered the core's line-fill buffers, and the requests that found none held up the
 /// work behind them: at 100,000 chains and 10 iterations, spreading them over the
-/// iterations took every solver 16% to 20% faster (see BENCHMARKS.md, the tenth day).
+/// iterations took every solver 15% to 20% faster (see BENCHMARKS.md, the tenth day).
 pub(crate) struct Ahead {
     /// The block's first field, as bytes; dangling where nothing is to be asked for (then
     /// `fields` is zero).
     first: *const u8,
-    /// The block's link count.
-    n: usize,
+    /// The block's layout, which says where the used fields lie.
+    layout: Layout,
     /// The used fields, and the next one to ask for.
     fields: usize,
     next: usize,
@@ -1779,7 +1779,7 @@ impl Ahead {
         let wanted = prefetch && from + layout.stride() <= len;
         Self {
             first: start.wrapping_add(from).cast::<u8>(),
-            n: layout.n,
+            layout,
             fields: if wanted { Self::fields(layout) } else { 0 },
             next: 0,
             per_call,
@@ -1796,18 +1796,20 @@ impl Ahead {
     #[inline(always)]
     fn next_with(&mut self, mut ask: impl FnMut(*const u8)) {
         const LINE: usize = 64;
+        let lay = self.layout;
+        // The used fields are three runs (see `fields`): after the first, skip the arcs'
+        // middles; after the modes, the ends' angles.
+        let (first_run, modes_end) = (lay.mid_re(0), lay.mid_re(0) + lay.min(0) - lay.mode(0));
         let end = self.fields.min(self.next + self.per_call);
         for used in self.next..end {
-            // Skip the arcs' middles (2n fields) after the first 7n and the ends' angles
-            // (2n) after the modes.
-            let skip =
-                2 * self.n * (usize::from(used >= 7 * self.n) + usize::from(used >= 8 * self.n));
+            let skip = usize::from(used >= first_run) * (lay.mode(0) - lay.mid_re(0))
+                + usize::from(used >= modes_end) * (lay.base_x() - lay.min(0));
             let field = self.first.wrapping_add((used + skip) * size_of::<F>());
             for line in (0..size_of::<F>()).step_by(LINE) {
                 ask(field.wrapping_add(line));
             }
         }
-        self.next = end.max(self.next);
+        self.next = end;
     }
 }
 
