@@ -1117,7 +1117,9 @@ pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
             let l1_sq = l1.mul(l1);
             let q = d2.add(l1.mul_sub(l1, l2.mul(l2)));
             let x = V::splat(4.0).mul(d2).mul_sub(l1_sq, q.mul(q));
-            let root_x = x.max(zero).mul(x.max(V::splat(f32::MIN_POSITIVE)).rsqrt());
+            let root_x = x
+                .max(zero)
+                .mul(x.max(V::splat(super::kernel::ROOT_FLOOR)).rsqrt());
             let half_inv_d2 = V::splat(0.5).mul(inv_d.mul(inv_d));
             let too_far = d.gt(outer);
             let too_near = d.lt(inner);

@@ -204,7 +204,7 @@ macro_rules! kernels {
                 let l1_sq = l1 * l1;
                 let q = d2 + l1.mul_add(l1, -(l2 * l2));
                 let x = (F::splat(4.0) * d2).mul_add(l1_sq, -(q * q));
-                let root_x = x.max(F::ZERO) * rsqrt(x.max(F::splat(f32::MIN_POSITIVE)));
+                let root_x = x.max(F::ZERO) * rsqrt(x.max(F::splat(super::ROOT_FLOOR)));
                 let half_inv_d2 = F::splat(0.5) * (inv_d * inv_d);
                 // Out of reach the pose is straight (stretched, or folded with the longer
                 // link first or second): the elbow a link length along the line, none across.
@@ -1829,6 +1829,17 @@ fn prefetch_line(at: *const u8) {
     let _ = at;
 }
 
+/// The least argument the two-link kernels take the height's reciprocal square root of,
+/// where the height's square is zero or below (a target out of reach or too near).
+///
+/// The estimate's Newton step halves its argument, and half the least normal float (the
+/// floor until the eleventh day) is subnormal: an Intel core computes with subnormals in
+/// microcode, so every limb out of reach cost a hundred cycles or more, and a batch of
+/// them ran four times slower than one in reach. A height whose square lies under this
+/// floor comes out as its square times 10¹⁵, under 10⁻¹⁵ where the exact root is under
+/// 10⁻¹⁵ too.
+pub(super) const ROOT_FLOOR: f32 = 1e-30;
+
 /// The squared gap under which the AVX2 FABRIK pass and CCD sweep count two points as one,
 /// for each lane of a block whose chains reach `reach`: 2⁻¹⁶ of the reach (the least
 /// normal float where that is smaller).
@@ -2076,9 +2087,10 @@ mod tests {
     /// The two-link kernel of every instruction set (AVX2's works eight limbs at a time)
     /// against the portable one, on seeded limbs in reach, out of reach, too near and on
     /// the base, in blocks with and without a target on the base.
-    #[test]
+    /// Eight compact two-link blocks (see `TwoLinkBatch`) of seeded limbs: a quarter of them
+    /// out of reach, a quarter too near, some with the target on the base, the rest in reach.
     #[allow(clippy::needless_range_loop)] // A lane writes one value into every field.
-    fn every_instruction_set_agrees_on_two_link_limbs() {
+    fn two_link_blocks() -> Vec<F> {
         use crate::batch::two_link::field;
         let mut rng = Pcg64::seed_from_u64(41);
         let mut slab = Vec::new();
@@ -2105,6 +2117,13 @@ mod tests {
             }
             slab.extend(lanes.map(F));
         }
+        slab
+    }
+
+    #[test]
+    fn every_instruction_set_agrees_on_two_link_limbs() {
+        use crate::batch::two_link::field;
+        let slab = two_link_blocks();
         for positive in [true, false] {
             let mut expected = slab.clone();
             Isa::Portable.two_link_slab(&mut expected, positive);
@@ -2126,6 +2145,38 @@ mod tests {
                         }
                     }
                 }
+            }
+        }
+    }
+
+    /// No two-link kernel computes with a subnormal float, whose arithmetic an Intel core
+    /// does in microcode (a hundred cycles or more an operation): a limb out of reach or too
+    /// near takes the height's root of [`ROOT_FLOOR`], which stays normal through the Newton
+    /// step. The MXCSR register's sticky flags record a subnormal operand (DE) or result (UE)
+    /// of any SSE or AVX instruction on this thread since they were cleared.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    #[allow(unsafe_code, deprecated)] // `_mm_getcsr` is deprecated only as a way to change modes.
+    fn two_link_kernels_compute_no_subnormals() {
+        use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
+        const DENORMAL_OPERAND: u32 = 1 << 1;
+        const UNDERFLOW: u32 = 1 << 4;
+        let slab = two_link_blocks();
+        for isa in Isa::available() {
+            for positive in [true, false] {
+                let mut got = slab.clone();
+                // SAFETY: clearing the six sticky exception flags changes no mode (rounding,
+                // masks, flush-to-zero); reading the register has no effect.
+                let flags = unsafe {
+                    _mm_setcsr(_mm_getcsr() & !0x3f);
+                    isa.two_link_slab(std::hint::black_box(&mut got), positive);
+                    _mm_getcsr()
+                };
+                assert_eq!(
+                    flags & (DENORMAL_OPERAND | UNDERFLOW),
+                    0,
+                    "{isa:?}, positive {positive}: MXCSR {flags:#x}"
+                );
             }
         }
     }

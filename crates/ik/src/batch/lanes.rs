@@ -461,6 +461,23 @@ fn round(x: F) -> F {
     (x + F::splat(MAGIC)) - F::splat(MAGIC)
 }
 
+/// Below this, `cos x` rounds to 1 and `sin x` to `x` in `f32` (`x²/2` is under half an
+/// ulp of 1, `x³/6` under half an ulp of `x`).
+const TINY_ANGLE: f32 = 1.0 / 8192.0;
+
+/// `(r, r²)` for the polynomials of [`cos_sin`] and [`cos_sin_small`], with `r²` zero where
+/// `|r|` is under [`TINY_ANGLE`]: the polynomials then give `sin r = r` and `cos r = 1`,
+/// the rounded values, and never compute with a subnormal float. Their higher powers of a
+/// turn under 3e-10 rad were subnormal, and an Intel core takes a hundred cycles or more in
+/// microcode for each operation on one: a converged chain's tiny steps made the Jacobian
+/// transpose's driver 25% slower.
+#[inline(always)]
+fn square_unless_tiny(r: F) -> (F, F) {
+    let tiny = r.abs().lt(F::splat(TINY_ANGLE));
+    let part = tiny.select(F::ZERO, r);
+    (r, part * part)
+}
+
 /// `(cos x, sin x)` for `|x| < 10⁵`, to within a few ulp (Cody-Waite reduction to
 /// `[-π/4, π/4]` and Cephes' minimax polynomials).
 #[inline(always)]
@@ -471,7 +488,7 @@ pub fn cos_sin(x: F) -> C {
     const P3: f32 = 7.549_789_948_768_648e-8;
     let q = round(x * F::splat(std::f32::consts::FRAC_2_PI));
     let r = ((x - q * F::splat(P1)) - q * F::splat(P2)) - q * F::splat(P3);
-    let z = r * r;
+    let (r, z) = square_unless_tiny(r);
     let s = r + r
         * z
         * (F::splat(-1.666_665_5e-1)
@@ -504,7 +521,7 @@ pub fn cos_sin(x: F) -> C {
 /// reduction, for turns that are known to be small (a Jacobian step capped at `max_step`).
 #[inline(always)]
 pub fn cos_sin_small(r: F) -> C {
-    let z = r * r;
+    let (r, z) = square_unless_tiny(r);
     let s = (r * z).mul_add(
         F::splat(-1.666_665_5e-1) + z * (F::splat(8.332_161e-3) + z * F::splat(-1.951_529_6e-4)),
         r,
@@ -603,6 +620,55 @@ mod tests {
                 .max((cs.im.0[0] - s).abs());
         }
         assert!(worst < 4e-7, "worst error {worst}");
+    }
+
+    /// Turns from 1e-37 rad to a few times [`TINY_ANGLE`], either sign: the rounded cosine
+    /// and sine (exactly `1` and `x` below `TINY_ANGLE`, within an ulp or two of f64's above),
+    /// from both polynomials, and on x86-64 without a subnormal operand (MXCSR's DE flag) or
+    /// result (UE) on the way.
+    #[test]
+    #[allow(unsafe_code, deprecated)] // `_mm_getcsr` is deprecated only as a way to change modes.
+    fn tiny_turns_round_exactly_and_compute_no_subnormals() {
+        let mut x = F::ZERO;
+        for (i, x) in x.0.iter_mut().enumerate() {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            *x = sign * 10_f32.powf(-37.0 + 34.0 * i as f32 / (WIDTH - 1) as f32);
+        }
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: clearing the six sticky exception flags changes no mode (rounding, masks,
+        // flush-to-zero).
+        unsafe {
+            use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
+            _mm_setcsr(_mm_getcsr() & !0x3f);
+        }
+        let both = [
+            cos_sin(std::hint::black_box(x)),
+            cos_sin_small(std::hint::black_box(x)),
+        ];
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: reading the register has no effect.
+            let flags = unsafe { std::arch::x86_64::_mm_getcsr() };
+            assert_eq!(flags & 0x12, 0, "MXCSR {flags:#x}");
+        }
+        for cs in both {
+            for i in 0..WIDTH {
+                let (xi, c, s) = (x.0[i], cs.re.0[i], cs.im.0[i]);
+                if xi.abs() < TINY_ANGLE {
+                    assert_eq!((c, s), (1.0, xi), "at {xi}");
+                } else {
+                    let (ws, wc) = f64::from(xi).sin_cos();
+                    assert!(
+                        (f64::from(c) - wc).abs() <= 1.2e-7,
+                        "cos {xi}: {c} against {wc}"
+                    );
+                    assert!(
+                        (f64::from(s) - ws).abs() <= 2.5e-7 * ws.abs(),
+                        "sin {xi}: {s} against {ws}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
