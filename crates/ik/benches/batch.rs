@@ -13,8 +13,9 @@
 //!   iterations each, one thread: one frame's IK.
 //! - `ik_two_link/<layout>/<chains>`: the closed form on 2-link chains: `scalar` is
 //!   [`Solver::ClosedForm`] one chain at a time, `soa` and `soa_parallel` the positions-only
-//!   [`TwoLinkBatch`] (no limits), and `chain_batch` [`ChainBatch::solve`] with the closed
-//!   form (limits, elbow choice, reports).
+//!   [`TwoLinkBatch`] (no limits), `soa_out_of_reach` the same with every target beyond
+//!   the limb's reach, and `chain_batch` [`ChainBatch::solve`] with the closed form (limits,
+//!   elbow choice, reports).
 //!
 //! Throughput is in limb-iterations (chains × iterations), so criterion's "elem/s" reads
 //! as the inverse of the time per limb-iteration. Each solve starts from the same poses:
@@ -296,6 +297,20 @@ fn bench_two_link(c: &mut Criterion) {
         });
         group.bench_function(BenchmarkId::new("soa_parallel", chains), |b| {
             b.iter(|| limbs.solve_parallel(params.elbow));
+        });
+        // The same limbs with every target moved out along its line to 1.1-2 times the
+        // reach: a stretched limb takes other branches (and, until the eleventh day, a
+        // subnormal float).
+        let mut rng = Pcg64::seed_from_u64(14);
+        let mut stretched = TwoLinkBatch::with_capacity(chains);
+        for (chain, target) in &set {
+            let base = chain.base();
+            let reach: f32 = chain.lengths().iter().sum();
+            let out = (*target - base).normalize_or(Vec2::X) * reach * rng.random_range(1.1..2.0);
+            stretched.push(chain, base + out).expect("valid");
+        }
+        group.bench_function(BenchmarkId::new("soa_out_of_reach", chains), |b| {
+            b.iter(|| stretched.solve(params.elbow));
         });
         group.bench_function(BenchmarkId::new("chain_batch", chains), |b| {
             on_fresh(b, &batch, |batch| {
