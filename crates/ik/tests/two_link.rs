@@ -182,6 +182,43 @@ fn moving_bases_and_targets() {
     assert!(batch.end(0).unwrap().distance(Vec2::new(10.0, 0.0)) < 1e-5);
 }
 
+/// The batch keeps points as offsets from their limb's base: a limb whose target is in
+/// reach ends exactly on the target given (no rounding from adding the base back), a moved
+/// base carries the solved limb along, and a moved target leaves the last solve's end in
+/// place until the next solve.
+#[test]
+fn ends_are_the_targets_given_and_limbs_follow_their_base() {
+    let set = cases(300, 21);
+    let mut batch = TwoLinkBatch::new();
+    for (chain, target) in &set {
+        batch.push(chain, *target).unwrap();
+    }
+    batch.solve(Elbow::Positive);
+    let mut in_reach = 0;
+    for (i, (chain, target)) in set.iter().enumerate() {
+        let d = target.distance(chain.base());
+        let (l1, l2) = (chain.lengths()[0], chain.lengths()[1]);
+        if d < l1 + l2 - 1e-3 && d > (l1 - l2).abs() + 1e-3 {
+            assert_eq!(batch.end(i), Some(*target), "limb {i}");
+            in_reach += 1;
+        }
+    }
+    assert!(in_reach > 100, "{in_reach} limbs in reach");
+    let (elbow, end) = (batch.elbow(7).unwrap(), batch.end(7).unwrap());
+    let shift = Vec2::new(3.0, -2.0);
+    let base = batch.base(7).unwrap() + shift;
+    batch.set_base(7, base).unwrap();
+    assert_eq!(batch.target(7), Some(set[7].1));
+    assert!(batch.elbow(7).unwrap().distance(elbow + shift) < 1e-5);
+    assert!(batch.end(7).unwrap().distance(end + shift) < 1e-5);
+    let (l1, l2) = (set[7].0.lengths()[0], set[7].0.lengths()[1]);
+    let target = base + Vec2::from_angle(0.4) * (l1 + l2 + (l1 - l2).abs()) / 2.0;
+    batch.set_target(7, target).unwrap();
+    assert!(batch.end(7).unwrap().distance(end + shift) < 1e-5);
+    batch.solve(Elbow::Positive);
+    assert_eq!(batch.end(7), Some(target));
+}
+
 #[test]
 fn bad_input_is_an_error() {
     let mut batch = TwoLinkBatch::new();

@@ -1097,10 +1097,9 @@ pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
     let zero = V::splat(0.0);
     for b in slab.chunks_exact_mut(field::STRIDE) {
         for g in 0..GROUPS {
-            let base = Vc::of(b, field::BASE_X, field::BASE_Y, g);
+            // Every point is an offset from the limb's base.
             let (l1, l2) = (V::get(&b[field::UPPER], g), V::get(&b[field::LOWER], g));
-            let target = Vc::of(b, field::TARGET_X, field::TARGET_Y, g);
-            let to = target.sub(base);
+            let to = Vc::of(b, field::TO_X, field::TO_Y, g);
             let d2 = to.norm_sq();
             let (outer, inner) = (l1.add(l2), l1.sub(l2).abs());
             let tiny = V::splat(1e-6).mul(outer);
@@ -1130,19 +1129,15 @@ pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
             let across = clamped.select(zero, root_x.mul(half_inv_d2));
             let across = if positive { across.neg() } else { across };
             let mut elbow = Vc {
-                re: to.im.neg().mul_add(across, to.re.mul_add(along, base.re)),
-                im: to.re.mul_add(across, to.im.mul_add(along, base.im)),
+                re: to.im.neg().mul_add(across, to.re.mul(along)),
+                im: to.re.mul_add(across, to.im.mul(along)),
             };
-            let mut end = Vc::select(
-                clamped,
-                to.scale_add(d.max(inner).min(outer).mul(inv_d), base),
-                target,
-            );
+            let mut end = Vc::select(clamped, to.scale(d.max(inner).min(outer).mul(inv_d)), to);
             if any_degenerate {
-                let first = Vc::of(b, field::ELBOW_X, field::ELBOW_Y, g).sub(base);
+                let first = Vc::of(b, field::ELBOW_X, field::ELBOW_Y, g);
                 let heading = first.scale(l1_sq.rsqrt());
-                elbow = Vc::select(degenerate, heading.scale_add(l1, base), elbow);
-                end = Vc::select(degenerate, heading.scale_add(l1.sub(l2), base), end);
+                elbow = Vc::select(degenerate, heading.scale(l1), elbow);
+                end = Vc::select(degenerate, heading.scale(l1.sub(l2)), end);
             }
             elbow.re.put(&mut b[field::ELBOW_X], g);
             elbow.im.put(&mut b[field::ELBOW_Y], g);

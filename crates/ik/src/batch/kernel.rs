@@ -182,10 +182,9 @@ macro_rules! kernels {
         fn two_link_lanes(slab: &mut [F], positive: bool) {
             use crate::batch::two_link::field;
             for b in slab.chunks_exact_mut(field::STRIDE) {
-                let base = C::new(b[field::BASE_X], b[field::BASE_Y]);
+                // Every point is an offset from the limb's base.
                 let (l1, l2) = (b[field::UPPER], b[field::LOWER]);
-                let target = C::new(b[field::TARGET_X], b[field::TARGET_Y]);
-                let to = target.sub(base);
+                let to = C::new(b[field::TO_X], b[field::TO_Y]);
                 let d2 = to.norm_sq();
                 let (outer, inner) = (l1 + l2, (l1 - l2).abs());
                 // The scalar test `|to| <= 1e-6 (l1 + l2)`, squared.
@@ -218,19 +217,19 @@ macro_rules! kernels {
                 // Positive turns clockwise from the line to the target.
                 let across = if positive { -across } else { across };
                 let mut elbow = C::new(
-                    (-to.im).mul_add(across, to.re.mul_add(along, base.re)),
-                    to.re.mul_add(across, to.im.mul_add(along, base.im)),
+                    (-to.im).mul_add(across, to.re * along),
+                    to.re.mul_add(across, to.im * along),
                 );
                 // The end: the target in reach, else the nearest point of the annulus.
                 let reached = d.max(inner).min(outer) * inv_d;
-                let mut end = C::select(clamped, to.scale_add(reached, base), target);
+                let mut end = C::select(clamped, to.scale(reached), to);
                 // On the base the direction is undefined: keep the first link, fold the
                 // second back.
                 if any_degenerate {
-                    let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]).sub(base);
+                    let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]);
                     let heading = first.scale(rsqrt(l1_sq));
-                    elbow = C::select(degenerate, heading.scale_add(l1, base), elbow);
-                    end = C::select(degenerate, heading.scale_add(l1 - l2, base), end);
+                    elbow = C::select(degenerate, heading.scale(l1), elbow);
+                    end = C::select(degenerate, heading.scale(l1 - l2), end);
                 }
                 b[field::ELBOW_X] = elbow.re;
                 b[field::ELBOW_Y] = elbow.im;
@@ -2108,9 +2107,8 @@ mod tests {
                     _ => rng.random_range(inner + 0.01..outer - 0.01),
                 };
                 let target = base + Vec2::from_angle(rng.random_range(-3.0..3.0)) * distance;
-                let values = [
-                    base.x, base.y, l1, l2, target.x, target.y, elbow.x, elbow.y, 0.0, 0.0,
-                ];
+                let (to, elbow) = (target - base, elbow - base);
+                let values = [to.x, to.y, l1, l2, elbow.x, elbow.y, 0.0, 0.0];
                 for (f, v) in values.into_iter().enumerate() {
                     lanes[f][lane] = v;
                 }

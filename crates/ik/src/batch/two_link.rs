@@ -1,8 +1,12 @@
 //! Two-link limbs solved in closed form, positions only: the cheapest IK there is.
 //!
 //! A [`TwoLinkBatch`] keeps only what the closed form needs, one array per field and one
-//! lane per limb: base, lengths, target, and the elbow and end positions it computes. The
-//! law of cosines and Heron's formula give the elbow as a step along the line to the target
+//! lane per limb: the lengths, and the target, elbow and end as offsets from the limb's
+//! base. The bases (and the targets as given) lie apart, where the solve does not read
+//! them: once a batch outgrows the second-level cache the solve is bound by the bytes it
+//! moves, now 48 a limb (16 read, 16 written, and the 16 the written lines are read for
+//! first) where it was 56 with the bases in the blocks. A point is read back as its base
+//! plus its offset. The law of cosines and Heron's formula give the elbow as a step along the line to the target
 //! and one across it, from the squared distance alone, so the whole solve is multiplies,
 //! adds and two reciprocal square roots that do not wait for each other (no divide, no
 //! `atan2`, no `acos`), for limbs that are drawn from their joint positions and never need
@@ -43,27 +47,29 @@ use super::lanes::{F, WIDTH};
 use crate::chain::validate_point;
 use crate::{Chain, Elbow, IkError};
 
-/// Where each field lives in a block of [`field::STRIDE`] lane arrays.
+/// Where each field lives in a block of [`field::STRIDE`] lane arrays. The points are
+/// offsets from the limb's base.
 pub(crate) mod field {
-    pub const BASE_X: usize = 0;
-    pub const BASE_Y: usize = 1;
+    pub const TO_X: usize = 0;
+    pub const TO_Y: usize = 1;
     pub const UPPER: usize = 2;
     pub const LOWER: usize = 3;
-    pub const TARGET_X: usize = 4;
-    pub const TARGET_Y: usize = 5;
-    pub const ELBOW_X: usize = 6;
-    pub const ELBOW_Y: usize = 7;
-    pub const END_X: usize = 8;
-    pub const END_Y: usize = 9;
-    pub const STRIDE: usize = 10;
+    pub const ELBOW_X: usize = 4;
+    pub const ELBOW_Y: usize = 5;
+    pub const END_X: usize = 6;
+    pub const END_Y: usize = 7;
+    pub const STRIDE: usize = 8;
 }
 
 /// Many two-link limbs for the closed form, positions in and positions out. See the
 /// [module docs](self).
 #[derive(Debug, Clone, Default)]
 pub struct TwoLinkBatch {
+    /// The blocks the kernels solve.
     slab: Vec<F>,
-    len: usize,
+    /// Each limb's base and target, as given.
+    bases: Vec<Vec2>,
+    targets: Vec<Vec2>,
 }
 
 impl TwoLinkBatch {
@@ -81,20 +87,21 @@ impl TwoLinkBatch {
     pub fn with_capacity(limbs: usize) -> Self {
         Self {
             slab: Vec::with_capacity(limbs.div_ceil(WIDTH) * field::STRIDE),
-            len: 0,
+            bases: Vec::with_capacity(limbs),
+            targets: Vec::with_capacity(limbs),
         }
     }
 
     /// Number of limbs.
     #[must_use]
     pub fn len(&self) -> usize {
-        self.len
+        self.bases.len()
     }
 
     /// Whether there are none.
     #[must_use]
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.bases.is_empty()
     }
 
     /// Adds a two-link `chain` (its base, lengths and current elbow, which fixes the
@@ -109,20 +116,19 @@ impl TwoLinkBatch {
         }
         validate_point(target, false)?;
         let joints = chain.joint_positions();
-        let (base, elbow, end) = (joints[0], joints[1], joints[2]);
+        let base = joints[0];
+        let (to, elbow, end) = (target - base, joints[1] - base, joints[2] - base);
         let values = [
-            base.x,
-            base.y,
+            to.x,
+            to.y,
             chain.lengths()[0],
             chain.lengths()[1],
-            target.x,
-            target.y,
             elbow.x,
             elbow.y,
             end.x,
             end.y,
         ];
-        let index = self.len;
+        let index = self.len();
         let (block, lane) = (index / WIDTH, index % WIDTH);
         if lane == 0 {
             // A new block: every lane starts as this limb, so the unused lanes of a last,
@@ -133,23 +139,25 @@ impl TwoLinkBatch {
                 self.slab[block * field::STRIDE + f].0[lane] = v;
             }
         }
-        self.len += 1;
+        self.bases.push(base);
+        self.targets.push(target);
         Ok(index)
     }
 
-    fn get(&self, index: usize, x: usize, y: usize) -> Option<Vec2> {
-        (index < self.len).then(|| {
-            let b = (index / WIDTH) * field::STRIDE;
-            let lane = index % WIDTH;
-            Vec2::new(self.slab[b + x].0[lane], self.slab[b + y].0[lane])
-        })
-    }
-
-    fn set(&mut self, index: usize, x: usize, y: usize, p: Vec2) {
+    /// The offset from its base in fields `x` and `y` of limb `index`, which exists.
+    fn offset(&self, index: usize, x: usize, y: usize) -> Vec2 {
         let b = (index / WIDTH) * field::STRIDE;
         let lane = index % WIDTH;
-        self.slab[b + x].0[lane] = p.x;
-        self.slab[b + y].0[lane] = p.y;
+        Vec2::new(self.slab[b + x].0[lane], self.slab[b + y].0[lane])
+    }
+
+    /// Sets limb `index`'s target offset from the base and target it holds.
+    fn place_target(&mut self, index: usize) {
+        let to = self.targets[index] - self.bases[index];
+        let b = (index / WIDTH) * field::STRIDE;
+        let lane = index % WIDTH;
+        self.slab[b + field::TO_X].0[lane] = to.x;
+        self.slab[b + field::TO_Y].0[lane] = to.y;
     }
 
     /// Moves limb `index`'s target.
@@ -159,38 +167,31 @@ impl TwoLinkBatch {
     pub fn set_target(&mut self, index: usize, target: Vec2) -> Result<(), IkError> {
         self.check(index)?;
         validate_point(target, false)?;
-        self.set(index, field::TARGET_X, field::TARGET_Y, target);
+        self.targets[index] = target;
+        self.place_target(index);
         Ok(())
     }
 
     /// Moves limb `index`'s base (a body that moves); the limb keeps its shape until the
-    /// next solve.
+    /// next solve, and its target stays where it is.
     ///
     /// # Errors
     /// [`IkError::CountMismatch`] for an index past the end, [`IkError::NonFiniteBase`].
     pub fn set_base(&mut self, index: usize, base: Vec2) -> Result<(), IkError> {
         self.check(index)?;
         validate_point(base, true)?;
-        let old = self.base(index).unwrap_or(base);
-        let shift = base - old;
-        for (x, y) in [
-            (field::BASE_X, field::BASE_Y),
-            (field::ELBOW_X, field::ELBOW_Y),
-            (field::END_X, field::END_Y),
-        ] {
-            let p = self.get(index, x, y).unwrap_or_default();
-            self.set(index, x, y, p + shift);
-        }
+        self.bases[index] = base;
+        self.place_target(index);
         Ok(())
     }
 
     fn check(&self, index: usize) -> Result<(), IkError> {
-        if index < self.len {
+        if index < self.len() {
             Ok(())
         } else {
             Err(IkError::CountMismatch {
                 what: "limb index",
-                expected: self.len,
+                expected: self.len(),
                 found: index,
             })
         }
@@ -199,26 +200,37 @@ impl TwoLinkBatch {
     /// Limb `index`'s base.
     #[must_use]
     pub fn base(&self, index: usize) -> Option<Vec2> {
-        self.get(index, field::BASE_X, field::BASE_Y)
+        self.bases.get(index).copied()
     }
 
     /// Limb `index`'s target.
     #[must_use]
     pub fn target(&self, index: usize) -> Option<Vec2> {
-        self.get(index, field::TARGET_X, field::TARGET_Y)
+        self.targets.get(index).copied()
     }
 
     /// Limb `index`'s elbow (the joint between its links), as of the last solve.
     #[must_use]
     pub fn elbow(&self, index: usize) -> Option<Vec2> {
-        self.get(index, field::ELBOW_X, field::ELBOW_Y)
+        let base = self.base(index)?;
+        Some(base + self.offset(index, field::ELBOW_X, field::ELBOW_Y))
     }
 
-    /// Limb `index`'s free end, as of the last solve: the target when in reach, else the
-    /// nearest point the limb reaches.
+    /// Limb `index`'s free end, as of the last solve: the target when in reach (exactly the
+    /// target given), else the nearest point the limb reaches.
     #[must_use]
     pub fn end(&self, index: usize) -> Option<Vec2> {
-        self.get(index, field::END_X, field::END_Y)
+        let base = self.base(index)?;
+        let end = self.offset(index, field::END_X, field::END_Y);
+        let to = self.offset(index, field::TO_X, field::TO_Y);
+        // In reach the kernels copy the target's offset: give the target without the
+        // rounding of adding the base back.
+        let reached = end.x.to_bits() == to.x.to_bits() && end.y.to_bits() == to.y.to_bits();
+        Some(if reached {
+            self.targets[index]
+        } else {
+            base + end
+        })
     }
 
     /// Solves every limb with the given bend, one thread.
