@@ -6,11 +6,13 @@
 //! them: once a batch outgrows the second-level cache the solve is bound by the bytes it
 //! moves, now 48 a limb (16 read, 16 written, and the 16 the written lines are read for
 //! first) where it was 56 with the bases in the blocks. A point is read back as its base
-//! plus its offset. The law of cosines and Heron's formula give the elbow as a step along the line to the target
-//! and one across it, from the squared distance alone, so the whole solve is multiplies,
-//! adds and two reciprocal square roots that do not wait for each other (no divide, no
-//! `atan2`, no `acos`), for limbs that are drawn from their joint positions and never need
-//! an angle.
+//! plus its offset.
+//!
+//! The law of cosines and Heron's formula give the elbow as a step along the line to the
+//! target and one across it, from the squared distance alone, so the whole solve is
+//! multiplies, adds and two reciprocal square roots that do not wait for each other (no
+//! divide, no `atan2`, no `acos`), for limbs that are drawn from their joint positions and
+//! never need an angle.
 //!
 //! The poses are those of [`Solver::ClosedForm`](crate::Solver::ClosedForm) on chains without
 //! joint limits: stretched towards a target out of reach, folded when it is too near, and
