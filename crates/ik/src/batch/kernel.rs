@@ -2083,9 +2083,6 @@ mod tests {
     /// portable kernels' poses to rounding: within `1e-3` of the reach for all but 1% of the
     /// chains (2% for full solves, where rounding can steer a stalled solve's restart), so
     /// that a path this machine does not pick by default is still tested.
-    /// The two-link kernel of every instruction set (AVX2's works eight limbs at a time)
-    /// against the portable one, on seeded limbs in reach, out of reach, too near and on
-    /// the base, in blocks with and without a target on the base.
     /// Eight compact two-link blocks (see `TwoLinkBatch`) of seeded limbs: a quarter of them
     /// out of reach, a quarter too near, some with the target on the base, the rest in reach.
     #[allow(clippy::needless_range_loop)] // A lane writes one value into every field.
@@ -2118,6 +2115,9 @@ mod tests {
         slab
     }
 
+    /// The two-link kernel of every instruction set (AVX2's works eight limbs at a time)
+    /// against the portable one, on seeded limbs in reach, out of reach, too near and on
+    /// the base, in blocks with and without a target on the base.
     #[test]
     fn every_instruction_set_agrees_on_two_link_limbs() {
         use crate::batch::two_link::field;
@@ -2150,31 +2150,18 @@ mod tests {
     /// No two-link kernel computes with a subnormal float, whose arithmetic an Intel core
     /// does in microcode (a hundred cycles or more an operation): a limb out of reach or too
     /// near takes the height's root of [`ROOT_FLOOR`], which stays normal through the Newton
-    /// step. The MXCSR register's sticky flags record a subnormal operand (DE) or result (UE)
-    /// of any SSE or AVX instruction on this thread since they were cleared.
+    /// step.
     #[test]
     #[cfg(target_arch = "x86_64")]
-    #[allow(unsafe_code, deprecated)] // `_mm_getcsr` is deprecated only as a way to change modes.
     fn two_link_kernels_compute_no_subnormals() {
-        use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
-        const DENORMAL_OPERAND: u32 = 1 << 1;
-        const UNDERFLOW: u32 = 1 << 4;
         let slab = two_link_blocks();
         for isa in Isa::available() {
             for positive in [true, false] {
                 let mut got = slab.clone();
-                // SAFETY: clearing the six sticky exception flags changes no mode (rounding,
-                // masks, flush-to-zero); reading the register has no effect.
-                let flags = unsafe {
-                    _mm_setcsr(_mm_getcsr() & !0x3f);
+                let ((), flags) = crate::batch::lanes::subnormal_flags(|| {
                     isa.two_link_slab(std::hint::black_box(&mut got), positive);
-                    _mm_getcsr()
-                };
-                assert_eq!(
-                    flags & (DENORMAL_OPERAND | UNDERFLOW),
-                    0,
-                    "{isa:?}, positive {positive}: MXCSR {flags:#x}"
-                );
+                });
+                assert_eq!(flags, 0, "{isa:?}, positive {positive}: MXCSR {flags:#x}");
             }
         }
     }

@@ -465,17 +465,35 @@ fn round(x: F) -> F {
 /// ulp of 1, `x³/6` under half an ulp of `x`).
 const TINY_ANGLE: f32 = 1.0 / 8192.0;
 
-/// `(r, r²)` for the polynomials of [`cos_sin`] and [`cos_sin_small`], with `r²` zero where
-/// `|r|` is under [`TINY_ANGLE`]: the polynomials then give `sin r = r` and `cos r = 1`,
+/// `r²` for the polynomials of [`cos_sin`] and [`cos_sin_small`], zero where `|r|` is
+/// under [`TINY_ANGLE`]: the polynomials then give `sin r = r` and `cos r = 1`,
 /// the rounded values, and never compute with a subnormal float. Their higher powers of a
 /// turn under 3e-10 rad were subnormal, and an Intel core takes a hundred cycles or more in
 /// microcode for each operation on one: a converged chain's tiny steps made the Jacobian
 /// transpose's driver 25% slower.
 #[inline(always)]
-fn square_unless_tiny(r: F) -> (F, F) {
+fn square_unless_tiny(r: F) -> F {
     let tiny = r.abs().lt(F::splat(TINY_ANGLE));
     let part = tiny.select(F::ZERO, r);
-    (r, part * part)
+    part * part
+}
+
+/// Runs `f` and returns what it gave, with the MXCSR register's sticky flags for a
+/// subnormal operand (DE) or result (UE) of any SSE or AVX instruction on this thread while
+/// it ran: zero where `f` computed with no subnormal float.
+#[cfg(all(test, target_arch = "x86_64"))]
+#[allow(unsafe_code, deprecated)] // `_mm_getcsr` is deprecated only as a way to change modes.
+pub(crate) fn subnormal_flags<R>(f: impl FnOnce() -> R) -> (R, u32) {
+    use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
+    const DENORMAL_OPERAND: u32 = 1 << 1;
+    const UNDERFLOW: u32 = 1 << 4;
+    // SAFETY: clearing the six sticky exception flags changes no mode (rounding, masks,
+    // flush-to-zero); reading the register has no effect.
+    unsafe { _mm_setcsr(_mm_getcsr() & !0x3f) };
+    let out = f();
+    // SAFETY: as above.
+    let flags = unsafe { _mm_getcsr() };
+    (out, flags & (DENORMAL_OPERAND | UNDERFLOW))
 }
 
 /// `(cos x, sin x)` for `|x| < 10⁵`, to within a few ulp (Cody-Waite reduction to
@@ -488,7 +506,7 @@ pub fn cos_sin(x: F) -> C {
     const P3: f32 = 7.549_789_948_768_648e-8;
     let q = round(x * F::splat(std::f32::consts::FRAC_2_PI));
     let r = ((x - q * F::splat(P1)) - q * F::splat(P2)) - q * F::splat(P3);
-    let (r, z) = square_unless_tiny(r);
+    let z = square_unless_tiny(r);
     let s = r + r
         * z
         * (F::splat(-1.666_665_5e-1)
@@ -521,7 +539,7 @@ pub fn cos_sin(x: F) -> C {
 /// reduction, for turns that are known to be small (a Jacobian step capped at `max_step`).
 #[inline(always)]
 pub fn cos_sin_small(r: F) -> C {
-    let (r, z) = square_unless_tiny(r);
+    let z = square_unless_tiny(r);
     let s = (r * z).mul_add(
         F::splat(-1.666_665_5e-1) + z * (F::splat(8.332_161e-3) + z * F::splat(-1.951_529_6e-4)),
         r,
@@ -627,30 +645,26 @@ mod tests {
     /// from both polynomials, and on x86-64 without a subnormal operand (MXCSR's DE flag) or
     /// result (UE) on the way.
     #[test]
-    #[allow(unsafe_code, deprecated)] // `_mm_getcsr` is deprecated only as a way to change modes.
     fn tiny_turns_round_exactly_and_compute_no_subnormals() {
         let mut x = F::ZERO;
         for (i, x) in x.0.iter_mut().enumerate() {
             let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
             *x = sign * 10_f32.powf(-37.0 + 34.0 * i as f32 / (WIDTH - 1) as f32);
         }
+        let turn = || {
+            [
+                cos_sin(std::hint::black_box(x)),
+                cos_sin_small(std::hint::black_box(x)),
+            ]
+        };
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: clearing the six sticky exception flags changes no mode (rounding, masks,
-        // flush-to-zero).
-        unsafe {
-            use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
-            _mm_setcsr(_mm_getcsr() & !0x3f);
-        }
-        let both = [
-            cos_sin(std::hint::black_box(x)),
-            cos_sin_small(std::hint::black_box(x)),
-        ];
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: reading the register has no effect.
-            let flags = unsafe { std::arch::x86_64::_mm_getcsr() };
-            assert_eq!(flags & 0x12, 0, "MXCSR {flags:#x}");
-        }
+        let both = {
+            let (both, flags) = subnormal_flags(turn);
+            assert_eq!(flags, 0, "MXCSR {flags:#x}");
+            both
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let both = turn();
         for cs in both {
             for i in 0..WIDTH {
                 let (xi, c, s) = (x.0[i], cs.re.0[i], cs.im.0[i]);

@@ -131,14 +131,14 @@ impl TwoLinkBatch {
             end.y,
         ];
         let index = self.len();
-        let (block, lane) = (index / WIDTH, index % WIDTH);
+        let (b, lane) = Self::slot(index);
         if lane == 0 {
             // A new block: every lane starts as this limb, so the unused lanes of a last,
             // partly filled block solve something harmless.
             self.slab.extend(values.map(F::splat));
         } else {
             for (f, v) in values.into_iter().enumerate() {
-                self.slab[block * field::STRIDE + f].0[lane] = v;
+                self.slab[b + f].0[lane] = v;
             }
         }
         self.bases.push(base);
@@ -146,18 +146,21 @@ impl TwoLinkBatch {
         Ok(index)
     }
 
+    /// Where limb `index` lives: its block's first field in the slab, and its lane.
+    fn slot(index: usize) -> (usize, usize) {
+        ((index / WIDTH) * field::STRIDE, index % WIDTH)
+    }
+
     /// The offset from its base in fields `x` and `y` of limb `index`, which exists.
     fn offset(&self, index: usize, x: usize, y: usize) -> Vec2 {
-        let b = (index / WIDTH) * field::STRIDE;
-        let lane = index % WIDTH;
+        let (b, lane) = Self::slot(index);
         Vec2::new(self.slab[b + x].0[lane], self.slab[b + y].0[lane])
     }
 
     /// Sets limb `index`'s target offset from the base and target it holds.
     fn place_target(&mut self, index: usize) {
         let to = self.targets[index] - self.bases[index];
-        let b = (index / WIDTH) * field::STRIDE;
-        let lane = index % WIDTH;
+        let (b, lane) = Self::slot(index);
         self.slab[b + field::TO_X].0[lane] = to.x;
         self.slab[b + field::TO_Y].0[lane] = to.y;
     }
