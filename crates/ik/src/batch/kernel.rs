@@ -1539,13 +1539,13 @@ kernels!(
     store_plain,
     block_fk
 );
-/// `grouped_jacobian`, the grouped Jacobian steps' loop, for the kernels of one instruction
-/// set: the AVX2 kernels', and the AVX-512 kernels', where the same AVX2 code compiled with
-/// AVX-512VL has 32 registers instead of 16 and spills less than the 32-lane generic step.
+/// The grouped kernels' entry points for one instruction set, `$groups` the width's module
+/// of [`crate::batch::groups`] (`ymm` for AVX2, `zmm` for AVX-512), compiled with
+/// `$feature`.
 #[cfg(target_arch = "x86_64")]
-macro_rules! grouped_jacobian {
-    ($feature:literal) => {
-        /// `iterations` plain Jacobian steps eight chains at a time (see
+macro_rules! grouped_entries {
+    ($feature:literal, $groups:ident) => {
+        /// `iterations` plain Jacobian steps a group of chains at a time (see
         /// [`crate::batch::groups`]), for steps of at most π/4; [`plain_jacobians`] for larger.
         #[target_feature(enable = $feature)]
         #[inline(never)]
@@ -1565,13 +1565,14 @@ macro_rules! grouped_jacobian {
                 return;
             }
             let damped = lambda_sq.map(|lambda_sq| {
-                crate::batch::groups::Damping::new(lambda_sq, b.reach(), b.links())
+                crate::batch::groups::$groups::Damping::new(lambda_sq, b.reach(), b.links())
             });
-            let mut scratch = crate::batch::groups::JacobianScratch::new(b.s(), b.lay(), b.links());
+            let mut scratch =
+                crate::batch::groups::$groups::JacobianScratch::new(b.s(), b.lay(), b.links());
             for i in 0..iterations {
                 ahead.next();
                 let renormalize = super::renormalizes(i, iterations);
-                crate::batch::groups::jacobian_step(
+                crate::batch::groups::$groups::jacobian_step(
                     b.s(),
                     b.lay(),
                     b.links(),
@@ -1585,6 +1586,95 @@ macro_rules! grouped_jacobian {
                 );
             }
         }
+
+        /// [`Block::fk`] a group of chains at a time (see [`crate::batch::groups`]).
+        #[target_feature(enable = $feature)]
+        #[inline]
+        fn grouped_fk<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &[C; CAP],
+            p: &mut [C; CAP],
+            u: &mut [C; CAP],
+        ) {
+            crate::batch::groups::$groups::fk(b.s(), b.lay(), b.links(), r, p, u);
+        }
+        /// [`store_plain`] a group of chains at a time (see [`crate::batch::groups`]).
+        #[target_feature(enable = $feature)]
+        #[inline]
+        fn grouped_store<const CAP: usize>(
+            n: usize,
+            s: &mut [F],
+            r: &[C; CAP],
+            target: C,
+            params: &SolveParams,
+            iterations: u32,
+        ) {
+            let (n, lay) = shape::<CAP>(n);
+            let s = &mut s[..lay.stride()];
+            crate::batch::groups::$groups::store_plain(
+                s,
+                lay,
+                n,
+                r,
+                target,
+                params.tolerance,
+                iterations,
+            );
+        }
+
+        /// One plain CCD sweep a group of chains at a time (see [`crate::batch::groups`]).
+        #[target_feature(enable = $feature)]
+        #[inline(never)]
+        fn grouped_ccd<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            aim: C,
+            renormalize: bool,
+        ) {
+            super::align_frame();
+            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+            crate::batch::groups::$groups::ccd_sweep(
+                b.s(),
+                b.lay(),
+                b.links(),
+                &b.arcs,
+                r,
+                &mut p,
+                aim,
+                renormalize,
+                &b.coincident,
+            );
+        }
+
+        /// The two-link closed form a group of limbs at a time (see [`crate::batch::groups`]).
+        #[target_feature(enable = $feature)]
+        #[inline]
+        fn grouped_two_link(slab: &mut [F], positive: bool) {
+            crate::batch::groups::$groups::two_link_slab(slab, positive);
+        }
+
+        /// The plain FABRIK pass a group of chains at a time (see [`crate::batch::groups`]).
+        #[target_feature(enable = $feature)]
+        #[inline]
+        fn grouped_pass<const CAP: usize>(
+            b: &Block<'_, CAP>,
+            r: &mut [C; CAP],
+            p: &mut [C; CAP],
+            u: &mut [C; CAP],
+            aim: C,
+        ) -> C {
+            crate::batch::groups::$groups::fabrik_pass(
+                b.s(),
+                b.lay(),
+                b.links(),
+                &b.arcs,
+                r,
+                p,
+                u,
+                aim,
+                &b.coincident,
+            )
+        }
     };
 }
 
@@ -1592,91 +1682,13 @@ macro_rules! grouped_jacobian {
 kernels!(
     avx2, rsqrt_avx2, avx, grouped_pass, grouped_ccd, grouped_jacobian, grouped_two_link,
     grouped_store, grouped_fk, "avx2,fma";
-    /// [`Block::fk`] eight chains at a time (see [`crate::batch::groups`]).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn grouped_fk<const CAP: usize>(
-        b: &Block<'_, CAP>,
-        r: &[C; CAP],
-        p: &mut [C; CAP],
-        u: &mut [C; CAP],
-    ) {
-        crate::batch::groups::fk(b.s(), b.lay(), b.links(), r, p, u);
-    }
-    /// [`store_plain`] eight chains at a time (see [`crate::batch::groups`]).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn grouped_store<const CAP: usize>(
-        n: usize,
-        s: &mut [F],
-        r: &[C; CAP],
-        target: C,
-        params: &SolveParams,
-        iterations: u32,
-    ) {
-        let (n, lay) = shape::<CAP>(n);
-        let s = &mut s[..lay.stride()];
-        crate::batch::groups::store_plain(s, lay, n, r, target, params.tolerance, iterations);
-    }
-    grouped_jacobian!("avx2,fma");
-
-    /// One plain CCD sweep eight chains at a time (see [`crate::batch::groups`]).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline(never)]
-    fn grouped_ccd<const CAP: usize>(
-        b: &Block<'_, CAP>,
-        r: &mut [C; CAP],
-        aim: C,
-        renormalize: bool,
-    ) {
-        super::align_frame();
-        let mut p = [C::new(F::ZERO, F::ZERO); CAP];
-        crate::batch::groups::ccd_sweep(
-            b.s(),
-            b.lay(),
-            b.links(),
-            &b.arcs,
-            r,
-            &mut p,
-            aim,
-            renormalize,
-            &b.coincident,
-        );
-    }
-
-    /// The two-link closed form eight limbs at a time (see [`crate::batch::groups`]).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn grouped_two_link(slab: &mut [F], positive: bool) {
-        crate::batch::groups::two_link_slab(slab, positive);
-    }
-
-    /// The plain FABRIK pass eight chains at a time (see [`crate::batch::groups`]).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn grouped_pass<const CAP: usize>(
-        b: &Block<'_, CAP>,
-        r: &mut [C; CAP],
-        p: &mut [C; CAP],
-        u: &mut [C; CAP],
-        aim: C,
-    ) -> C {
-        crate::batch::groups::fabrik_pass(b.s(), b.lay(), b.links(), &b.arcs, r, p, u, aim, &b.coincident)
-    }
+    grouped_entries!("avx2,fma", ymm);
 );
 #[cfg(target_arch = "x86_64")]
 kernels!(
-    avx512,
-    rsqrt_avx512,
-    generic,
-    fabrik_pass,
-    plain_ccd,
-    grouped_jacobian,
-    two_link_lanes,
-    store_plain,
-    block_fk,
-    "avx512f,avx512vl,fma";
-    grouped_jacobian!("avx512f,avx512vl,fma");
+    avx512, rsqrt_avx512, generic, grouped_pass, grouped_ccd, grouped_jacobian,
+    grouped_two_link, grouped_store, grouped_fk, "avx512f,avx512vl,fma";
+    grouped_entries!("avx512f,avx512vl,fma", zmm);
 );
 
 /// How a block's lanes limit one joint, read once per block so that the kernels test only
@@ -1914,7 +1926,7 @@ fn rsqrt_avx2(x: F) -> F {
         // SAFETY: each chunk is 8 `f32`s, one unaligned 256-bit load and store within it;
         // the CPU has AVX2 and FMA (this function's target features, checked by the caller).
         unsafe {
-            let y = crate::batch::groups::rsqrt_ps(_mm256_loadu_ps(x.as_ptr()));
+            let y = crate::batch::groups::ymm::rsqrt_ps(_mm256_loadu_ps(x.as_ptr()));
             _mm256_storeu_ps(out.as_mut_ptr(), y);
         }
     }
@@ -1925,25 +1937,19 @@ fn rsqrt_avx2(x: F) -> F {
 /// several times cheaper than a square root and a divide. Not for zero or infinite `x`
 /// (the callers mask those lanes).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,avx512vl,fma")]
 #[inline]
 #[allow(unsafe_code)]
 fn rsqrt_avx512(x: F) -> F {
-    use std::arch::x86_64::{
-        _mm512_fnmadd_ps, _mm512_loadu_ps, _mm512_mul_ps, _mm512_rsqrt14_ps, _mm512_set1_ps,
-        _mm512_storeu_ps,
-    };
+    use std::arch::x86_64::{_mm512_loadu_ps, _mm512_storeu_ps};
     let mut out = F::ZERO;
     for (x, out) in x.0.chunks_exact(16).zip(out.0.chunks_exact_mut(16)) {
         // SAFETY: each chunk is 16 `f32`s, one unaligned 512-bit load and store within it;
-        // the CPU has AVX-512F (this function's target feature, checked by the caller).
+        // the CPU has AVX-512F, AVX-512VL and FMA (this function's target features, checked
+        // by the caller).
         unsafe {
-            let v = _mm512_loadu_ps(x.as_ptr());
-            let y = _mm512_rsqrt14_ps(v);
-            // y (1.5 - 0.5 x y²), with the last two steps fused.
-            let half_x_y = _mm512_mul_ps(_mm512_mul_ps(v, _mm512_set1_ps(0.5)), y);
-            let t = _mm512_fnmadd_ps(half_x_y, y, _mm512_set1_ps(1.5));
-            _mm512_storeu_ps(out.as_mut_ptr(), _mm512_mul_ps(y, t));
+            let y = crate::batch::groups::zmm::rsqrt_ps(_mm512_loadu_ps(x.as_ptr()));
+            _mm512_storeu_ps(out.as_mut_ptr(), y);
         }
     }
     out
@@ -2115,7 +2121,7 @@ mod tests {
         slab
     }
 
-    /// The two-link kernel of every instruction set (AVX2's works eight limbs at a time)
+    /// The two-link kernel of every instruction set (AVX2's and AVX-512's work a register of limbs at a time)
     /// against the portable one, on seeded limbs in reach, out of reach, too near and on
     /// the base, in blocks with and without a target on the base.
     #[test]
@@ -2346,8 +2352,11 @@ mod tests {
                 let worst = worst_error(|x| unsafe { rsqrt_avx2(x) });
                 assert!(worst < 3e-7, "AVX2 estimate: worst relative error {worst}");
             }
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has AVX-512F, checked just above.
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU has AVX-512F, AVX-512VL and FMA, checked just above.
                 #[allow(unsafe_code)]
                 let worst = worst_error(|x| unsafe { rsqrt_avx512(x) });
                 assert!(

@@ -28,14 +28,14 @@
 //! chain's arithmetic is independent of the others. The widest instruction set the CPU has
 //! is picked at run time (AVX-512, AVX2, else SSE2); the AVX-512 and AVX2 paths normalise
 //! vectors with the hardware reciprocal-square-root estimate and one Newton step, so the
-//! three paths agree to rounding (about `1e-7` relative), not bit for bit. On AVX2 the plain
-//! FABRIK pass, the plain CCD sweep, the plain Jacobian-transpose, pseudo-inverse and DLS
-//! steps (for a `max_step` up to π/4) and the two-link closed form also work through a
-//! block eight chains at a time, with a few steps reordered so that fewer operations wait on
-//! each other (and the Jacobian steps bring their rotations back to unit length every
-//! fourth step and after the last, not after every step); they too agree with the other
-//! paths to rounding. The AVX-512 path takes the same grouped Jacobian steps, compiled with
-//! AVX-512VL, whose 32 registers hold their values better than the generic 32-lane code.
+//! three paths agree to rounding (about `1e-7` relative), not bit for bit. On AVX2 and
+//! AVX-512 the plain FABRIK pass, the plain CCD sweep, the plain Jacobian-transpose,
+//! pseudo-inverse and DLS steps (for a `max_step` up to π/4) and the two-link closed form
+//! also work through a block one register of chains at a time (eight on AVX2, sixteen on
+//! AVX-512), so that a step's values stay in registers, with a few steps reordered so that
+//! fewer operations wait on each other (and the Jacobian steps bring their rotations back
+//! to unit length every fourth step and after the last, not after every step); they too
+//! agree with the other paths to rounding.
 //!
 //! The closed form gives positions with no trigonometry at all: angles are only computed
 //! (one `atan2` per joint) when asked for with [`ChainBatch::angles`]. Limbs that need no
