@@ -29,8 +29,8 @@
 //! operations that each width's module defines with its own intrinsics. AVX-512's masks
 //! are registers of their own; here a comparison's answer is a vector register with every
 //! bit of a lane set or none, as on AVX2, so that the two widths share every kernel. On
-//! the AVX-512 Xeon measured the sixteen-chain groups took 0.69 to 0.80 of the time of the
-//! eight-chain ones compiled for AVX-512 (BENCHMARKS.md, the twelfth day).
+//! the AVX-512 Xeon measured the sixteen-chain groups took 0.68 to 0.82 of the time of the
+//! eight-chain ones compiled for AVX-512.
 //!
 //! Only code that runs after the CPU was found to have the module's features (AVX2 and FMA
 //! for [`ymm`]; AVX-512F, AVX-512VL and FMA for [`zmm`]), chosen at run time, may call into
