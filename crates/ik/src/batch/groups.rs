@@ -42,9 +42,14 @@
 /// arithmetic, bitwise ones on masks (`xor` with `-0.0` flips a sign), and the ordered,
 /// quiet comparisons (never set for NaN), whose answers are masks; `$feature` enabled.
 macro_rules! lanewise {
-    ($feature:literal; $($name:ident),* ; $($compare:ident $predicate:ident),*) => {
+    (
+        $feature:literal;
+        $($(#[$doc:meta])* $name:ident),* ;
+        $($compare:ident $predicate:ident),*
+    ) => {
         impl V {
             $(
+                $(#[$doc])*
                 #[target_feature(enable = $feature)]
                 #[inline]
                 fn $name(self, o: Self) -> Self {
@@ -188,25 +193,21 @@ macro_rules! grouped_kernels {
             fn rsqrt(self) -> Self {
                 Self(rsqrt_ps(self.0))
             }
-
-            /// The smaller of each pair, the second where either is NaN (as the generic `min`).
-            #[target_feature(enable = $feature)]
-            #[inline]
-            fn min(self, o: Self) -> Self {
-                Self(min(self.0, o.0))
-            }
-
-            /// The larger of each pair, the second where either is NaN (as the generic `max`).
-            #[target_feature(enable = $feature)]
-            #[inline]
-            fn max(self, o: Self) -> Self {
-                Self(max(self.0, o.0))
-            }
         }
 
         lanewise! {
             $feature;
-            sub, mul, div, add, and, or, xor;
+            sub,
+            mul,
+            div,
+            add,
+            /// The smaller of each pair, the second where either is NaN (as the generic `min`).
+            min,
+            /// The larger of each pair, the second where either is NaN (as the generic `max`).
+            max,
+            and,
+            or,
+            xor;
             gt _CMP_GT_OQ, ge _CMP_GE_OQ, eq _CMP_EQ_OQ, lt _CMP_LT_OQ, le _CMP_LE_OQ
         }
 
@@ -1292,8 +1293,8 @@ macro_rules! intrinsics {
 }
 
 /// The register operations every width defines the same way with its own intrinsics:
-/// `splat`, the aligned `load` and `store`, `spread_sign` and `rsqrt_ps`, `$feature`
-/// enabled.
+/// `splat`, the aligned `load` and `store`, `spread_sign`, `rsqrt_ps` and `rsqrt_lanes`,
+/// `$feature` enabled.
 macro_rules! basics {
     (
         $feature:literal;
@@ -1302,15 +1303,31 @@ macro_rules! basics {
     ) => {
         /// `1/√x` from the hardware's estimate (12 bits on AVX, 14 on AVX-512) and one Newton
         /// step, `y (1.5 - 0.5 x y²)` with the last two steps fused: relative error below
-        /// 3e-7. Not for zero or infinite `x`. The kernels' `rsqrt_avx2` and `rsqrt_avx512`
-        /// are this on each register of a block.
+        /// 3e-7. Not for zero or infinite `x`.
         #[target_feature(enable = $feature)]
         #[inline]
-        pub(in crate::batch) fn rsqrt_ps(x: R) -> R {
+        fn rsqrt_ps(x: R) -> R {
             let y = $estimate(x);
             let half_x_y = $mul($mul(x, $set1(0.5)), y);
             let t = $neg_mul_add(half_x_y, y, $set1(1.5));
             $mul(y, t)
+        }
+
+        /// [`rsqrt_ps`] on every lane of a block, a register at a time: the generic kernels'
+        /// reciprocal square root on this width (`kernel::rsqrt_avx2`, `rsqrt_avx512`),
+        /// several times cheaper than a square root and a divide. Not for zero or infinite
+        /// lanes (the callers mask them).
+        #[target_feature(enable = $feature)]
+        #[inline]
+        pub(in crate::batch) fn rsqrt_lanes(x: F) -> F {
+            let mut out = F::ZERO;
+            for (x, out) in x.0.chunks_exact(LANES).zip(out.0.chunks_exact_mut(LANES)) {
+                // SAFETY: each chunk is a register's `LANES` floats, at a multiple of the
+                // register's width into a 64-byte-aligned `F`; the CPU has the module's
+                // features (see the module).
+                unsafe { store(out.as_mut_ptr(), rsqrt_ps(load(x.as_ptr()))) }
+            }
+            out
         }
 
         #[target_feature(enable = $feature)]
@@ -1363,7 +1380,7 @@ pub(super) mod ymm {
 
     /// Whether the CPU has what this module needs.
     #[cfg(test)]
-    fn supported() -> bool {
+    pub(in crate::batch) fn supported() -> bool {
         is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
     }
 
@@ -1435,7 +1452,7 @@ pub(super) mod zmm {
 
     /// Whether the CPU has what this module needs.
     #[cfg(test)]
-    fn supported() -> bool {
+    pub(in crate::batch) fn supported() -> bool {
         is_x86_feature_detected!("avx512f")
             && is_x86_feature_detected!("avx512vl")
             && is_x86_feature_detected!("fma")

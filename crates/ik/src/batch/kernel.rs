@@ -176,7 +176,7 @@ macro_rules! kernels {
 
         /// The closed form on compact two-link blocks: positions from two reciprocal square
         /// roots, no divide and no trigonometry (see `TwoLinkBatch`).
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
         $(#[target_feature(enable = $feature)])?
         #[inline]
         fn two_link_lanes(slab: &mut [F], positive: bool) {
@@ -613,7 +613,7 @@ macro_rules! kernels {
         }
 
         /// [`Block::fk`], the free end dropped.
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
         #[inline(always)]
         fn block_fk<const CAP: usize>(
             b: &Block<'_, CAP>,
@@ -625,7 +625,7 @@ macro_rules! kernels {
         }
 
         /// [`store`] with the counters of `iterations` plain iterations.
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
         #[inline(always)]
         fn store_plain<const CAP: usize>(
             n: usize,
@@ -1011,7 +1011,7 @@ macro_rules! kernels {
         }
 
         /// One plain CCD sweep from the free end to the base (no pattern move).
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX2 has its own"))]
+        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
         $(#[target_feature(enable = $feature)])?
         #[inline]
         fn plain_ccd<const CAP: usize>(
@@ -1912,48 +1912,10 @@ fn rsqrt_exact(x: F) -> F {
     F::ONE.div(x.sqrt())
 }
 
-/// `1/√x` from AVX's 12-bit estimate and one Newton step (relative error below 3e-7),
-/// several times cheaper than a square root and a divide. Not for zero or infinite `x`
-/// (the callers mask those lanes).
+/// `1/√x` from the hardware's estimate and one Newton step, for the AVX2 and AVX-512
+/// kernels (see `groups::ymm::rsqrt_lanes`).
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-#[inline]
-#[allow(unsafe_code)]
-fn rsqrt_avx2(x: F) -> F {
-    use std::arch::x86_64::{_mm256_loadu_ps, _mm256_storeu_ps};
-    let mut out = F::ZERO;
-    for (x, out) in x.0.chunks_exact(8).zip(out.0.chunks_exact_mut(8)) {
-        // SAFETY: each chunk is 8 `f32`s, one unaligned 256-bit load and store within it;
-        // the CPU has AVX2 and FMA (this function's target features, checked by the caller).
-        unsafe {
-            let y = crate::batch::groups::ymm::rsqrt_ps(_mm256_loadu_ps(x.as_ptr()));
-            _mm256_storeu_ps(out.as_mut_ptr(), y);
-        }
-    }
-    out
-}
-
-/// `1/√x` from AVX-512's 14-bit estimate and one Newton step (relative error about 1e-7),
-/// several times cheaper than a square root and a divide. Not for zero or infinite `x`
-/// (the callers mask those lanes).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,fma")]
-#[inline]
-#[allow(unsafe_code)]
-fn rsqrt_avx512(x: F) -> F {
-    use std::arch::x86_64::{_mm512_loadu_ps, _mm512_storeu_ps};
-    let mut out = F::ZERO;
-    for (x, out) in x.0.chunks_exact(16).zip(out.0.chunks_exact_mut(16)) {
-        // SAFETY: each chunk is 16 `f32`s, one unaligned 512-bit load and store within it;
-        // the CPU has AVX-512F, AVX-512VL and FMA (this function's target features, checked
-        // by the caller).
-        unsafe {
-            let y = crate::batch::groups::zmm::rsqrt_ps(_mm512_loadu_ps(x.as_ptr()));
-            _mm512_storeu_ps(out.as_mut_ptr(), y);
-        }
-    }
-    out
-}
+use crate::batch::groups::{ymm::rsqrt_lanes as rsqrt_avx2, zmm::rsqrt_lanes as rsqrt_avx512};
 
 #[cfg(test)]
 mod tests {
@@ -2344,18 +2306,13 @@ mod tests {
         assert!(worst_error(rsqrt_exact) < 1.2e-7);
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
+            if crate::batch::groups::ymm::supported() {
                 // SAFETY: the CPU has AVX2 and FMA, checked just above.
                 #[allow(unsafe_code)]
                 let worst = worst_error(|x| unsafe { rsqrt_avx2(x) });
                 assert!(worst < 3e-7, "AVX2 estimate: worst relative error {worst}");
             }
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
+            if crate::batch::groups::zmm::supported() {
                 // SAFETY: the CPU has AVX-512F, AVX-512VL and FMA, checked just above.
                 #[allow(unsafe_code)]
                 let worst = worst_error(|x| unsafe { rsqrt_avx512(x) });
