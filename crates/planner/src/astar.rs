@@ -201,6 +201,102 @@ impl Roadmap {
         }))
     }
 
+    /// As [`Roadmap::astar`], over only the edges for which `usable(from, to)` is true, and
+    /// asking about an edge only when the search would take it: lazy edge evaluation, for
+    /// checks too costly to run on every edge (whether a climber's body can make a move,
+    /// say). Each directed edge is asked about at most once. The path is a shortest one
+    /// over the usable edges.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`].
+    ///
+    /// ```
+    /// use planner::{Roadmap, RoadmapParams, Wall, MilestoneId};
+    /// use glam::Vec2;
+    /// // A square: 0 (0, 0), 1 (0, 5), 2 (5, 0), 3 (5, 5).
+    /// let holds = vec![Vec2::ZERO, Vec2::new(0.0, 5.0), Vec2::new(5.0, 0.0), Vec2::new(5.0, 5.0)];
+    /// let roadmap = Roadmap::build(&Wall { holds, ..Default::default() }, RoadmapParams { max_edge: 6.0, ..Default::default() })?;
+    /// let mut asked = 0;
+    /// let path = roadmap.astar_lazy(MilestoneId(0), MilestoneId(1), |a, b| {
+    ///     asked += 1;
+    ///     (a, b) != (MilestoneId(0), MilestoneId(1))
+    /// })?.unwrap();
+    /// assert_eq!(path.milestones, [0, 2, 3, 1].map(MilestoneId));
+    /// assert!(asked <= 6);
+    /// # Ok::<(), planner::PlannerError>(())
+    /// ```
+    pub fn astar_lazy(
+        &self,
+        start: MilestoneId,
+        goal: MilestoneId,
+        mut usable: impl FnMut(MilestoneId, MilestoneId) -> bool,
+    ) -> Result<Option<Path>, PlannerError> {
+        let goal_position = self
+            .position(goal)
+            .ok_or(PlannerError::UnknownMilestone(goal))?;
+        if !self.contains(start) {
+            return Err(PlannerError::UnknownMilestone(start));
+        }
+        if !self.connected(start, goal) {
+            return Ok(None);
+        }
+        let scale = self.safe_heuristic_scale(&[], goal_position);
+        let h = |u: MilestoneId| {
+            scale * f64::from(self.position(u).map_or(0.0, |p| p.distance(goal_position)))
+        };
+        let n = self.id_bound();
+        let mut closed = vec![false; n];
+        let mut parent = vec![u32::MAX; n];
+        // Entries carry the edge they came by; it is checked when the entry is popped.
+        let mut open: BinaryHeap<(Entry, u32)> = BinaryHeap::new();
+        open.push((
+            Entry {
+                f: h(start),
+                g: 0.0,
+                node: start.0,
+            },
+            u32::MAX,
+        ));
+        while let Some((Entry { g, node, .. }, from)) = open.pop() {
+            let v = node as usize;
+            if closed[v] {
+                continue;
+            }
+            if from != u32::MAX && !usable(MilestoneId(from), MilestoneId(node)) {
+                continue;
+            }
+            closed[v] = true;
+            parent[v] = from;
+            if node == goal.0 {
+                let mut milestones = vec![goal];
+                let mut at = v;
+                while parent[at] != u32::MAX {
+                    at = parent[at] as usize;
+                    milestones.push(MilestoneId(at as u32));
+                }
+                milestones.reverse();
+                return Ok(Some(Path {
+                    milestones,
+                    cost: g,
+                }));
+            }
+            for e in self.neighbors(MilestoneId(node)) {
+                if !closed[e.to.index()] {
+                    let g2 = g + f64::from(e.cost);
+                    open.push((
+                        Entry {
+                            f: g2 + h(e.to),
+                            g: g2,
+                            node: e.to.0,
+                        },
+                        node,
+                    ));
+                }
+            }
+        }
+        Ok(None)
+    }
+
     /// A shortest route between two free points (an agent's position and a target that
     /// are not holds). Each attaches, for this search only, to the milestones within
     /// `max_edge` that it can see; the straight move is taken when it is allowed and best.

@@ -204,6 +204,9 @@ struct Node {
     slot: u32,
     /// Whether this climber found the milestone unusable.
     blocked: bool,
+    /// How many of its edges this climber found unusable ([`DStarLite::block_edge`]): the
+    /// blocked-edge set is only looked at where both ends count one.
+    cuts: u16,
 }
 
 impl Default for Node {
@@ -214,8 +217,14 @@ impl Default for Node {
             pos: Vec2::ZERO,
             slot: u32::MAX,
             blocked: false,
+            cuts: 0,
         }
     }
+}
+
+/// An undirected edge as a set key, smaller id first.
+fn edge_key(a: MilestoneId, b: MilestoneId) -> (u32, u32) {
+    (a.0.min(b.0), a.0.max(b.0))
 }
 
 /// An incremental shortest-path planner over a [`Roadmap`], for one climber.
@@ -234,6 +243,8 @@ pub struct DStarLite {
     nodes: Vec<Node>,
     /// Vertex expansions, for benchmarks and tests.
     expansions: u64,
+    /// Edges this climber found unusable, as undirected pairs.
+    cut_edges: std::collections::BTreeSet<(u32, u32)>,
 }
 
 impl DStarLite {
@@ -262,6 +273,7 @@ impl DStarLite {
             queue: IndexedHeap::new(),
             nodes: vec![Node::default(); n],
             expansions: 0,
+            cut_edges: std::collections::BTreeSet::new(),
         };
         planner.reset(roadmap);
         Ok(planner)
@@ -279,6 +291,7 @@ impl DStarLite {
                     .position(MilestoneId(i as u32))
                     .unwrap_or(Vec2::ZERO),
                 blocked: node.blocked,
+                cuts: node.cuts,
                 ..Node::default()
             };
         }
@@ -334,7 +347,7 @@ impl DStarLite {
         // milestones with a finite cost.
         let (mut best, mut step, mut next) = (f64::INFINITY, 0.0, at);
         for e in roadmap.neighbors(at) {
-            if self.nodes[e.to.index()].blocked {
+            if self.nodes[e.to.index()].blocked || self.is_cut(at, e.to) {
                 continue;
             }
             let c = f64::from(e.cost);
@@ -402,6 +415,125 @@ impl DStarLite {
         self.set_blocked(roadmap, id, false)
     }
 
+    /// The climber found the move between milestones `a` and `b` unusable (its body cannot
+    /// make it): the edge costs infinity for this planner, both ways, and the path is
+    /// repaired. The milestones themselves stay usable by other edges. Blocking an edge
+    /// the roadmap does not have, or one already blocked, changes nothing.
+    ///
+    /// ```
+    /// use planner::{DStarLite, MilestoneId, Roadmap, RoadmapParams, Wall};
+    /// use glam::Vec2;
+    /// // A square: 0 (0, 0), 1 (0, 5), 2 (5, 0), 3 (5, 5).
+    /// let holds = vec![Vec2::ZERO, Vec2::new(0.0, 5.0), Vec2::new(5.0, 0.0), Vec2::new(5.0, 5.0)];
+    /// let roadmap = Roadmap::build(&Wall { holds, ..Default::default() }, RoadmapParams { max_edge: 6.0, ..Default::default() })?;
+    /// let mut planner = DStarLite::new(&roadmap, MilestoneId(0), MilestoneId(1))?;
+    /// assert_eq!(planner.next_milestone(&roadmap), Some(MilestoneId(1)));
+    /// planner.block_edge(&roadmap, MilestoneId(0), MilestoneId(1))?;
+    /// assert!(planner.is_edge_blocked(MilestoneId(1), MilestoneId(0)));
+    /// // The long way round: 0 -> 2 -> 3 -> 1.
+    /// assert_eq!(planner.path(&roadmap).unwrap().milestones.len(), 4);
+    /// planner.unblock_edge(&roadmap, MilestoneId(0), MilestoneId(1))?;
+    /// assert_eq!(planner.next_milestone(&roadmap), Some(MilestoneId(1)));
+    /// # Ok::<(), planner::PlannerError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`].
+    pub fn block_edge(
+        &mut self,
+        roadmap: &Roadmap,
+        a: MilestoneId,
+        b: MilestoneId,
+    ) -> Result<(), PlannerError> {
+        self.set_edge_blocked(roadmap, a, b, true)
+    }
+
+    /// Undoes [`DStarLite::block_edge`].
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownMilestone`].
+    pub fn unblock_edge(
+        &mut self,
+        roadmap: &Roadmap,
+        a: MilestoneId,
+        b: MilestoneId,
+    ) -> Result<(), PlannerError> {
+        self.set_edge_blocked(roadmap, a, b, false)
+    }
+
+    /// Whether this planner treats the move between `a` and `b` as blocked (by
+    /// [`DStarLite::block_edge`]; a blocked milestone blocks its edges without this).
+    #[must_use]
+    pub fn is_edge_blocked(&self, a: MilestoneId, b: MilestoneId) -> bool {
+        self.cut_edges.contains(&edge_key(a, b))
+    }
+
+    /// The edges blocked by [`DStarLite::block_edge`], as pairs with the smaller id first.
+    pub fn blocked_edges(&self) -> impl Iterator<Item = (MilestoneId, MilestoneId)> + '_ {
+        self.cut_edges
+            .iter()
+            .map(|&(a, b)| (MilestoneId(a), MilestoneId(b)))
+    }
+
+    /// Whether the edge between node indices `u` and `v` is blocked: a set look-up only
+    /// where both ends have a blocked edge.
+    #[inline]
+    fn is_cut(&self, u: MilestoneId, v: MilestoneId) -> bool {
+        self.nodes[u.index()].cuts > 0
+            && self.nodes[v.index()].cuts > 0
+            && self.cut_edges.contains(&edge_key(u, v))
+    }
+
+    fn set_edge_blocked(
+        &mut self,
+        roadmap: &Roadmap,
+        a: MilestoneId,
+        b: MilestoneId,
+        blocked: bool,
+    ) -> Result<(), PlannerError> {
+        for id in [a, b] {
+            if !roadmap.contains(id) {
+                return Err(PlannerError::UnknownMilestone(id));
+            }
+        }
+        if a == b {
+            return Ok(());
+        }
+        self.grow(roadmap.id_bound());
+        let key = edge_key(a, b);
+        let changed = if blocked {
+            self.cut_edges.insert(key)
+        } else {
+            self.cut_edges.remove(&key)
+        };
+        if !changed {
+            return Ok(());
+        }
+        for id in [a, b] {
+            let cuts = &mut self.nodes[id.index()].cuts;
+            *cuts = if blocked {
+                cuts.saturating_add(1)
+            } else {
+                cuts.saturating_sub(1)
+            };
+        }
+        if !roadmap.has_edge(a, b) {
+            return Ok(());
+        }
+        self.advance_km();
+        // Only the two directed moves change, so only the two ends' `rhs` (over their own
+        // successors, O(degree)) need recomputing.
+        for u in [a, b] {
+            if u == self.goal || self.nodes[u.index()].blocked {
+                continue;
+            }
+            self.nodes[u.index()].rhs = self.best_successor(roadmap, u);
+            self.enqueue(u);
+        }
+        self.compute(roadmap);
+        Ok(())
+    }
+
     fn set_blocked(
         &mut self,
         roadmap: &Roadmap,
@@ -423,7 +555,7 @@ impl DStarLite {
         let g = self.nodes[id.index()].g;
         for e in roadmap.neighbors(id) {
             let p = e.to;
-            if p == self.goal || self.nodes[p.index()].blocked {
+            if p == self.goal || self.nodes[p.index()].blocked || self.is_cut(p, id) {
                 continue;
             }
             // The move from `p` onto `id` (costs may differ by direction).
@@ -573,7 +705,7 @@ impl DStarLite {
         }
         let mut best = f64::INFINITY;
         for e in roadmap.neighbors(u) {
-            if !self.nodes[e.to.index()].blocked {
+            if !self.nodes[e.to.index()].blocked && !self.is_cut(u, e.to) {
                 best = best.min(f64::from(e.cost) + self.nodes[e.to.index()].g);
             }
         }
@@ -631,6 +763,9 @@ impl DStarLite {
                     // (Every edge into a blocked milestone costs infinity.)
                     for e in roadmap.neighbors(u) {
                         let p = e.to;
+                        if self.is_cut(p, u) {
+                            continue;
+                        }
                         let via = f64::from(e.cost) + rhs;
                         let node = &mut self.nodes[p.index()];
                         if via < node.rhs && p != self.goal && !node.blocked {
@@ -656,7 +791,11 @@ impl DStarLite {
                     for e in roadmap.neighbors(u) {
                         let p = e.to;
                         let node = self.nodes[p.index()];
-                        if node.rhs == f64::from(e.cost) + g && p != self.goal && !node.blocked {
+                        if node.rhs == f64::from(e.cost) + g
+                            && p != self.goal
+                            && !node.blocked
+                            && !self.is_cut(p, u)
+                        {
                             self.nodes[p.index()].rhs = self.best_successor(roadmap, p);
                             self.enqueue(p);
                         }

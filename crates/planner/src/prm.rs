@@ -1107,6 +1107,36 @@ impl Roadmap {
             .map(|v| v.data().id)
     }
 
+    /// Every milestone within `radius` of `p`, nearest first (ties by id), from the
+    /// roadmap's radius grid: a foot looking for a hold near the hips, say.
+    ///
+    /// ```
+    /// use planner::{MilestoneId, Roadmap, RoadmapParams, Wall};
+    /// use glam::Vec2;
+    /// let holds: Vec<Vec2> = (0..5).map(|i| Vec2::new(0.0, 5.0 * i as f32)).collect();
+    /// let roadmap = Roadmap::build(&Wall { holds, ..Default::default() }, RoadmapParams::default())?;
+    /// assert_eq!(roadmap.within(Vec2::new(1.0, 11.0), 6.5), vec![MilestoneId(2), MilestoneId(3), MilestoneId(1)]);
+    /// assert!(roadmap.within(Vec2::new(50.0, 0.0), 6.0).is_empty());
+    /// # Ok::<(), planner::PlannerError>(())
+    /// ```
+    #[must_use]
+    pub fn within(&self, p: Vec2, radius: f32) -> Vec<MilestoneId> {
+        if !(p.is_finite() && radius.is_finite() && radius >= 0.0) {
+            return Vec::new();
+        }
+        let mut near = Vec::new();
+        self.buckets.near(p, radius, &mut near);
+        let mut found: Vec<(f32, MilestoneId)> = near
+            .into_iter()
+            .filter_map(|id| {
+                let d = self.position(id)?.distance(p);
+                (d <= radius).then_some((d, id))
+            })
+            .collect();
+        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        found.into_iter().map(|(_, id)| id).collect()
+    }
+
     /// The cost of a move between two points, by the roadmap's cost function.
     pub(crate) fn move_cost(&self, a: Vec2, b: Vec2) -> f32 {
         (self.cost_fn)(a, b)

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{dijkstra, path_cost, random_roadmap};
+use common::{dijkstra, dijkstra_cut, path_cost, random_roadmap};
 use glam::Vec2;
 use planner::{DStarLite, MilestoneId, Obstacle};
 use rand::{RngExt, SeedableRng};
@@ -331,4 +331,104 @@ fn free_points_attach_without_leaking_into_the_roadmap() {
     }
     assert_eq!(roadmap, before);
     assert_eq!(roadmap.milestone_count(), before.milestone_count());
+}
+
+/// A climber's body finds moves it cannot make: edges blocked and unblocked (on the path
+/// ahead, anywhere, next to blocked milestones), mixed with moves and milestone blocks.
+/// Every repaired path must cost what Dijkstra finds without those edges.
+#[test]
+fn dstar_lite_matches_dijkstra_after_edge_blocks() {
+    let mut checks = 0;
+    for seed in 0..12 {
+        let roadmap = random_roadmap(400 + seed, 400, 15, seed % 2 == 1);
+        let ids: Vec<MilestoneId> = roadmap.milestones().collect();
+        let mut rng = Pcg64::seed_from_u64(seed + 90);
+        let pick = |rng: &mut Pcg64| ids[rng.random_range(0..ids.len())];
+        let goal = pick(&mut rng);
+        let mut at = loop {
+            let a = pick(&mut rng);
+            if a != goal && roadmap.connected(a, goal) {
+                break a;
+            }
+        };
+        let mut planner = DStarLite::new(&roadmap, at, goal).unwrap();
+        let mut blocked: Vec<MilestoneId> = Vec::new();
+        let mut cut: Vec<(MilestoneId, MilestoneId)> = Vec::new();
+        for step in 0..120 {
+            match rng.random_range(0..7) {
+                0 => {
+                    let to = pick(&mut rng);
+                    if to != goal && !blocked.contains(&to) {
+                        at = to;
+                        planner.move_to(&roadmap, at).unwrap();
+                    }
+                }
+                1 if !cut.is_empty() => {
+                    let (a, b) = cut.swap_remove(rng.random_range(0..cut.len()));
+                    planner.unblock_edge(&roadmap, a, b).unwrap();
+                    assert!(!planner.is_edge_blocked(a, b));
+                }
+                2 => {
+                    let m = pick(&mut rng);
+                    if m != at && m != goal && !blocked.contains(&m) {
+                        blocked.push(m);
+                        planner.block(&roadmap, m).unwrap();
+                    }
+                }
+                3 => {
+                    // Any edge of any milestone, in either order.
+                    let m = pick(&mut rng);
+                    let n = roadmap.neighbors(m);
+                    if !n.is_empty() {
+                        let to = n[rng.random_range(0..n.len())].to;
+                        let e = if rng.random_bool(0.5) {
+                            (m, to)
+                        } else {
+                            (to, m)
+                        };
+                        if !cut.iter().any(|&(a, b)| (a, b) == e || (b, a) == e) {
+                            cut.push(e);
+                        }
+                        planner.block_edge(&roadmap, e.0, e.1).unwrap();
+                    }
+                }
+                _ => {
+                    // The next hop, or one further along the path.
+                    if let Some(p) = planner.path(&roadmap)
+                        && p.milestones.len() > 1
+                    {
+                        let k = rng.random_range(0..p.milestones.len() - 1);
+                        let e = (p.milestones[k], p.milestones[k + 1]);
+                        if !cut.iter().any(|&(a, b)| (a, b) == e || (b, a) == e) {
+                            cut.push(e);
+                        }
+                        planner.block_edge(&roadmap, e.0, e.1).unwrap();
+                    }
+                }
+            }
+            let is_cut = |a: MilestoneId, b: MilestoneId| {
+                cut.iter()
+                    .any(|&(x, y)| (x, y) == (a, b) || (y, x) == (a, b))
+            };
+            let reference = dijkstra_cut(&roadmap, at, goal, &|m| blocked.contains(&m), &is_cut);
+            let path = planner.path(&roadmap);
+            match (reference, &path) {
+                (Some(r), Some(p)) => {
+                    assert!(
+                        close(r, p.cost),
+                        "seed {seed} step {step}: D* {} vs Dijkstra {r}",
+                        p.cost
+                    );
+                    assert!(
+                        p.milestones.windows(2).all(|w| !is_cut(w[0], w[1])),
+                        "seed {seed} step {step}: the path takes a blocked edge"
+                    );
+                    checks += 1;
+                }
+                (None, None) => {}
+                (r, p) => panic!("seed {seed} step {step}: Dijkstra {r:?} vs D* {p:?}"),
+            }
+        }
+    }
+    assert!(checks > 600, "only {checks} checks");
 }

@@ -53,6 +53,17 @@ pub fn dijkstra(
     goal: MilestoneId,
     blocked: &dyn Fn(MilestoneId) -> bool,
 ) -> Option<f64> {
+    dijkstra_cut(roadmap, start, goal, blocked, &|_, _| false)
+}
+
+/// As [`dijkstra`], also avoiding the edges for which `cut` is true.
+pub fn dijkstra_cut(
+    roadmap: &Roadmap,
+    start: MilestoneId,
+    goal: MilestoneId,
+    blocked: &dyn Fn(MilestoneId) -> bool,
+    cut: &dyn Fn(MilestoneId, MilestoneId) -> bool,
+) -> Option<f64> {
     #[derive(PartialEq)]
     struct E(f64, u32);
     impl Eq for E {}
@@ -78,7 +89,7 @@ pub fn dijkstra(
             return Some(d);
         }
         for e in roadmap.neighbors(MilestoneId(u)) {
-            if e.to != goal && blocked(e.to) {
+            if (e.to != goal && blocked(e.to)) || cut(MilestoneId(u), e.to) {
                 continue;
             }
             let nd = d + f64::from(e.cost);
