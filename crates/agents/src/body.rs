@@ -5,6 +5,9 @@ use ik::{Chain, IkError};
 
 use crate::scenario::BodySpec;
 
+/// How far above the neck the head is drawn (and kept clear of the rock).
+pub(crate) const HEAD: f32 = 3.0;
+
 /// Where a limb's free end is held.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Grip {
@@ -100,6 +103,15 @@ impl Body {
         })
     }
 
+    /// The torso as segments, for collision checks and drawing: neck to hips (four-limb
+    /// bodies) and neck to head (two-arm and four-limb bodies); none for serial bodies.
+    pub fn torso_segments(&self) -> impl Iterator<Item = (Vec2, Vec2)> + '_ {
+        let hips = (self.limbs.len() >= 2 && self.tail.distance(self.neck) > 0.0)
+            .then_some((self.neck, self.tail));
+        let head = self.head().map(|h| (self.neck, h));
+        hips.into_iter().chain(head)
+    }
+
     /// Where the head is drawn: above the neck, away from the tail (for two-arm and
     /// four-limb bodies); `None` for serial bodies.
     #[must_use]
@@ -108,7 +120,7 @@ impl Body {
             return None;
         }
         let up = (self.neck - self.tail).try_normalize().unwrap_or(Vec2::Y);
-        Some(self.neck + up * 3.0)
+        Some(self.neck + up * HEAD)
     }
 
     /// Moves the whole body rigidly.
@@ -162,19 +174,6 @@ pub fn reversed(chain: &Chain) -> Result<Chain, IkError> {
         *a = -chain.angles()[n - j];
     }
     Chain::new(chain.end_effector(), &lengths, &angles)
-}
-
-/// Whether any link segment comes within `clearance` of an obstacle's bare shape.
-pub(crate) fn collides(obstacles: &[planner::Obstacle], a: Vec2, b: Vec2) -> bool {
-    obstacles
-        .iter()
-        .any(|o| o.distance_to_segment(a, b) <= 1e-3)
-}
-
-/// Whether a chain at `angles` touches any obstacle.
-pub(crate) fn chain_collides(obstacles: &[planner::Obstacle], chain: &Chain) -> bool {
-    let p = chain.joint_positions();
-    p.windows(2).any(|w| collides(obstacles, w[0], w[1]))
 }
 
 #[cfg(test)]

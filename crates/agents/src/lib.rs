@@ -36,14 +36,21 @@
 mod body;
 mod error;
 mod events;
+mod gait;
+pub mod generate;
+mod motion;
 pub mod scenario;
+pub mod suite;
 mod world;
 
 pub use body::{Body, Grip, Limb, reversed};
 pub use error::AgentError;
 pub use events::{Event, EventKind};
+pub use gait::{HopRefusal, LimbRole, Side};
 pub use scenario::{
     AgentSpec, BodySpec, Bounds, HoldKind, HoldSpec, ObstacleSpec, RoadmapSpec, Scenario, Tuning,
     WindSpec,
 };
-pub use world::{Agent, AgentStats, Phase, TICK, World, energy_color};
+pub use world::{
+    Agent, AgentStats, NO_PROGRESS_LIMIT, Phase, StuckReason, TICK, World, energy_color,
+};

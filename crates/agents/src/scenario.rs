@@ -605,36 +605,6 @@ impl Scenario {
                 )));
             }
             check_tuning(&a.name, &a.tuning)?;
-            // The longest move must be within reach of the limb that makes it (from the
-            // pivot for serial bodies, from the neck for the others).
-            let needed = self.roadmap.max_edge
-                + match a.body {
-                    BodySpec::TwoArm { neck_offset, .. }
-                    | BodySpec::FourLimb { neck_offset, .. } => neck_offset,
-                    _ => 0.0,
-                };
-            if let BodySpec::Cartwheel { links } | BodySpec::Worm { links } = &a.body {
-                let inner =
-                    ik::Chain::straight(glam::Vec2::ZERO, links).map_or(0.0, |c| c.inner_reach());
-                if self.roadmap.min_edge + 1e-3 < inner {
-                    return Err(Invalid(format!(
-                        "agent '{}': its free end cannot come nearer than {inner} to its pivot, but roadmap min_edge is {}; raise min_edge",
-                        a.name, self.roadmap.min_edge
-                    )));
-                }
-            }
-            if needed > a.body.reach() + 1e-3 {
-                return Err(Invalid(format!(
-                    "agent '{}': a move can need {needed} (roadmap max_edge{}) but the limb reaches only {}; lower max_edge or lengthen the links",
-                    a.name,
-                    if needed > self.roadmap.max_edge {
-                        " plus neck_offset"
-                    } else {
-                        ""
-                    },
-                    a.body.reach()
-                )));
-            }
             if !finite(a.start) {
                 return Err(Invalid(format!(
                     "agent '{}': start {:?} is not finite",

@@ -1,14 +1,27 @@
 //! The simulated world: a wall, its roadmap, and climbers stepping at a fixed rate.
+//!
+//! Each climber follows its D* Lite route over the shared roadmap one hop at a time. Its
+//! gait ([`crate::gait`]) plans the whole hop for the body it has before anything moves:
+//! where the torso goes, which limbs let go, and a clear joint-space path for each limb
+//! that moves. The world then plays the plan back under the speed limits, every tick
+//! checking every link against the rock. A hop the body cannot make is refused: that move
+//! is blocked for this climber and D* Lite repairs the route around it. A climber with no
+//! route left forgives what it gave up on a few times, then is [`Phase::Stuck`] with the
+//! reason.
+
+use std::collections::VecDeque;
 
 use glam::Vec2;
 use ik::batch::ChainBatch;
-use ik::{Chain, SolveParams, SolveReport, Solver};
+use ik::{Chain, SolveParams, Solver};
 use planner::{DStarLite, MilestoneId, Obstacle, Roadmap, RoadmapParams, Sampling, Wall};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-use crate::body::{Body, Grip, chain_collides, collides, reversed};
-use crate::scenario::{AgentSpec, BodySpec, HoldKind, Scenario, v};
+use crate::body::{Body, Grip};
+use crate::gait::{self, Ctx, Gait, HopRefusal, Motion, Torso};
+use crate::motion::{self, SWEEP_CLEARANCE, Scene, Waypoints};
+use crate::scenario::{AgentSpec, HoldKind, Scenario, v};
 use crate::{AgentError, Event, EventKind};
 
 mod edit;
@@ -18,28 +31,33 @@ pub const TICK: f32 = 1.0 / 60.0;
 
 /// Seconds a hand waits for a hold another climber is using before it looks elsewhere.
 const WAIT_LIMIT: f32 = 1.5;
-/// Seconds a limb may be held up by an obstacle before its move is abandoned.
-const BLOCKED_LIMIT: f32 = 0.5;
+/// Seconds of climbing (rests aside) without finishing a move or repairing the route after
+/// which the next hop is given up and the route repaired: no climber spends longer than
+/// this without progress.
+pub const NO_PROGRESS_LIMIT: f32 = 8.0;
+/// How many times a climber with no route left forgives the moves and holds it gave up
+/// on (other than slippery holds) before it is stuck.
+const FORGIVENESS: u32 = 3;
+/// Least distance every link keeps from the rock in every tick.
+const TICK_CLEARANCE: f32 = 1e-3;
 
 /// What a climber is doing.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Phase {
     /// Choosing its next move.
     Idle,
-    /// Moving one limb towards a pose whose free end reaches `target`.
+    /// Moving one limb along a planned path towards a pose whose free end reaches `target`.
     Limb {
         /// Which limb.
         limb: usize,
         /// The goal pose.
         goal: Vec<f32>,
-        /// What the free end will grip.
-        grip: Grip,
+        /// What the free end will grip, if anything.
+        grip: Option<Grip>,
         /// Where that is.
         target: Vec2,
-        /// How long the move has been held up by an obstacle.
-        blocked: f32,
     },
-    /// Moving the neck (and tail) while the hands hold.
+    /// Moving the neck (and hips) while the holding limbs hold on.
     Shift {
         /// The neck's goal.
         neck: Vec2,
@@ -56,7 +74,44 @@ pub enum Phase {
     /// At the finish.
     Done,
     /// No route left to the finish.
-    Stuck,
+    Stuck(StuckReason),
+}
+
+/// Why a climber is stuck.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum StuckReason {
+    /// Every route left to the finish needs a move this body could not make, a slippery
+    /// hold, or a hold another climber keeps.
+    NoRoute {
+        /// Moves its body refused, over the whole climb.
+        refused_hops: u32,
+        /// Slippery holds it found.
+        slippery_holds: u32,
+        /// The last move it refused and why.
+        last: Option<HopRefusal>,
+    },
+}
+
+impl std::fmt::Display for StuckReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoRoute {
+                refused_hops,
+                slippery_holds,
+                last,
+            } => {
+                write!(
+                    f,
+                    "no route left to the finish ({refused_hops} moves its body could not make, {slippery_holds} slippery holds"
+                )?;
+                if let Some(r) = last {
+                    write!(f, "; the last refused: {r}")?;
+                }
+                f.write_str(")")
+            }
+        }
+    }
 }
 
 /// What a climber did, for summaries and races.
@@ -66,18 +121,48 @@ pub struct AgentStats {
     pub moves: u32,
     /// Slips.
     pub slips: u32,
-    /// Times the route was repaired (after a slip, a blocked move or a busy hold).
+    /// Times the route was repaired (after a slip, a refused move or a busy hold).
     pub replans: u32,
     /// Rests taken.
     pub rests: u32,
-    /// Stalled IK solves detected (and recovered from, or replanned around).
+    /// Stalled IK solves and limb moves stopped short (each recovered from or replanned
+    /// around).
     pub stalls: u32,
+    /// Moves its body refused (each blocked for it and routed around).
+    pub refused_hops: u32,
     /// The lowest energy reached.
     pub min_energy: f32,
     /// Distance climbed along the route, hold to hold.
     pub path_length: f32,
     /// When the finish was reached, in simulated seconds.
     pub finish_seconds: Option<f32>,
+    /// The longest the climber went, in simulated seconds of climbing (rests aside),
+    /// without finishing a limb or torso move or repairing its route.
+    pub longest_without_progress: f32,
+}
+
+/// The motion a climber is in the middle of.
+#[derive(Debug, Clone)]
+enum Active {
+    Swing {
+        limb: usize,
+        waypoints: Waypoints,
+        next: usize,
+        grip: Option<Grip>,
+        target: Vec2,
+    },
+    Shift {
+        from: Torso,
+        to: Torso,
+        done: f32,
+        length: f32,
+        /// The free limbs' poses at the start (`None` for the holding ones), and the poses
+        /// they draw up to.
+        carry_from: Vec<Option<Vec<f32>>>,
+        carry: Vec<Option<Vec<f32>>>,
+        /// Whether the free limbs turn with the torso.
+        turn: bool,
+    },
 }
 
 /// One climber.
@@ -91,21 +176,32 @@ pub struct Agent {
     at: MilestoneId,
     energy: f32,
     stats: AgentStats,
-    next_arm: usize,
-    /// Four-limb cycle: 0 arm, 1 shift, 2 leg. Worm: 1 when the tail is to follow.
-    cycle: u8,
+    gait: Gait,
+    /// The rest of the hop in hand.
+    plan: VecDeque<Motion>,
+    active: Option<Active>,
+    /// The hop in hand, to refuse if it fails.
+    hop: Option<(MilestoneId, MilestoneId)>,
+    /// The limb a fall hangs from.
+    fall_anchor: Option<usize>,
     rng: Pcg64,
     wait: f32,
     residual: f32,
-    snapshot: Body,
     color: [f32; 3],
     known_slippery: Vec<MilestoneId>,
     /// The planned route as it was just before the latest slip (report figure 13).
     route_before_slip: Vec<Vec2>,
-    /// Holds given up on for other reasons than a slip (a stalled or blocked move, a busy
-    /// hold): forgiven when no route is left.
+    /// Holds given up on because another climber kept them: forgiven when no route is left.
     avoided: Vec<MilestoneId>,
+    /// Moves the body refused: forgiven when no route is left.
+    refused: Vec<(MilestoneId, MilestoneId)>,
+    last_refusal: Option<HopRefusal>,
     retries: u32,
+    /// The nearest it has come to the finish, in a straight line: reaching a hold nearer
+    /// than that renews its forgiveness.
+    best_distance: f32,
+    /// Ticks of climbing since it last finished a move or repaired its route.
+    since_progress: u32,
 }
 
 impl Agent {
@@ -137,6 +233,15 @@ impl Agent {
     #[must_use]
     pub fn phase(&self) -> &Phase {
         &self.phase
+    }
+
+    /// Why it is stuck, if it is.
+    #[must_use]
+    pub fn stuck_reason(&self) -> Option<StuckReason> {
+        match self.phase {
+            Phase::Stuck(r) => Some(r),
+            _ => None,
+        }
     }
 
     /// Its statistics.
@@ -175,6 +280,12 @@ impl Agent {
         &self.known_slippery
     }
 
+    /// The moves its body refused that it still avoids, as milestone pairs.
+    #[must_use]
+    pub fn refused_hops(&self) -> &[(MilestoneId, MilestoneId)] {
+        &self.refused
+    }
+
     /// Its planned route, as positions from its hold at the time to the finish, just before
     /// its latest slip; empty if it has not slipped. With [`Agent::planned_path`] it shows
     /// the path before and after a slip (report figure 13).
@@ -187,6 +298,12 @@ impl Agent {
     #[must_use]
     pub fn finished(&self) -> bool {
         self.phase == Phase::Done
+    }
+
+    /// Whether it is done or stuck.
+    #[must_use]
+    pub fn is_over(&self) -> bool {
+        matches!(self.phase, Phase::Done | Phase::Stuck(_))
     }
 
     /// Its planned route from its current milestone.
@@ -224,6 +341,25 @@ impl Agent {
         let level = ((self.energy - t.rest_threshold) / span).clamp(0.0, 1.0);
         t.tired_speed + (1.0 - t.tired_speed) * level
     }
+
+    /// The torso pose after this tick of the shift in hand, if it is shifting.
+    fn shift_step(&self) -> Option<(Torso, f32, bool)> {
+        let Some(Active::Shift {
+            from,
+            to,
+            done,
+            length,
+            ..
+        }) = &self.active
+        else {
+            return None;
+        };
+        let speed = self.spec.tuning.body_speed * self.agility();
+        let done = (done + speed * TICK).min(*length);
+        let t = if *length > 0.0 { done / length } else { 1.0 };
+        let torso = from.lerp(*to, t);
+        Some((torso, done, done >= *length))
+    }
 }
 
 /// Blends a colour towards a tired red as `level` (energy over full energy) falls.
@@ -246,18 +382,6 @@ const PALETTE: [[f32; 3]; 6] = [
     [0.1, 0.8, 0.8],
     [0.9, 0.85, 0.2],
 ];
-
-/// The next step of a climber's cycle, read off its body without copying it.
-enum Step {
-    /// A limb to the next milestone.
-    Limb(usize),
-    /// A worm's tail follows, given the worm's reach.
-    WormTail(f32),
-    /// The neck (and tail) to below the latest hand, given the neck offset.
-    Shift(f32),
-    /// A foot to the tail plus this offset.
-    Leg((f32, f32)),
-}
 
 /// The world: a wall, its roadmap and its climbers.
 #[derive(Debug, Clone)]
@@ -305,26 +429,9 @@ fn grip_position(roadmap: &Roadmap, grip: Option<Grip>) -> Option<Vec2> {
     }
 }
 
-/// A shifting body's neck and tail after this tick, and whether it arrives at `goal`.
-fn shift_pose(a: &Agent, goal: Vec2) -> (Vec2, Vec2, bool) {
-    let speed = a.spec.tuning.body_speed * a.agility();
-    let to_go = goal - a.body.neck;
-    let step = to_go.clamp_length_max(speed * TICK);
-    let arrived = step.length() >= to_go.length() - 1e-6;
-    let neck = a.body.neck + step;
-    let tail = if let BodySpec::FourLimb { body, .. } = a.spec.body {
-        neck - Vec2::new(0.0, body)
-    } else {
-        neck
-    };
-    (neck, tail, arrived)
-}
-
-fn solve_params() -> SolveParams {
-    SolveParams::default()
-}
-
-fn tracking_params() -> SolveParams {
+/// The solve parameters of a limb that holds on while the body moves: few iterations from
+/// the last tick's pose, which is already close.
+pub(crate) fn tracking_params() -> SolveParams {
     SolveParams {
         max_iterations: 40,
         max_restarts: 1,
@@ -332,12 +439,69 @@ fn tracking_params() -> SolveParams {
     }
 }
 
+/// Whether any link of a chain comes within [`TICK_CLEARANCE`] of an obstacle.
+fn chain_touches(obstacles: &[Obstacle], chain: &Chain) -> bool {
+    if obstacles.is_empty() {
+        return false;
+    }
+    let p = chain.joint_positions();
+    p.windows(2).any(|w| {
+        obstacles
+            .iter()
+            .any(|o| o.distance_to_segment(w[0], w[1]) <= TICK_CLEARANCE)
+    })
+}
+
+/// Whether the torso (neck to hips, neck to head) comes within [`TICK_CLEARANCE`].
+fn torso_touches(obstacles: &[Obstacle], torso: Torso, length: f32) -> bool {
+    !obstacles.is_empty()
+        && gait::torso_segments(torso, length).iter().any(|&(p, q)| {
+            obstacles
+                .iter()
+                .any(|o| o.distance_to_segment(p, q) <= TICK_CLEARANCE)
+        })
+}
+
+/// Whether moving `body` rigidly by `d` keeps every part clear all the way (conservative
+/// advancement: a pose at distance `r` may move `r` before it could touch).
+fn translation_clear(scene: &Scene, body: &Body, torso_len: f32, d: Vec2) -> bool {
+    if scene.is_empty() {
+        return true;
+    }
+    let total = d.length();
+    let torso = Torso::of(body);
+    let mut t = 0.0_f32;
+    loop {
+        let off = d * t;
+        let mut least = body
+            .segments()
+            .map(|(a, b)| scene.segment_distance(a + off, b + off))
+            .fold(f32::INFINITY, f32::min);
+        if body.limbs.len() >= 2 {
+            for (a, b) in gait::torso_segments(torso, torso_len) {
+                least = least.min(scene.segment_distance(a + off, b + off));
+            }
+        }
+        if least <= SWEEP_CLEARANCE {
+            return false;
+        }
+        if t >= 1.0 {
+            return true;
+        }
+        t = (t + ((least - 0.5 * SWEEP_CLEARANCE) / total.max(1e-6)).max(1e-4)).min(1.0);
+    }
+}
+
+/// A memo of which moves a body can make at all, shared by the climbers with that body.
+type HopMemo = std::collections::HashMap<(u32, u32), Result<(), HopRefusal>>;
+
 impl World {
     /// Builds the world of a scenario with a seed (slippery milestones, first arms, gusts).
     ///
     /// # Errors
-    /// [`AgentError::Invalid`] for an invalid scenario or a climber with no route to the
-    /// finish; [`AgentError::Planner`] if the roadmap cannot be built.
+    /// [`AgentError::Invalid`] for an invalid scenario, a climber whose body has no clear
+    /// pose on its start hold, or one with no route its body can climb (naming the move it
+    /// cannot make and why); [`AgentError::Planner`] if the roadmap cannot be built.
     pub fn new(scenario: Scenario, seed: u64) -> Result<Self, AgentError> {
         scenario.validate()?;
         let obstacles = scenario.planner_obstacles()?;
@@ -404,6 +568,7 @@ impl World {
         }
         let gusts: Vec<f32> = (0..64).map(|_| rng.random_range(-1.0..1.0)).collect();
         let mut agents = Vec::new();
+        let mut memos: Vec<(crate::BodySpec, Solver, HopMemo)> = Vec::new();
         for (index, spec) in scenario.agents.iter().enumerate() {
             let start = MilestoneId(starts[index] as u32);
             if !roadmap.connected(start, finish) {
@@ -419,26 +584,62 @@ impl World {
             let position = roadmap
                 .position(start)
                 .ok_or(AgentError::UnknownAgent(index))?;
-            let body = Body::new(&spec.body, start, position)?;
-            let planner = DStarLite::new(&roadmap, start, finish)?;
             let mut agent_rng =
                 Pcg64::seed_from_u64(seed.wrapping_mul(1_000_003).wrapping_add(index as u64));
-            let next_arm = usize::from(agent_rng.random_bool(0.5));
+            let memo = match memos
+                .iter()
+                .position(|(b, s, _)| *b == spec.body && *s == solver)
+            {
+                Some(k) => &mut memos[k].2,
+                None => {
+                    memos.push((spec.body.clone(), solver, HopMemo::new()));
+                    &mut memos.last_mut().expect("just pushed").2
+                }
+            };
+            check_route(&roadmap, spec, solver, memo, start, finish)?;
+            let first_hand = usize::from(agent_rng.random_bool(0.5));
+            let body = gait::start_body(
+                &mut Ctx {
+                    roadmap: &roadmap,
+                    spec: &spec.body,
+                    tuning: &spec.tuning,
+                    solver,
+                    wind: Vec2::ZERO,
+                    rng: &mut agent_rng,
+                    foothold: &|_| true,
+                },
+                start,
+                position,
+            )
+            .map_err(|e| {
+                AgentError::Invalid(format!(
+                    "agent '{}': no pose on its start hold ({}, {}) clears the obstacles: {e}",
+                    spec.name, position.x, position.y
+                ))
+            })?;
+            let planner = DStarLite::new(&roadmap, start, finish)?;
             agents.push(Agent {
+                gait: Gait::of(&spec.body, first_hand),
                 spec: spec.clone(),
                 solver,
-                snapshot: body.clone(),
                 body,
-                phase: Phase::Idle,
+                phase: if start == finish {
+                    Phase::Done
+                } else {
+                    Phase::Idle
+                },
                 planner,
                 at: start,
                 energy: spec.energy,
                 stats: AgentStats {
                     min_energy: spec.energy,
+                    finish_seconds: (start == finish).then_some(0.0),
                     ..AgentStats::default()
                 },
-                next_arm,
-                cycle: 0,
+                plan: VecDeque::new(),
+                active: None,
+                hop: None,
+                fall_anchor: None,
                 rng: agent_rng,
                 wait: 0.0,
                 residual: 0.0,
@@ -446,7 +647,11 @@ impl World {
                 known_slippery: Vec::new(),
                 route_before_slip: Vec::new(),
                 avoided: Vec::new(),
+                refused: Vec::new(),
+                last_refusal: None,
                 retries: 0,
+                best_distance: f32::INFINITY,
+                since_progress: 0,
             });
         }
         let mut world = Self {
@@ -465,11 +670,7 @@ impl World {
             gusts,
         };
         for i in 0..world.agents.len() {
-            for limb in 0..world.agents[i].body.limbs.len() {
-                if let Some(Grip::Hold(h)) = world.agents[i].body.limbs[limb].grip {
-                    world.occupancy[h.index()] = Some(i);
-                }
-            }
+            world.occupy_grips(i);
         }
         Ok(world)
     }
@@ -525,9 +726,7 @@ impl World {
     /// Whether every climber is done or stuck.
     #[must_use]
     pub fn is_over(&self) -> bool {
-        self.agents
-            .iter()
-            .all(|a| matches!(a.phase, Phase::Done | Phase::Stuck))
+        self.agents.iter().all(Agent::is_over)
     }
 
     /// Sets a climber's energy (clamped to `0..=full`).
@@ -615,7 +814,8 @@ impl World {
 
     /// Solves, as batches, the IK of every holding limb of every shifting body for this
     /// tick; [`World::shift`] reads the results. A shift only moves its own body, so solving
-    /// all of them before the climbers move gives what solving each in turn would.
+    /// all of them before the climbers move gives what solving each in turn would. Limbs of
+    /// closed-form climbers are solved one by one instead, each keeping its own elbow.
     fn track_shifts(&mut self) {
         let tracking = &mut self.tracking;
         for (_, batch, solved) in &mut tracking.batches {
@@ -625,15 +825,19 @@ impl World {
         tracking.slots.clear();
         tracking.slots.resize(self.agents.len(), [None; 4]);
         for (i, a) in self.agents.iter().enumerate() {
-            let Phase::Shift { neck: goal } = a.phase else {
+            if a.solver == Solver::ClosedForm {
+                continue;
+            }
+            let Some((torso, _, _)) = a.shift_step() else {
                 continue;
             };
-            let (neck, tail, _) = shift_pose(a, goal);
+            let roles = a.spec.body.roles();
+            let tail = torso.tail(a.spec.body.torso_length());
             for (k, limb) in a.body.limbs.iter().enumerate().take(4) {
                 let Some(target) = grip_position(&self.roadmap, limb.grip) else {
                     continue;
                 };
-                let base = if k >= 2 { tail } else { neck };
+                let base = if roles[k].is_leg() { tail } else { torso.neck };
                 let links = limb.chain.len();
                 let found = tracking
                     .batches
@@ -720,14 +924,30 @@ impl World {
         });
     }
 
-    fn position(&self, id: MilestoneId) -> Vec2 {
-        self.roadmap.position(id).unwrap_or(Vec2::ZERO)
+    fn position(&self, id: MilestoneId) -> Option<Vec2> {
+        self.roadmap.position(id)
+    }
+
+    /// Marks the holds climber `i` grips as its own.
+    fn occupy_grips(&mut self, i: usize) {
+        for limb in 0..self.agents[i].body.limbs.len() {
+            if let Some(Grip::Hold(h)) = self.agents[i].body.limbs[limb].grip
+                && let Some(slot) = self.occupancy.get_mut(h.index())
+            {
+                *slot = Some(i);
+            }
+        }
     }
 
     fn tick_agent(&mut self, i: usize, wind: Vec2) {
+        let a = &mut self.agents[i];
+        if !matches!(a.phase, Phase::Done | Phase::Stuck(_) | Phase::Rest) {
+            a.since_progress += 1;
+            let t = a.since_progress as f32 * TICK;
+            a.stats.longest_without_progress = a.stats.longest_without_progress.max(t);
+        }
         match self.agents[i].phase {
-            Phase::Done | Phase::Stuck => {}
-            Phase::Idle => self.decide(i, wind),
+            Phase::Done | Phase::Stuck(_) => {}
             Phase::Rest => {
                 let a = &mut self.agents[i];
                 a.energy = (a.energy + a.spec.tuning.recovery * TICK).min(a.spec.energy);
@@ -736,331 +956,335 @@ impl World {
                     self.emit(i, EventKind::RestEnd);
                 }
             }
-            Phase::Limb {
-                limb,
-                grip,
-                target,
-                blocked,
-                ..
-            } => self.move_limb(i, limb, grip, target, blocked, wind),
-            Phase::Shift { neck } => self.shift(i, neck),
             Phase::Fall { remaining, regrip } => self.fall(i, remaining, regrip),
+            Phase::Idle | Phase::Limb { .. } | Phase::Shift { .. } => self.drive(i, wind),
         }
     }
 
-    /// Reads the route and starts the next move of the body's cycle.
-    fn decide(&mut self, i: usize, wind: Vec2) {
-        let Some(next) = self.agents[i].planner.next_milestone(&self.roadmap) else {
-            // No route: forgive the holds given up on for stalls or crowding (never the
-            // slippery ones) and try again, a few times.
-            let a = &mut self.agents[i];
-            if !a.avoided.is_empty() && a.retries < 3 {
-                a.retries += 1;
-                for h in std::mem::take(&mut a.avoided) {
-                    let _ = a.planner.unblock(&self.roadmap, h);
-                }
-                a.stats.replans += 1;
-                self.emit(i, EventKind::Replan);
-                return;
-            }
-            self.agents[i].phase = Phase::Stuck;
-            self.emit(i, EventKind::Stuck);
+    /// Runs the climber's plan: starts its next motion when none is in hand (planning the
+    /// next hop when the plan is empty), then advances the motion by one tick.
+    fn drive(&mut self, i: usize, wind: Vec2) {
+        if self.agents[i].active.is_none() && !self.start_next(i, wind) {
             return;
-        };
-        let next = Some(next).filter(|&n| n != self.agents[i].at);
-        let a = &self.agents[i];
-        let step = match (&a.spec.body, a.cycle) {
-            (BodySpec::Worm { links }, 1) => Step::WormTail(links.iter().sum()),
-            (BodySpec::Cartwheel { .. } | BodySpec::Worm { .. }, _) => Step::Limb(0),
-            (BodySpec::TwoArm { neck_offset, .. } | BodySpec::FourLimb { neck_offset, .. }, 1) => {
-                Step::Shift(*neck_offset)
-            }
-            (BodySpec::FourLimb { leg_offset, .. }, 2) => Step::Leg(*leg_offset),
-            _ => Step::Limb(a.next_arm),
-        };
-        match step {
-            Step::Limb(limb) => {
-                if let Some(next) = next {
-                    self.start_limb_move(i, limb, Grip::Hold(next), self.position(next));
-                }
-            }
-            Step::WormTail(reach) => {
-                // The tail follows: to a point behind the head, along the way it came.
-                let chain = &a.body.limbs[0].chain;
-                let head = chain.base();
-                let tail = chain.end_effector();
-                let mut spot = head + (tail - head).normalize_or_zero() * (0.35 * reach);
-                if self.roadmap.obstacles().iter().any(|o| o.contains(spot)) {
-                    spot = head;
-                }
-                self.start_limb_move(i, 0, Grip::Point(spot), spot);
-            }
-            Step::Shift(neck_offset) => {
-                let hold = self.position(a.at);
-                let neck = hold - Vec2::new(0.0, neck_offset) + wind * a.spec.tuning.sway;
-                self.agents[i].phase = Phase::Shift { neck };
-            }
-            Step::Leg(leg_offset) => {
-                // The leg opposite the arm that just moved.
-                let moved_arm = 1 - a.next_arm;
-                let leg = if moved_arm == 0 { 3 } else { 2 };
-                let side = if leg == 2 { -1.0 } else { 1.0 };
-                let spot = a.body.tail + Vec2::new(side * leg_offset.0, -leg_offset.1);
-                let grip = self.foothold(i, spot, leg_offset.0.abs().max(2.0) * 0.5);
-                let target = match grip {
-                    Grip::Hold(h) => self.position(h),
-                    Grip::Point(p) => p,
-                };
-                self.start_limb_move(i, leg, grip, target);
-            }
+        }
+        match self.agents[i].active {
+            Some(Active::Swing { .. }) => self.swing(i, wind),
+            Some(Active::Shift { .. }) => self.shift(i),
+            None => {}
         }
     }
 
-    /// A hold near `spot` for a foot, if one is free and not known slippery; else the spot.
-    fn foothold(&self, i: usize, spot: Vec2, radius: f32) -> Grip {
-        let nearest = self.roadmap.nearest(spot).filter(|&h| {
-            self.position(h).distance(spot) <= radius
-                && h != self.finish
-                && !self.agents[i].planner.is_blocked(h)
-                && self.occupancy[h.index()].is_none_or(|o| o == i)
-        });
-        if self.roadmap.obstacles().iter().any(|o| o.contains(spot)) {
-            return nearest.map_or(Grip::Point(self.agents[i].body.tail), Grip::Hold);
-        }
-        nearest.map_or(Grip::Point(spot), Grip::Hold)
-    }
-
-    /// Plans a limb move: an IK goal that reaches the target along a path clear of
-    /// obstacles; or, failing that, marks the target unusable and replans.
-    fn start_limb_move(&mut self, i: usize, limb: usize, grip: Grip, target: Vec2) {
-        // A hold another climber's hand is on: wait a little, then look elsewhere.
-        if let Grip::Hold(h) = grip {
-            // Everyone may touch the finish.
-            if self.scenario.exclusive_holds
-                && h != self.finish
-                && self.occupancy[h.index()].is_some_and(|o| o != i)
-            {
-                self.agents[i].wait += TICK;
-                if self.agents[i].wait > WAIT_LIMIT {
-                    self.agents[i].wait = 0.0;
-                    self.avoid(i, h);
-                }
-                return;
-            }
-        }
-        self.agents[i].wait = 0.0;
-        let obstacles = self.roadmap.obstacles();
-        let a = &mut self.agents[i];
-        let current = a.body.limbs[limb].chain.clone();
-        let mut found = None;
-        for attempt in 0..4u32 {
-            let mut trial = current.clone();
-            if attempt > 0 {
-                // Other starting poses lead the solver to other solutions: the mirrored pose,
-                // then seeded random ones.
-                let start: Vec<f32> = if attempt == 1 {
-                    current.angles().iter().map(|x| -x).collect()
-                } else {
-                    (0..current.len())
-                        .map(|_| a.rng.random_range(-2.5..2.5))
-                        .collect()
-                };
-                if trial.set_angles(&start).is_err() {
-                    continue;
-                }
-            }
-            let Ok(report) = a.solver.solve(&mut trial, target, &solve_params()) else {
-                continue;
-            };
-            a.stats.stalls += report.stalls;
-            a.residual = report.distance;
-            if !report.reached {
-                continue;
-            }
-            if sweep_clear(obstacles, &current, trial.angles()) {
-                found = Some(trial.angles().to_vec());
-                break;
-            }
-        }
-        if let Some(goal) = found {
-            if let Some(Grip::Hold(h)) = a.body.limbs[limb].grip
-                && self.occupancy[h.index()] == Some(i)
-                && !self.agents[i]
-                    .body
-                    .limbs
-                    .iter()
-                    .enumerate()
-                    .any(|(k, l)| k != limb && l.grip == Some(Grip::Hold(h)))
-            {
-                self.occupancy[h.index()] = None;
-            }
+    /// Starts the next motion of the plan; `false` when none started this tick (a rest, a
+    /// wait, a refused hop, no route).
+    fn start_next(&mut self, i: usize, wind: Vec2) -> bool {
+        for _ in 0..8 {
             let a = &mut self.agents[i];
-            a.body.limbs[limb].grip = None;
-            if a.spec.tuning.energy_enabled {
-                a.energy -= a.spec.tuning.move_cost * a.energy;
-                a.stats.min_energy = a.stats.min_energy.min(a.energy);
+            if a.spec.tuning.energy_enabled && a.energy <= a.spec.tuning.rest_threshold {
+                a.stats.rests += 1;
+                a.phase = Phase::Rest;
+                self.emit(i, EventKind::RestStart);
+                return false;
             }
-            a.phase = Phase::Limb {
-                limb,
-                goal,
-                grip,
-                target,
-                blocked: 0.0,
+            let Some(motion) = self.agents[i].plan.pop_front() else {
+                if !self.decide(i, wind) {
+                    return false;
+                }
+                continue;
             };
-            self.emit(i, EventKind::Release { limb });
-        } else {
-            a.stats.stalls += 1;
-            self.emit(i, EventKind::Stall);
-            match grip {
-                Grip::Hold(h) => self.avoid(i, h),
-                // A foot that cannot be placed hangs; the cycle goes on.
-                Grip::Point(_) => self.advance_cycle(i),
+            match motion {
+                Motion::Lift { limb } => self.release(i, limb),
+                Motion::Pivot => {
+                    let a = &mut self.agents[i];
+                    a.gait.after_grab(&mut a.body, 0);
+                }
+                Motion::Swing {
+                    limb,
+                    waypoints,
+                    grip,
+                    target,
+                } => {
+                    if self.agents[i].body.limbs[limb].grip.is_some() {
+                        self.release(i, limb);
+                    }
+                    let a = &mut self.agents[i];
+                    a.phase = Phase::Limb {
+                        limb,
+                        goal: waypoints.last().cloned().unwrap_or_default(),
+                        grip,
+                        target,
+                    };
+                    a.active = Some(Active::Swing {
+                        limb,
+                        waypoints,
+                        next: 0,
+                        grip,
+                        target,
+                    });
+                    return true;
+                }
+                Motion::Shift { to, carry, turn } => {
+                    let a = &mut self.agents[i];
+                    let carry_from = a
+                        .body
+                        .limbs
+                        .iter()
+                        .map(|l| l.grip.is_none().then(|| l.chain.angles().to_vec()))
+                        .collect();
+                    let from = Torso::of(&a.body);
+                    let len = a.spec.body.torso_length();
+                    let length = from
+                        .neck
+                        .distance(to.neck)
+                        .max(from.tail(len).distance(to.tail(len)));
+                    a.phase = Phase::Shift { neck: to.neck };
+                    a.active = Some(Active::Shift {
+                        from,
+                        to,
+                        done: 0.0,
+                        length,
+                        carry_from,
+                        carry,
+                        turn,
+                    });
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Chooses and plans the climber's next hop (or sets its feet first); `true` when a plan
+    /// was made.
+    fn decide(&mut self, i: usize, wind: Vec2) -> bool {
+        let finish = self.finish;
+        let at = self.agents[i].at;
+        let next = self.agents[i].planner.next_milestone(&self.roadmap);
+        if self.agents[i].since_progress as f32 * TICK > NO_PROGRESS_LIMIT {
+            // Too long without reaching a hold: give up the next move and go round.
+            if let Some(next) = next {
+                self.refuse(i, at, next, HopRefusal::NoClearPath);
+            }
+            self.agents[i].since_progress = 0;
+            return false;
+        }
+        let exclusive = self.scenario.exclusive_holds;
+        let busy = |occupancy: &[Option<usize>], h: MilestoneId| {
+            exclusive && occupancy[h.index()].is_some_and(|o| o != i)
+        };
+        let Agent {
+            spec,
+            solver,
+            body,
+            planner,
+            gait,
+            rng,
+            plan,
+            hop,
+            wait,
+            ..
+        } = &mut self.agents[i];
+        let occupancy = &self.occupancy;
+        let foothold =
+            |h: MilestoneId| h != finish && !planner.is_blocked(h) && !busy(occupancy, h);
+        let mut ctx = Ctx {
+            roadmap: &self.roadmap,
+            spec: &spec.body,
+            tuning: &spec.tuning,
+            solver: *solver,
+            wind,
+            rng,
+            foothold: &foothold,
+        };
+        if let Some(feet) = gait.plan_tidy(&mut ctx, body) {
+            *plan = feet;
+            *hop = None;
+            return true;
+        }
+        let Some(next) = next else {
+            self.no_route(i);
+            return false;
+        };
+        if next == at {
+            return false;
+        }
+        // A hold another climber's hand is on: wait a little, then look elsewhere.
+        if next != finish && busy(occupancy, next) {
+            *wait += TICK;
+            if *wait > WAIT_LIMIT {
+                *wait = 0.0;
+                self.avoid(i, next);
+            }
+            return false;
+        }
+        *wait = 0.0;
+        match gait.plan_hop(&mut ctx, body, at, next) {
+            Ok(motions) => {
+                *plan = motions;
+                *hop = Some((at, next));
+                true
+            }
+            Err(reason) => {
+                self.refuse(i, at, next, reason);
+                false
             }
         }
     }
 
-    /// Marks a milestone unusable for climber `i` and repairs its route.
+    /// The body cannot make the move from `from` to `to`: block it for this climber and
+    /// repair the route.
+    fn refuse(&mut self, i: usize, from: MilestoneId, to: MilestoneId, reason: HopRefusal) {
+        let a = &mut self.agents[i];
+        if a.planner.block_edge(&self.roadmap, from, to).is_ok() {
+            a.refused.push((from, to));
+        }
+        a.last_refusal = Some(reason);
+        a.since_progress = 0;
+        a.stats.refused_hops += 1;
+        a.stats.replans += 1;
+        a.plan.clear();
+        a.hop = None;
+        self.emit(i, EventKind::Replan);
+    }
+
+    /// No route is left: forgive what was given up on (never the slippery holds) and try
+    /// again, a few times; then the climber is stuck.
+    fn no_route(&mut self, i: usize) {
+        let a = &mut self.agents[i];
+        if (!a.avoided.is_empty() || !a.refused.is_empty()) && a.retries < FORGIVENESS {
+            a.retries += 1;
+            for h in std::mem::take(&mut a.avoided) {
+                let _ = a.planner.unblock(&self.roadmap, h);
+            }
+            for (x, y) in std::mem::take(&mut a.refused) {
+                let _ = a.planner.unblock_edge(&self.roadmap, x, y);
+            }
+            a.stats.replans += 1;
+            a.since_progress = 0;
+            self.emit(i, EventKind::Replan);
+            return;
+        }
+        a.phase = Phase::Stuck(StuckReason::NoRoute {
+            refused_hops: a.stats.refused_hops,
+            slippery_holds: a.known_slippery.len() as u32,
+            last: a.last_refusal,
+        });
+        a.plan.clear();
+        a.active = None;
+        self.emit(i, EventKind::Stuck);
+    }
+
+    /// Marks a milestone another climber keeps as unusable for climber `i` and repairs its
+    /// route. The finish is never given up this way (everyone may touch it).
     fn avoid(&mut self, i: usize, h: MilestoneId) {
         if h == self.finish {
-            // The finish is never given up; the climber waits and tries again.
             return;
         }
         let a = &mut self.agents[i];
         if a.planner.block(&self.roadmap, h).is_ok() {
+            a.since_progress = 0;
             a.avoided.push(h);
             a.stats.replans += 1;
             self.emit(i, EventKind::Replan);
         }
-        self.agents[i].phase = Phase::Idle;
     }
 
-    /// One tick of a limb move; the goal pose is read from the agent's `Phase::Limb`.
-    fn move_limb(
-        &mut self,
-        i: usize,
-        limb: usize,
-        grip: Grip,
-        target: Vec2,
-        blocked: f32,
-        wind: Vec2,
-    ) {
+    /// A limb lets go: it costs a move's energy.
+    fn release(&mut self, i: usize, limb: usize) {
+        let a = &self.agents[i];
+        if let Some(Grip::Hold(h)) = a.body.limbs[limb].grip
+            && self.occupancy.get(h.index()) == Some(&Some(i))
+            && !a
+                .body
+                .limbs
+                .iter()
+                .enumerate()
+                .any(|(k, l)| k != limb && l.grip == Some(Grip::Hold(h)))
+        {
+            self.occupancy[h.index()] = None;
+        }
         let a = &mut self.agents[i];
-        let Phase::Limb { goal, .. } = &a.phase else {
+        a.body.limbs[limb].grip = None;
+        if a.spec.tuning.energy_enabled {
+            a.energy -= a.spec.tuning.move_cost * a.energy;
+            a.stats.min_energy = a.stats.min_energy.min(a.energy);
+        }
+        self.emit(i, EventKind::Release { limb });
+    }
+
+    /// A planned motion cannot go on (the rock, or a hold out of reach): it stops where it
+    /// is, the hop in hand is refused, and the climber plans again from here.
+    fn abort_hop(&mut self, i: usize) {
+        let a = &mut self.agents[i];
+        a.stats.stalls += 1;
+        a.active = None;
+        a.phase = Phase::Idle;
+        let hop = a.hop.take();
+        a.plan.clear();
+        self.emit(i, EventKind::Stall);
+        if let Some((from, to)) = hop {
+            self.refuse(i, from, to, HopRefusal::NoClearPath);
+        }
+    }
+
+    /// One tick of a limb's swing along its waypoints.
+    fn swing(&mut self, i: usize, wind: Vec2) {
+        let a = &mut self.agents[i];
+        let agility = a.agility();
+        let Some(Active::Swing {
+            limb,
+            waypoints,
+            next,
+            grip,
+            target,
+        }) = &mut a.active
+        else {
             return;
         };
+        let (limb, grip, target) = (*limb, *grip, *target);
         let chain = &a.body.limbs[limb].chain;
         let heading = (target - chain.end_effector()).normalize_or_zero();
         let push = (1.0 + 0.5 * wind.dot(heading)).clamp(0.3, 1.7);
-        let speed = a.spec.tuning.limb_speed * a.agility() * push;
-        let mut next = chain.clone();
-        let arrived = next.step_towards(goal, speed, TICK).unwrap_or(true);
-        if chain_collides(self.roadmap.obstacles(), &next) {
-            // Never through an obstacle: hold still, and give up after a while.
-            let blocked = blocked + TICK;
-            if blocked > BLOCKED_LIMIT {
-                a.stats.stalls += 1;
-                self.emit(i, EventKind::Stall);
-                match grip {
-                    Grip::Hold(h) => self.avoid(i, h),
-                    Grip::Point(_) => self.advance_cycle(i),
-                }
-            } else if let Phase::Limb { blocked: b, .. } = &mut self.agents[i].phase {
-                *b = blocked;
+        let speed = a.spec.tuning.limb_speed * agility * push;
+        let mut budget = speed * TICK;
+        let mut pose = chain.angles().to_vec();
+        let mut k = *next;
+        while budget > 0.0 && k < waypoints.len() {
+            let span = motion::joint_span(chain, &pose, &waypoints[k]);
+            if span <= budget {
+                pose.clone_from(&waypoints[k]);
+                budget -= span;
+                k += 1;
+            } else {
+                let from = pose.clone();
+                motion::interpolate_into(chain, &from, &waypoints[k], budget / span, &mut pose);
+                budget = 0.0;
             }
+        }
+        let done = k >= waypoints.len();
+        *next = k;
+        let mut moved = chain.clone();
+        if moved.set_angles(&pose).is_err() || chain_touches(self.roadmap.obstacles(), &moved) {
+            self.abort_hop(i);
             return;
         }
-        a.body.limbs[limb].chain = next;
-        if arrived {
-            self.grab(i, limb, grip, target);
+        let a = &mut self.agents[i];
+        a.body.limbs[limb].chain = moved;
+        if done {
+            a.active = None;
+            match grip {
+                Some(grip) => self.grab(i, limb, grip, target),
+                None => {
+                    a.stats.moves += 1;
+                    a.since_progress = 0;
+                    a.phase = Phase::Idle;
+                }
+            }
         }
     }
 
-    /// The free end of `limb` arrives on its grip.
-    fn grab(&mut self, i: usize, limb: usize, grip: Grip, target: Vec2) {
-        let finish = self.finish;
-        let a = &mut self.agents[i];
-        a.stats.moves += 1;
-        a.body.limbs[limb].grip = Some(grip);
-        let hold = match grip {
-            Grip::Hold(h) => Some(h),
-            Grip::Point(_) => None,
-        };
-        if let Some(h) = hold {
-            self.emit(
-                i,
-                EventKind::Grab {
-                    hold: h,
-                    at: target,
-                },
-            );
-            if self.slippery[h.index()]
-                && h != finish
-                && !matches!(self.agents[i].spec.body, BodySpec::FourLimb { .. } if limb >= 2)
-            {
-                self.slip(i, h, target);
-                return;
-            }
-            self.occupancy[h.index()] = Some(i);
-        }
-        let a = &mut self.agents[i];
-        let is_arm_move = match a.spec.body {
-            BodySpec::Cartwheel { .. } | BodySpec::TwoArm { .. } => true,
-            BodySpec::Worm { .. } => a.cycle == 0,
-            BodySpec::FourLimb { .. } => limb < 2,
-        };
-        if let (true, Some(h)) = (is_arm_move, hold) {
-            let from = self.roadmap.position(a.at).unwrap_or(target);
-            a.stats.path_length += from.distance(target);
-            a.at = h;
-            let _ = a.planner.move_to(&self.roadmap, h);
-            if h == finish {
-                a.phase = Phase::Done;
-                a.stats.finish_seconds = Some(self.ticks as f32 * TICK);
-                self.emit(i, EventKind::Finish);
-                return;
-            }
-        }
-        // Re-root a serial body at the end that just gripped.
-        if matches!(
-            a.spec.body,
-            BodySpec::Cartwheel { .. } | BodySpec::Worm { .. }
-        ) {
-            if let Ok(r) = reversed(&a.body.limbs[0].chain) {
-                a.body.limbs[0].chain = r;
-            }
-            a.body.neck = a.body.limbs[0].chain.base();
-            a.body.tail = a.body.neck;
-        }
-        if matches!(
-            a.spec.body,
-            BodySpec::TwoArm { .. } | BodySpec::FourLimb { .. }
-        ) && limb < 2
-        {
-            a.next_arm = 1 - limb;
-        }
-        a.snapshot = a.body.clone();
-        self.advance_cycle(i);
-    }
-
-    /// Next step of the body's cycle; a tired climber rests first.
-    fn advance_cycle(&mut self, i: usize) {
-        let a = &mut self.agents[i];
-        a.cycle = match a.spec.body {
-            BodySpec::Cartwheel { .. } => 0,
-            BodySpec::Worm { .. } | BodySpec::TwoArm { .. } => (a.cycle + 1) % 2,
-            BodySpec::FourLimb { .. } => (a.cycle + 1) % 3,
-        };
-        if a.spec.tuning.energy_enabled && a.energy <= a.spec.tuning.rest_threshold {
-            a.stats.rests += 1;
-            a.phase = Phase::Rest;
-            self.emit(i, EventKind::RestStart);
-        } else {
-            a.phase = Phase::Idle;
-        }
-    }
-
-    /// Moves the neck (and tail) towards `goal` while the hands keep their holds.
-    fn shift(&mut self, i: usize, goal: Vec2) {
+    /// One tick of a torso shift: the neck (and hips) move on while the holding limbs keep
+    /// their grips; a limb that cannot stops the shift where it is.
+    fn shift(&mut self, i: usize) {
         let obstacles = self.roadmap.obstacles();
         let holds: Vec<Option<Vec2>> = self.agents[i]
             .body
@@ -1070,36 +1294,78 @@ impl World {
             .collect();
         let tracking = &self.tracking;
         let a = &mut self.agents[i];
-        let (neck, tail, arrived) = shift_pose(a, goal);
+        let Some((torso, done, arrived)) = a.shift_step() else {
+            return;
+        };
+        let len = a.spec.body.torso_length();
+        let roles = a.spec.body.roles();
+        let (carry_from, carry, t, turn) = match &a.active {
+            Some(Active::Shift {
+                carry_from,
+                carry,
+                length,
+                turn,
+                from,
+                ..
+            }) => (
+                carry_from.clone(),
+                carry.clone(),
+                if *length > 0.0 { done / length } else { 1.0 },
+                turn.then(|| ik::wrap_angle(torso.tilt - from.tilt)),
+            ),
+            _ => (Vec::new(), Vec::new(), 1.0, None),
+        };
         let mut next = a.body.clone();
-        next.neck = neck;
-        next.tail = tail;
-        let mut ok = true;
+        next.neck = torso.neck;
+        next.tail = torso.tail(len);
+        let mut ok = !torso_touches(obstacles, torso, len);
         for (k, limb) in next.limbs.iter_mut().enumerate() {
-            let is_leg = k >= 2;
-            let base = if is_leg { next.tail } else { next.neck };
+            if !ok {
+                break;
+            }
+            let base = if roles[k].is_leg() {
+                next.tail
+            } else {
+                next.neck
+            };
             if limb.chain.set_base(base).is_err() {
                 ok = false;
                 break;
             }
+            if let Some(Some(start)) = carry_from.get(k) {
+                // A free limb draws up as the torso moves, or is held along it.
+                let mut pose = start.clone();
+                if let Some(Some(goal)) = carry.get(k) {
+                    motion::interpolate_into(&limb.chain, start, goal, t, &mut pose);
+                } else if let Some(turn) = turn {
+                    pose[0] = ik::wrap_angle(pose[0] + turn);
+                }
+                if limb.chain.set_angles(&pose).is_err() {
+                    ok = false;
+                    break;
+                }
+            }
             if let Some(target) = holds[k] {
-                // The batch solved this limb at the start of the tick; the scalar solver is
-                // only the fallback for a limb the batch could not take.
+                // The batch solved this limb at the start of the tick; the scalar solve
+                // is the fallback for a limb the batch did not take.
                 let batched = tracking.get(i, k).and_then(|(batch, ci)| {
                     (batch.write_to(ci, &mut limb.chain) == Ok(true))
                         .then(|| batch.report(ci))
                         .flatten()
                 });
-                let report: Result<SolveReport, ik::IkError> = match batched {
-                    Some(report) => Ok(report),
-                    None => a.solver.solve(&mut limb.chain, target, &tracking_params()),
+                let reached = match batched {
+                    Some(r) if r.reached => true,
+                    _ => match gait::hold_pose(&limb.chain, target, a.solver) {
+                        Some(pose) => limb.chain.set_angles(&pose).is_ok(),
+                        None => false,
+                    },
                 };
-                let reached = report.as_ref().is_ok_and(|r| r.reached);
-                if let Ok(r) = report {
+                if let Some(r) = batched {
                     a.stats.stalls += r.stalls;
+                    a.residual = r.distance;
                 }
                 if !reached {
-                    if is_leg {
+                    if roles[k].is_leg() {
                         // A foot that can no longer reach lets go and hangs.
                         limb.grip = None;
                     } else {
@@ -1108,24 +1374,105 @@ impl World {
                     }
                 }
             }
-            if chain_collides(obstacles, &limb.chain) {
+            if chain_touches(obstacles, &limb.chain) {
                 ok = false;
-                break;
             }
         }
-        if ok {
-            a.body = next;
+        if !ok {
+            self.abort_hop(i);
+            return;
         }
-        if arrived || !ok {
-            a.snapshot = a.body.clone();
-            self.advance_cycle(i);
+        let a = &mut self.agents[i];
+        let let_go: Vec<MilestoneId> = a
+            .body
+            .limbs
+            .iter()
+            .zip(&next.limbs)
+            .filter_map(|(old, new)| match (old.grip, new.grip) {
+                (Some(Grip::Hold(h)), None) => Some(h),
+                _ => None,
+            })
+            .collect();
+        a.body = next;
+        if let Some(Active::Shift { done: d, .. }) = &mut a.active {
+            *d = done;
+        }
+        if arrived {
+            a.active = None;
+            a.since_progress = 0;
+            a.phase = Phase::Idle;
+        }
+        // A foot that let go frees its hold.
+        for h in let_go {
+            let held = self.agents[i]
+                .body
+                .limbs
+                .iter()
+                .any(|l| l.grip == Some(Grip::Hold(h)));
+            if !held && self.occupancy.get(h.index()) == Some(&Some(i)) {
+                self.occupancy[h.index()] = None;
+            }
         }
     }
 
-    /// A slip: the climber learns the hold is bad, drops, and will regrip lower.
-    fn slip(&mut self, i: usize, hold: MilestoneId, at: Vec2) {
+    /// The free end of `limb` arrives on its grip.
+    fn grab(&mut self, i: usize, limb: usize, grip: Grip, target: Vec2) {
+        let finish = self.finish;
+        let a = &mut self.agents[i];
+        a.stats.moves += 1;
+        a.since_progress = 0;
+        a.body.limbs[limb].grip = Some(grip);
+        a.phase = Phase::Idle;
+        if let Grip::Hold(h) = grip {
+            self.emit(
+                i,
+                EventKind::Grab {
+                    hold: h,
+                    at: target,
+                },
+            );
+            let a = &self.agents[i];
+            let arrival = Gait::makes_hops(&a.spec.body, limb) && a.hop.map(|x| x.1) == Some(h);
+            if arrival && self.slippery[h.index()] && h != finish {
+                self.slip(i, limb, h, target);
+                return;
+            }
+            if let Some(slot) = self.occupancy.get_mut(h.index()) {
+                *slot = Some(i);
+            }
+            if arrival {
+                let from = self.position(self.agents[i].at).unwrap_or(target);
+                let a = &mut self.agents[i];
+                a.stats.path_length += from.distance(target);
+                a.at = h;
+                a.hop = None;
+                let left = self
+                    .roadmap
+                    .position(finish)
+                    .map_or(0.0, |f| f.distance(target));
+                if left < a.best_distance - 1.0 {
+                    a.best_distance = left;
+                    a.retries = 0;
+                }
+                let _ = a.planner.move_to(&self.roadmap, h);
+                if h == finish {
+                    a.phase = Phase::Done;
+                    a.stats.finish_seconds = Some(self.ticks as f32 * TICK);
+                    a.plan.clear();
+                    self.emit(i, EventKind::Finish);
+                    return;
+                }
+            }
+        }
+        let a = &mut self.agents[i];
+        a.gait.after_grab(&mut a.body, limb);
+    }
+
+    /// A slip: the climber learns the hold is bad and drops to a lower hold, hanging from
+    /// the limb that slipped; with no clear fall, that limb slides off and the climber
+    /// plans again from the holds it has.
+    fn slip(&mut self, i: usize, limb: usize, hold: MilestoneId, at: Vec2) {
         self.emit(i, EventKind::Slip { hold, at });
-        let obstacles: Vec<Obstacle> = self.roadmap.obstacles().to_vec();
         let a = &mut self.agents[i];
         a.stats.slips += 1;
         a.route_before_slip = a
@@ -1141,42 +1488,55 @@ impl World {
         a.known_slippery.push(hold);
         let _ = a.planner.block(&self.roadmap, hold);
         a.stats.replans += 1;
-        // The body's anchor: what sits on the regrip hold afterwards.
-        let anchor = match a.spec.body {
-            BodySpec::Cartwheel { .. } | BodySpec::Worm { .. } => a.body.limbs[0].chain.base(),
-            _ => at,
+        a.plan.clear();
+        a.hop = None;
+        a.active = None;
+        // What lands on the lower hold: the pivot of a serial body, else the slipping hand.
+        let serial = a.body.limbs.len() == 1;
+        let anchor = if serial {
+            a.body.limbs[0].chain.base()
+        } else {
+            at
         };
         let drop_to = at - Vec2::new(0.0, a.spec.tuning.slip_drop);
         let reach = a.spec.body.reach();
-        let mut candidates: Vec<(f32, MilestoneId)> = self
+        let len = a.spec.body.torso_length();
+        let scene = Scene::around(
+            self.roadmap.obstacles(),
+            drop_to,
+            2.0 * reach + a.spec.tuning.slip_drop + 2.0 * len + 2.0 * a.spec.body.reach(),
+        );
+        let mut candidates: Vec<MilestoneId> = self
             .roadmap
-            .milestones()
+            .within(drop_to, reach)
+            .into_iter()
             .filter(|&m| {
-                let p = self.roadmap.position(m).unwrap_or(Vec2::ZERO);
-                m != hold
-                    && p.y < at.y - 1.0
-                    && p.distance(drop_to) <= reach
+                self.roadmap.position(m).is_some_and(|p| p.y < at.y - 1.0)
+                    && m != hold
                     && !a.planner.is_blocked(m)
                     && !self.roadmap.is_covered(m)
                     && self.roadmap.connected(m, self.finish)
                     && self.occupancy[m.index()].is_none_or(|o| o == i)
             })
-            .map(|m| {
-                (
-                    self.roadmap
-                        .position(m)
-                        .unwrap_or(Vec2::ZERO)
-                        .distance(drop_to),
-                    m,
-                )
-            })
             .collect();
-        candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        for (_, m) in candidates.into_iter().take(8) {
-            let d = self.roadmap.position(m).unwrap_or(anchor) - anchor;
-            if fall_clear(&obstacles, &a.body, d) {
-                self.release_all(i);
-                self.agents[i].phase = Phase::Fall {
+        candidates.truncate(8);
+        for m in candidates {
+            let Some(p) = self.roadmap.position(m) else {
+                continue;
+            };
+            let d = p - anchor;
+            if translation_clear(&scene, &a.body, len, d) {
+                for slot in &mut self.occupancy {
+                    if *slot == Some(i) {
+                        *slot = None;
+                    }
+                }
+                let a = &mut self.agents[i];
+                for l in &mut a.body.limbs {
+                    l.grip = None;
+                }
+                a.fall_anchor = (!serial).then_some(limb);
+                a.phase = Phase::Fall {
                     remaining: d,
                     regrip: m,
                 };
@@ -1184,21 +1544,12 @@ impl World {
                 return;
             }
         }
-        // Nowhere clear to fall to: back to the last safe pose.
+        // Nowhere clear to fall to: the limb slides off; the others hold.
         let a = &mut self.agents[i];
-        a.body = a.snapshot.clone();
+        a.body.limbs[limb].grip = None;
         a.phase = Phase::Idle;
-        a.cycle = 0;
-    }
-
-    fn release_all(&mut self, i: usize) {
-        for slot in &mut self.occupancy {
-            if *slot == Some(i) {
-                *slot = None;
-            }
-        }
-        for l in &mut self.agents[i].body.limbs {
-            l.grip = None;
+        if serial {
+            // The free end let go; the pivot still holds the climber's hold.
         }
     }
 
@@ -1214,91 +1565,84 @@ impl World {
             };
             return;
         }
-        // Regrip: the hands (or the pivot) on the lower hold.
-        let p = self.roadmap.position(regrip).unwrap_or(Vec2::ZERO);
-        let obstacles = self.roadmap.obstacles();
-        let a = &mut self.agents[i];
-        let mut ok = true;
-        match a.spec.body {
-            BodySpec::Cartwheel { .. } | BodySpec::Worm { .. } => {
-                ok &= a.body.limbs[0].chain.set_base(p).is_ok();
-                a.cycle = 0;
-            }
-            BodySpec::TwoArm { .. } | BodySpec::FourLimb { .. } => {
-                for k in 0..2 {
-                    let mut chain = a.body.limbs[k].chain.clone();
-                    let reached = a
-                        .solver
-                        .solve(&mut chain, p, &solve_params())
-                        .is_ok_and(|r| r.reached);
-                    if reached && !chain_collides(obstacles, &chain) {
-                        a.body.limbs[k].chain = chain;
-                        a.body.limbs[k].grip = Some(Grip::Hold(regrip));
-                    } else {
-                        ok = false;
-                    }
-                }
-                a.cycle = 1;
-            }
+        // Land exactly on the hold: the pivot, or the hand that slipped, grips it.
+        let Some(p) = self.roadmap.position(regrip) else {
+            a.phase = Phase::Idle;
+            return;
+        };
+        let anchor = match a.fall_anchor {
+            Some(k) => a.body.limbs[k].chain.end_effector(),
+            None => a.body.limbs[0].chain.base(),
+        };
+        let _ = a.body.translate(p - anchor);
+        if let Some(k) = a.fall_anchor.take() {
+            a.body.limbs[k].grip = Some(Grip::Hold(regrip));
         }
-        if ok {
-            a.at = regrip;
-            let _ = a.planner.move_to(&self.roadmap, regrip);
-            a.snapshot = a.body.clone();
-            self.occupancy[regrip.index()] = Some(i);
-            self.emit(
-                i,
-                EventKind::Grab {
-                    hold: regrip,
-                    at: p,
-                },
-            );
-        } else {
-            a.body = a.snapshot.clone();
-            a.cycle = 0;
-            for l in &a.body.limbs {
-                if let Some(Grip::Hold(h)) = l.grip {
-                    self.occupancy[h.index()] = Some(i);
-                }
-            }
+        a.at = regrip;
+        a.since_progress = 0;
+        let _ = a.planner.move_to(&self.roadmap, regrip);
+        a.phase = Phase::Idle;
+        if let Some(slot) = self.occupancy.get_mut(regrip.index()) {
+            *slot = Some(i);
         }
-        self.agents[i].phase = Phase::Idle;
+        self.emit(
+            i,
+            EventKind::Grab {
+                hold: regrip,
+                at: p,
+            },
+        );
     }
 }
 
-/// Whether moving `chain` from its pose to `goal` (straight in joint space) stays clear.
-fn sweep_clear(obstacles: &[Obstacle], chain: &Chain, goal: &[f32]) -> bool {
-    if obstacles.is_empty() {
-        return true;
-    }
-    let from = chain.angles().to_vec();
-    let mut probe = chain.clone();
-    for k in 1..=12 {
-        let Ok(pose) = chain.interpolate(&from, goal, k as f32 / 12.0) else {
+/// Checks that a climber's body has a route it can climb from `start` to `finish`: a lazy
+/// A* over the roadmap that asks, of each move it would take, whether the body can make it
+/// at all ([`gait::hop_feasible`]).
+fn check_route(
+    roadmap: &Roadmap,
+    spec: &AgentSpec,
+    solver: Solver,
+    memo: &mut HopMemo,
+    start: MilestoneId,
+    finish: MilestoneId,
+) -> Result<(), AgentError> {
+    let mut rng = Pcg64::seed_from_u64(0x0A11_0F7E);
+    let mut refused: Option<(f32, MilestoneId, MilestoneId, HopRefusal)> = None;
+    let goal = roadmap.position(finish).unwrap_or(Vec2::ZERO);
+    let found = roadmap.astar_lazy(start, finish, |a, b| {
+        let (Some(pa), Some(pb)) = (roadmap.position(a), roadmap.position(b)) else {
             return false;
         };
-        if probe.set_angles(&pose).is_err() || chain_collides(obstacles, &probe) {
-            return false;
+        let verdict = *memo.entry((a.0, b.0)).or_insert_with(|| {
+            gait::hop_feasible(&spec.body, roadmap.obstacles(), solver, &mut rng, pa, pb)
+        });
+        if let Err(reason) = verdict {
+            let d = pb.distance(goal);
+            if refused.is_none_or(|r| d < r.0) {
+                refused = Some((d, a, b, reason));
+            }
         }
+        verdict.is_ok()
+    })?;
+    if found.is_some() {
+        return Ok(());
     }
-    true
-}
-
-/// Whether translating the body by `d` keeps every link clear.
-fn fall_clear(obstacles: &[Obstacle], body: &Body, d: Vec2) -> bool {
-    if obstacles.is_empty() {
-        return true;
-    }
-    for k in 1..=8 {
-        let off = d * (k as f32 / 8.0);
-        if body
-            .segments()
-            .any(|(a, b)| collides(obstacles, a + off, b + off))
-        {
-            return false;
-        }
-    }
-    true
+    let p = |m: MilestoneId| roadmap.position(m).unwrap_or(Vec2::ZERO);
+    Err(AgentError::Invalid(match refused {
+        Some((_, a, b, reason)) => format!(
+            "agent '{}': no route its body can climb from {:?} to the finish; the move nearest the finish it cannot make is ({:.1}, {:.1}) to ({:.1}, {:.1}): {reason}",
+            spec.name,
+            spec.start,
+            p(a).x,
+            p(a).y,
+            p(b).x,
+            p(b).y
+        ),
+        None => format!(
+            "agent '{}': no route from its start hold {:?} to the finish hold",
+            spec.name, spec.start
+        ),
+    }))
 }
 
 #[cfg(test)]
@@ -1328,7 +1672,6 @@ mod tests {
                 .sum();
             if solved > 0 {
                 batched_ticks += 1;
-                // Every batched limb points at its grip.
                 for i in 0..world.agents.len() {
                     for k in 0..4 {
                         if let Some((batch, ci)) = world.tracking.get(i, k) {
@@ -1363,7 +1706,7 @@ mod tests {
                 .solver
                 .solve(&mut chain, target, &tracking_params())
                 .expect("valid");
-            let report = batch.report(ci).expect("batched chain");
+            let report: ik::SolveReport = batch.report(ci).expect("batched chain");
             assert_eq!(report.reached, scalar.reached);
             assert!(report.end.distance(scalar.end) < 1e-3 * chain.reach());
             return;

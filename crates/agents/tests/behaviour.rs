@@ -344,11 +344,11 @@ fn bad_files_give_their_own_clear_messages() {
         ),
         (
             GOOD.replace("links: [6, 6]", "links: [12]"),
-            "agent 'a': its free end cannot come nearer than 12 to its pivot",
+            "agent 'a': no route its body can climb from (0.0, -40.0) to the finish; the move nearest the finish it cannot make is (0.0, -40.0) to (0.0, -30.0): the hop is 10.0 long and the links fold no nearer than 12.0",
         ),
         (
             GOOD.replace("links: [6, 6]", "links: [3, 3]"),
-            "agent 'a': a move can need 12 (roadmap max_edge) but the limb reaches only 6",
+            "agent 'a': no route its body can climb from (0.0, -40.0) to the finish; the move nearest the finish it cannot make is (0.0, -40.0) to (0.0, -30.0): the hop is 10.0 long and the body reaches 6.0",
         ),
         (
             GOOD.replace(

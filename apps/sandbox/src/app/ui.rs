@@ -1385,6 +1385,6 @@ fn phase_name(p: &Phase) -> &'static str {
         Phase::Fall { .. } => "falling",
         Phase::Rest => "resting",
         Phase::Done => "finished",
-        Phase::Stuck => "stuck",
+        Phase::Stuck(_) => "stuck",
     }
 }

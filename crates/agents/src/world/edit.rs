@@ -9,7 +9,9 @@ use ik::Solver;
 use planner::{Changes, MilestoneId};
 
 use super::{Agent, Phase, World};
-use crate::body::{Body, Grip};
+use rand::RngExt;
+
+use crate::body::Grip;
 use crate::scenario::{BodySpec, HoldKind, HoldSpec, ObstacleSpec, v};
 use crate::{AgentError, EventKind};
 
@@ -64,8 +66,15 @@ impl World {
             }
             plan(a, &self.roadmap, self.finish)?;
             a.stats.replans += 1;
-            if matches!(a.phase, Phase::Stuck) && self.roadmap.connected(a.at, self.finish) {
+            // Plans made on the old wall are planned again (a motion under way finishes,
+            // checked against the rock every tick).
+            a.plan.clear();
+            if a.active.is_none() {
+                a.hop = None;
+            }
+            if matches!(a.phase, Phase::Stuck(_)) && self.roadmap.connected(a.at, self.finish) {
                 a.phase = Phase::Idle;
+                a.retries = 0;
             }
             self.emit(i, EventKind::Replan);
         }
@@ -218,8 +227,13 @@ impl World {
                 for &s in &a.known_slippery {
                     let _ = a.planner.block(roadmap, s);
                 }
+                a.refused.clear();
                 if !roadmap.connected(a.at, finish) {
-                    a.phase = Phase::Stuck;
+                    a.phase = Phase::Stuck(super::StuckReason::NoRoute {
+                        refused_hops: a.stats.refused_hops,
+                        slippery_holds: a.known_slippery.len() as u32,
+                        last: a.last_refusal,
+                    });
                 }
                 Ok(())
             })?;
@@ -352,8 +366,31 @@ impl World {
             .body = body.clone();
         candidate.validate()?;
         let at = self.agents[agent].at;
-        let p = self.roadmap.position(at).unwrap_or(Vec2::ZERO);
-        let new_body = Body::new(&body, at, p)?;
+        let p = self
+            .roadmap
+            .position(at)
+            .ok_or(AgentError::UnknownAgent(agent))?;
+        let a = &mut self.agents[agent];
+        let solver = a.solver;
+        let new_body = crate::gait::start_body(
+            &mut crate::gait::Ctx {
+                roadmap: &self.roadmap,
+                spec: &body,
+                tuning: &a.spec.tuning,
+                solver,
+                wind: Vec2::ZERO,
+                rng: &mut a.rng,
+                foothold: &|_| true,
+            },
+            at,
+            p,
+        )
+        .map_err(|e| {
+            AgentError::Invalid(format!(
+                "agent '{}': the new body has no pose on its hold clear of the obstacles: {e}",
+                a.spec.name
+            ))
+        })?;
         self.scenario = candidate;
         for slot in &mut self.occupancy {
             if *slot == Some(agent) {
@@ -361,18 +398,17 @@ impl World {
             }
         }
         let a = &mut self.agents[agent];
+        let first_hand = usize::from(a.rng.random_bool(0.5));
+        a.gait = crate::gait::Gait::of(&body, first_hand);
         a.spec.body = body;
-        a.snapshot = new_body.clone();
         a.body = new_body;
-        if !matches!(a.phase, Phase::Done | Phase::Stuck) {
+        a.plan.clear();
+        a.active = None;
+        a.hop = None;
+        if !a.is_over() {
             a.phase = Phase::Idle;
         }
-        a.cycle = 0;
-        for l in &self.agents[agent].body.limbs {
-            if let Some(Grip::Hold(h)) = l.grip {
-                self.occupancy[h.index()] = Some(agent);
-            }
-        }
+        self.occupy_grips(agent);
         Ok(())
     }
 }

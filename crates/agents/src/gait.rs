@@ -1,0 +1,1765 @@
+//! Gaits: how each body kind climbs, planned one hop at a time for the body it has.
+//!
+//! The roadmap (Delaunay neighbours, D* Lite) says which hold comes next; the gait plans
+//! how *this* body gets there: where the torso goes, which limb lets go, the joint-space
+//! path of every limb that moves, and where the feet stand. Every motion of a hop is
+//! checked before the first one starts: the limbs that hold on must reach their holds all
+//! the way, and no link, torso or head touches an obstacle (see [`crate::motion`]). A hop
+//! that cannot be planned is refused with its reason, and the climber's D* Lite route goes
+//! round it.
+//!
+//! - **Cartwheel**: the free end swings to the next hold and becomes the pivot.
+//! - **Worm**: the tail bunches up behind the head (as close as the next hop needs), then
+//!   the head stretches to the next hold: a hop up to the chain's full reach works.
+//! - **Two-arm**: the neck moves to a spot within reach of the hold it keeps and the next
+//!   one, chosen by a small search (below the holds, clear of the rock, little motion);
+//!   then the trailing hand goes to the next hold.
+//! - **Four-limb**: as two-arm, with hips below the neck whose tilt is part of the search;
+//!   feet that cannot stay on through the move let go first, and after the hop each free
+//!   foot finds a foothold within reach below the hips, or smears on bare rock.
+
+use std::collections::VecDeque;
+
+use glam::Vec2;
+use ik::{Chain, Elbow, SolveParams, Solver};
+use planner::{MilestoneId, Obstacle, Roadmap};
+use rand_pcg::Pcg64;
+
+use crate::body::{Body, Grip, HEAD, reversed};
+use crate::motion::{self, Checker, POSE_CLEARANCE, Scene, SwingRefusal, Waypoints};
+use crate::scenario::{BodySpec, Tuning};
+
+/// Which side of the body a limb is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// The climber's left (towards -X, facing the wall).
+    Left,
+    /// The climber's right.
+    Right,
+}
+
+impl Side {
+    /// -1 for the left, +1 for the right.
+    #[must_use]
+    pub fn sign(self) -> f32 {
+        match self {
+            Self::Left => -1.0,
+            Self::Right => 1.0,
+        }
+    }
+}
+
+/// What a limb of a body is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LimbRole {
+    /// The one chain of a cartwheel or a worm.
+    Chain,
+    /// An arm, on the neck.
+    Arm(Side),
+    /// A leg, on the hips.
+    Leg(Side),
+}
+
+impl LimbRole {
+    /// Whether the limb is a leg.
+    #[must_use]
+    pub fn is_leg(self) -> bool {
+        matches!(self, Self::Leg(_))
+    }
+}
+
+const CHAIN_ROLES: [LimbRole; 1] = [LimbRole::Chain];
+const ARM_ROLES: [LimbRole; 2] = [LimbRole::Arm(Side::Left), LimbRole::Arm(Side::Right)];
+const LIMB_ROLES: [LimbRole; 4] = [
+    LimbRole::Arm(Side::Left),
+    LimbRole::Arm(Side::Right),
+    LimbRole::Leg(Side::Left),
+    LimbRole::Leg(Side::Right),
+];
+
+impl BodySpec {
+    /// The role of each limb, in the order of [`Body::limbs`].
+    ///
+    /// ```
+    /// use agents::{BodySpec, LimbRole, Side};
+    /// let body = BodySpec::TwoArm { arm: vec![8.0, 8.0], neck_offset: 6.0 };
+    /// assert_eq!(body.roles(), &[LimbRole::Arm(Side::Left), LimbRole::Arm(Side::Right)]);
+    /// ```
+    #[must_use]
+    pub fn roles(&self) -> &'static [LimbRole] {
+        match self {
+            Self::Cartwheel { .. } | Self::Worm { .. } => &CHAIN_ROLES,
+            Self::TwoArm { .. } => &ARM_ROLES,
+            Self::FourLimb { .. } => &LIMB_ROLES,
+        }
+    }
+
+    /// Neck-to-hips length (0 for bodies without hips).
+    pub(crate) fn torso_length(&self) -> f32 {
+        match self {
+            Self::FourLimb { body, .. } => *body,
+            _ => 0.0,
+        }
+    }
+}
+
+/// Why a hop cannot be made by a body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum HopRefusal {
+    /// The next hold is farther than the body can reach from where it holds on.
+    OutOfReach {
+        /// How far the hop is.
+        hop: f32,
+        /// The longest hop the body can make.
+        reach: f32,
+    },
+    /// The free end cannot come that near its pivot (the links fold only so far).
+    TooNear {
+        /// How far the hop is.
+        hop: f32,
+        /// The nearest the free end comes to the pivot.
+        inner: f32,
+    },
+    /// Every pose that reaches the hold touches an obstacle.
+    NoClearPose,
+    /// No torso position within reach of both holds clears the obstacles.
+    NoClearTorso,
+    /// Poses reach the hold, but no clear way there was found.
+    NoClearPath,
+    /// No limb holds the climber's current hold (it has let go of everything).
+    NoSupport,
+}
+
+impl std::fmt::Display for HopRefusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::OutOfReach { hop, reach } => write!(
+                f,
+                "the hop is {hop:.1} long and the body reaches {reach:.1}"
+            ),
+            Self::TooNear { hop, inner } => write!(
+                f,
+                "the hop is {hop:.1} long and the links fold no nearer than {inner:.1}"
+            ),
+            Self::NoClearPose => {
+                f.write_str("every pose that reaches the hold touches an obstacle")
+            }
+            Self::NoClearTorso => {
+                f.write_str("no torso position within reach of both holds clears the obstacles")
+            }
+            Self::NoClearPath => f.write_str("no clear way to the hold was found"),
+            Self::NoSupport => f.write_str("no limb holds the current hold"),
+        }
+    }
+}
+
+impl From<SwingRefusal> for HopRefusal {
+    fn from(r: SwingRefusal) -> Self {
+        match r {
+            SwingRefusal::OutOfReach => Self::NoClearPose,
+            SwingRefusal::NoClearPose => Self::NoClearPose,
+            SwingRefusal::NoClearPath => Self::NoClearPath,
+        }
+    }
+}
+
+/// A torso pose: the neck, and the hips' tilt from straight below it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Torso {
+    pub(crate) neck: Vec2,
+    /// Radians from straight down, counter-clockwise.
+    pub(crate) tilt: f32,
+}
+
+impl Torso {
+    /// The hips, `length` from the neck.
+    pub(crate) fn tail(self, length: f32) -> Vec2 {
+        self.neck + Vec2::from_angle(-std::f32::consts::FRAC_PI_2 + self.tilt) * length
+    }
+
+    /// The torso a fraction `t` of the way to `to`: the neck in a straight line, the hips
+    /// turning the shorter way round.
+    pub(crate) fn lerp(self, to: Self, t: f32) -> Self {
+        Self {
+            neck: self.neck.lerp(to.neck, t),
+            tilt: ik::wrap_angle(self.tilt + ik::wrap_angle(to.tilt - self.tilt) * t),
+        }
+    }
+
+    /// The torso of a body as it is.
+    pub(crate) fn of(body: &Body) -> Self {
+        let d = body.tail - body.neck;
+        let tilt = if d.length_squared() > 1e-12 {
+            ik::wrap_angle(d.to_angle() + std::f32::consts::FRAC_PI_2)
+        } else {
+            0.0
+        };
+        Self {
+            neck: body.neck,
+            tilt,
+        }
+    }
+}
+
+/// One motion of a planned hop.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Motion {
+    /// A holding limb lets go, to be carried by the body through the next shift.
+    Lift {
+        /// Which limb.
+        limb: usize,
+    },
+    /// A limb lets go (if it holds) and follows joint-space waypoints, then grips (or
+    /// stays free, drawn up out of the way).
+    Swing {
+        /// Which limb.
+        limb: usize,
+        /// Poses after its current one, the goal last.
+        waypoints: Waypoints,
+        /// What it grips at the end, if anything.
+        grip: Option<Grip>,
+        /// Where that is.
+        target: Vec2,
+    },
+    /// The torso moves in a straight line while the holding limbs hold on.
+    Shift {
+        /// Where it goes.
+        to: Torso,
+        /// For each limb that does not hold on, the pose it draws up to on the way (`None`,
+        /// or no entry: it keeps its pose).
+        carry: Vec<Option<Vec<f32>>>,
+        /// Whether the limbs that do not hold on turn with the torso (held along it)
+        /// rather than hang as they are.
+        turn: bool,
+    },
+    /// A serial body whose free end holds pivots on that end (nothing moves).
+    Pivot,
+}
+
+/// A body kind's gait, with its own cycle state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Gait {
+    /// A serial chain cartwheeling from hold to hold.
+    Cartwheel,
+    /// A serial chain whose head leads and whose tail follows.
+    Worm,
+    /// Two arms; `next_hand` is the arm to move when both hold the same hold.
+    TwoArm {
+        /// 0 left, 1 right.
+        next_hand: usize,
+    },
+    /// Two arms and two legs.
+    FourLimb {
+        /// 0 left, 1 right.
+        next_hand: usize,
+    },
+}
+
+/// What a gait needs to know to plan.
+pub(crate) struct Ctx<'a> {
+    pub(crate) roadmap: &'a Roadmap,
+    pub(crate) spec: &'a BodySpec,
+    pub(crate) tuning: &'a Tuning,
+    pub(crate) solver: Solver,
+    pub(crate) wind: Vec2,
+    pub(crate) rng: &'a mut Pcg64,
+    /// Whether a milestone may take a foot (not the finish, not known slippery, not
+    /// another climber's).
+    pub(crate) foothold: &'a dyn Fn(MilestoneId) -> bool,
+}
+
+impl Ctx<'_> {
+    fn obstacles(&self) -> &[Obstacle] {
+        self.roadmap.obstacles()
+    }
+
+    fn position(&self, id: MilestoneId) -> Option<Vec2> {
+        self.roadmap.position(id)
+    }
+}
+
+/// The farthest a holding hand is planned from its shoulder, as a fraction of the reach:
+/// a little slack, so that tracking never needs a fully straight arm.
+const COMFORT: f32 = 0.95;
+/// How finely a shift is checked, in units of neck or hip travel.
+const SHIFT_STEP: f32 = 0.15;
+/// Torso positions evaluated fully per hop before it is refused.
+const TORSO_TRIES: usize = 24;
+/// Torso positions a search may look for a way to, when no straight way is clear.
+const TORSO_SEARCHES: usize = 8;
+/// Tries of that search.
+const TORSO_SEARCH: usize = 600;
+/// The most the hips tilt from straight below the neck, either way, in the search for a way
+/// through: all the way round, hips over the head, where the rock leaves nothing else.
+const MAX_TILT: f32 = std::f32::consts::PI;
+
+/// A limb's pose that reaches `target` from its base, keeping its current bend: the closed
+/// form for two links (the same elbow), else `solver` from the current pose.
+pub(crate) fn hold_pose(chain: &Chain, target: Vec2, solver: Solver) -> Option<Vec<f32>> {
+    let mut trial = chain.clone();
+    let report = if chain.len() == 2 {
+        let elbow = if chain.angles()[1] < 0.0 {
+            Elbow::Negative
+        } else {
+            Elbow::Positive
+        };
+        Solver::ClosedForm.solve(
+            &mut trial,
+            target,
+            &SolveParams {
+                elbow,
+                ..SolveParams::default()
+            },
+        )
+    } else {
+        solver.solve(&mut trial, target, &crate::world::tracking_params())
+    };
+    report
+        .ok()
+        .filter(|r| r.reached)
+        .map(|_| trial.angles().to_vec())
+}
+
+/// Where each limb's free end is held, if anywhere.
+fn grip_point(roadmap: &Roadmap, grip: Option<Grip>) -> Option<Vec2> {
+    match grip {
+        Some(Grip::Hold(h)) => roadmap.position(h),
+        Some(Grip::Point(p)) => Some(p),
+        None => None,
+    }
+}
+
+/// The segments of a torso: neck to hips (when there are hips) and neck to head.
+pub(crate) fn torso_segments(torso: Torso, length: f32) -> [(Vec2, Vec2); 2] {
+    let tail = torso.tail(length);
+    let up = (torso.neck - tail).try_normalize().unwrap_or(Vec2::Y);
+    [(torso.neck, tail), (torso.neck, torso.neck + up * HEAD)]
+}
+
+impl Gait {
+    /// The gait of a body kind; `first_hand` is the arm that moves first.
+    pub(crate) fn of(spec: &BodySpec, first_hand: usize) -> Self {
+        match spec {
+            BodySpec::Cartwheel { .. } => Self::Cartwheel,
+            BodySpec::Worm { .. } => Self::Worm,
+            BodySpec::TwoArm { .. } => Self::TwoArm {
+                next_hand: first_hand,
+            },
+            BodySpec::FourLimb { .. } => Self::FourLimb {
+                next_hand: first_hand,
+            },
+        }
+    }
+
+    /// Whether a limb's grab of the next hold completes a hop (and moves the climber's
+    /// place on its route): every limb but a leg.
+    pub(crate) fn makes_hops(spec: &BodySpec, limb: usize) -> bool {
+        !spec.roles().get(limb).is_some_and(|r| r.is_leg())
+    }
+
+    /// After `limb` gripped: a serial body pivots on the end that gripped; a hand that
+    /// moved leaves the other hand to move next.
+    pub(crate) fn after_grab(&mut self, body: &mut Body, limb: usize) {
+        match self {
+            Self::Cartwheel | Self::Worm => {
+                if let Ok(r) = reversed(&body.limbs[0].chain) {
+                    body.limbs[0].chain = r;
+                }
+                body.neck = body.limbs[0].chain.base();
+                body.tail = body.neck;
+            }
+            Self::TwoArm { next_hand } | Self::FourLimb { next_hand } => {
+                if limb < 2 {
+                    *next_hand = 1 - limb;
+                }
+            }
+        }
+    }
+
+    /// Plans the hop from `at` to `next`.
+    ///
+    /// # Errors
+    /// Why this body cannot make the hop from where it is.
+    pub(crate) fn plan_hop(
+        &self,
+        ctx: &mut Ctx<'_>,
+        body: &Body,
+        at: MilestoneId,
+        next: MilestoneId,
+    ) -> Result<VecDeque<Motion>, HopRefusal> {
+        let (Some(from), Some(to)) = (ctx.position(at), ctx.position(next)) else {
+            return Err(HopRefusal::NoSupport);
+        };
+        match *self {
+            Self::Cartwheel => plan_cartwheel(ctx, body, from, to, next),
+            Self::Worm => plan_worm(ctx, body, from, to, next),
+            Self::TwoArm { next_hand } | Self::FourLimb { next_hand } => {
+                plan_hands(ctx, body, at, from, to, next, next_hand)
+            }
+        }
+    }
+
+    /// Motions that set the body up before its next hop: the four-limb body's free feet
+    /// onto footholds. `None` when nothing needs doing (or nothing can be done).
+    pub(crate) fn plan_tidy(&self, ctx: &mut Ctx<'_>, body: &Body) -> Option<VecDeque<Motion>> {
+        let Self::FourLimb { .. } = self else {
+            return None;
+        };
+        for leg in [2, 3] {
+            if body.limbs[leg].grip.is_none()
+                && let Some(m) = plan_foot(ctx, body, leg)
+            {
+                return Some(VecDeque::from([m]));
+            }
+        }
+        None
+    }
+}
+
+fn plan_cartwheel(
+    ctx: &mut Ctx<'_>,
+    body: &Body,
+    from: Vec2,
+    to: Vec2,
+    next: MilestoneId,
+) -> Result<VecDeque<Motion>, HopRefusal> {
+    let chain = &body.limbs[0].chain;
+    if chain.base().distance(from) > 1e-2 {
+        return Err(HopRefusal::NoSupport);
+    }
+    reach_check(chain, from.distance(to))?;
+    let scene = Scene::around(ctx.obstacles(), from, chain.reach() + 1.0);
+    let mut checker = Checker::new(&scene, chain);
+    let waypoints = motion::plan_swing(chain, to, ctx.solver, &mut checker, ctx.rng)?;
+    Ok(VecDeque::from([Motion::Swing {
+        limb: 0,
+        waypoints,
+        grip: Some(Grip::Hold(next)),
+        target: to,
+    }]))
+}
+
+fn reach_check(chain: &Chain, hop: f32) -> Result<(), HopRefusal> {
+    if hop > chain.reach() * (1.0 + 1e-4) {
+        return Err(HopRefusal::OutOfReach {
+            hop,
+            reach: chain.reach(),
+        });
+    }
+    if hop + 1e-4 * chain.reach() < chain.inner_reach() {
+        return Err(HopRefusal::TooNear {
+            hop,
+            inner: chain.inner_reach(),
+        });
+    }
+    Ok(())
+}
+
+/// The tail's spots for a bunch before a hop from `head` to `to`: behind the head as far as
+/// the hop leaves room for (at most a third of the reach), turned a little either way,
+/// then nearer.
+fn bunch_spots(chain: &Chain, head: Vec2, to: Vec2) -> Vec<Vec2> {
+    let reach = chain.reach();
+    let hop = head.distance(to);
+    let u = (to - head).normalize_or(Vec2::Y);
+    let room = (0.97 * reach - hop).max(0.0).min(reach / 3.0);
+    let mut spots = Vec::new();
+    for b in [room, 0.5 * room, 0.0] {
+        for turn in [0.0_f32, 25.0, -25.0, 50.0, -50.0, 90.0, -90.0] {
+            let t = head - Vec2::from_angle(turn.to_radians()).rotate(u) * b;
+            if spots.iter().all(|s: &Vec2| s.distance(t) > 0.2) {
+                spots.push(t);
+            }
+        }
+    }
+    spots
+}
+
+fn plan_worm(
+    ctx: &mut Ctx<'_>,
+    body: &Body,
+    from: Vec2,
+    to: Vec2,
+    next: MilestoneId,
+) -> Result<VecDeque<Motion>, HopRefusal> {
+    let mut chain = body.limbs[0].chain.clone();
+    let mut motions = VecDeque::new();
+    if chain.base().distance(from) > 1e-2 {
+        // Mid-hop: the free end holds the climber's hold; pivot there first.
+        if grip_point(ctx.roadmap, body.limbs[0].grip).is_some_and(|p| p.distance(from) <= 1e-2) {
+            chain = reversed(&chain).map_err(|_| HopRefusal::NoSupport)?;
+            motions.push_back(Motion::Pivot);
+        } else {
+            return Err(HopRefusal::NoSupport);
+        }
+    }
+    let reach = chain.reach();
+    let hop = from.distance(to);
+    if hop > reach * (1.0 + 1e-4) {
+        return Err(HopRefusal::OutOfReach { hop, reach });
+    }
+    let scene = Scene::around(ctx.obstacles(), from, 2.0 * reach + 1.0);
+    let mut last = HopRefusal::NoClearPath;
+    for spot in bunch_spots(&chain, from, to) {
+        let d = spot.distance(to);
+        if d > reach * 0.999 || d + 1e-3 < chain.inner_reach() {
+            continue;
+        }
+        if spot.distance(from) + 1e-3 < chain.inner_reach()
+            || scene.point_distance(spot) <= 2.0 * POSE_CLEARANCE
+        {
+            continue;
+        }
+        let mut checker = Checker::new(&scene, &chain);
+        let bunch = match motion::plan_swing(&chain, spot, ctx.solver, &mut checker, ctx.rng) {
+            Ok(w) => w,
+            Err(e) => {
+                last = e.into();
+                continue;
+            }
+        };
+        let mut bunched = chain.clone();
+        let Some(goal) = bunch.last() else { continue };
+        if bunched.set_angles(goal).is_err() {
+            continue;
+        }
+        let Ok(stretch_from) = reversed(&bunched) else {
+            continue;
+        };
+        let mut checker = Checker::new(&scene, &stretch_from);
+        match motion::plan_swing(&stretch_from, to, ctx.solver, &mut checker, ctx.rng) {
+            Ok(stretch) => {
+                motions.push_back(Motion::Swing {
+                    limb: 0,
+                    waypoints: bunch,
+                    grip: Some(Grip::Point(spot)),
+                    target: spot,
+                });
+                motions.push_back(Motion::Swing {
+                    limb: 0,
+                    waypoints: stretch,
+                    grip: Some(Grip::Hold(next)),
+                    target: to,
+                });
+                return Ok(motions);
+            }
+            Err(e) => last = e.into(),
+        }
+    }
+    Err(last)
+}
+
+/// The hands of a two-arm or four-limb body: which one stays (on `at`) and which moves.
+fn hands(
+    body: &Body,
+    roadmap: &Roadmap,
+    at: MilestoneId,
+    next_hand: usize,
+) -> Option<(usize, usize)> {
+    let on = |k: usize| body.limbs[k].grip == Some(Grip::Hold(at));
+    let _ = roadmap;
+    match (on(0), on(1)) {
+        (true, true) => Some((1 - next_hand, next_hand)),
+        (true, false) => Some((0, 1)),
+        (false, true) => Some((1, 0)),
+        (false, false) => None,
+    }
+}
+
+/// Projects `p` into the intersection of discs (alternating projections, which converge
+/// for convex sets).
+fn into_discs(mut p: Vec2, discs: &[(Vec2, f32)]) -> Vec2 {
+    for _ in 0..12 {
+        let mut moved = false;
+        for &(c, r) in discs {
+            let d = p - c;
+            if d.length() > r {
+                p = c + d.normalize_or_zero() * r;
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    p
+}
+
+/// Torso candidates for hands on `a` and `b`, the most comfortable first: the neck within
+/// reach of both, near a spot hanging `hang` below their middle (pushed by the wind) and
+/// near where it is now; hips tilted at most 50 degrees.
+fn torso_candidates(
+    a: Vec2,
+    b: Vec2,
+    reach: f32,
+    inner: f32,
+    hang: f32,
+    now: Torso,
+    hips: bool,
+    sway: Vec2,
+) -> Vec<Torso> {
+    let r = COMFORT * reach;
+    let discs = [(a, r), (b, r)];
+    let ideal = (a + b) * 0.5 - Vec2::Y * hang + sway;
+    let centre = into_discs(ideal, &discs);
+    let tilts: &[f32] = if hips {
+        &[
+            0.0, 0.45, -0.45, 0.9, -0.9, 1.4, -1.4, 2.0, -2.0, 2.6, -2.6, 3.1,
+        ]
+    } else {
+        &[0.0]
+    };
+    let mut out: Vec<(f32, Torso)> = Vec::new();
+    let consider = |p: Vec2, out: &mut Vec<(f32, Torso)>| {
+        let ok = discs.iter().all(|&(c, r)| {
+            let d = p.distance(c);
+            d <= r + 1e-4 && d >= inner + 0.05 * reach
+        });
+        if !ok {
+            return;
+        }
+        for &tilt in tilts {
+            let cost = p.distance_squared(centre)
+                + 0.1 * p.distance_squared(now.neck)
+                + (0.4 * reach * tilt).powi(2);
+            out.push((cost, Torso { neck: p, tilt }));
+        }
+    };
+    consider(centre, &mut out);
+    for ring in [0.08_f32, 0.16, 0.3, 0.45, 0.65, 0.9] {
+        let radius = ring * reach;
+        let n = if ring < 0.2 { 8 } else { 12 };
+        for k in 0..n {
+            let angle = std::f32::consts::TAU * (k as f32 + 0.5 * (ring * 10.0).fract()) / n as f32;
+            consider(centre + Vec2::from_angle(angle) * radius, &mut out);
+        }
+    }
+    out.sort_by(|x, y| x.0.total_cmp(&y.0));
+    out.into_iter().map(|(_, t)| t).collect()
+}
+
+/// What each limb does through a shift: holds on (to its grip point) or is carried.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Through {
+    Holds(Vec2),
+    Carried,
+}
+
+/// What a shift check needs besides the path.
+struct Shift<'a> {
+    scene: &'a Scene,
+    body: &'a Body,
+    torso_len: f32,
+    through: &'a [Through],
+    /// For each carried limb, the pose it draws up to over the first leg of the path
+    /// (`None`, or a missing entry: it keeps its pose).
+    carry: &'a [Option<Vec<f32>>],
+    /// Whether carried limbs turn with the torso.
+    turn: bool,
+    solver: Solver,
+    roles: &'a [LimbRole],
+}
+
+impl Shift<'_> {
+    /// Checks the legs through `path` from the torso `start` with the limbs at `poses`.
+    fn check(
+        &self,
+        start: Torso,
+        mut poses: Vec<Vec<f32>>,
+        path: &[Torso],
+    ) -> Option<Vec<Vec<f32>>> {
+        let Self {
+            scene,
+            body,
+            torso_len,
+            through,
+            carry,
+            turn,
+            solver,
+            roles,
+        } = *self;
+        let mut points = Vec::new();
+        let mut from = start;
+        for (leg, &to) in path.iter().enumerate() {
+            // Carried limbs hang as they are (a limp limb does not turn with the hips),
+            // and on the first leg draw up as they go.
+            let leg_start = poses.clone();
+            let travel = from
+                .neck
+                .distance(to.neck)
+                .max(from.tail(torso_len).distance(to.tail(torso_len)));
+            let steps = if scene.is_empty() {
+                1
+            } else {
+                ((travel / SHIFT_STEP).ceil() as usize).max(1)
+            };
+            for k in 1..=steps {
+                let t = k as f32 / steps as f32;
+                let torso = from.lerp(to, t);
+                let tail = torso.tail(torso_len);
+                if !scene.is_empty()
+                    && torso_segments(torso, torso_len)
+                        .iter()
+                        .any(|&(p, q)| scene.segment_distance(p, q) <= POSE_CLEARANCE)
+                {
+                    return None;
+                }
+                for (i, limb) in body.limbs.iter().enumerate() {
+                    let base = if roles[i].is_leg() { tail } else { torso.neck };
+                    if let (0, Through::Carried, Some(Some(goal))) = (leg, through[i], carry.get(i))
+                    {
+                        motion::interpolate_into(
+                            &limb.chain,
+                            &leg_start[i],
+                            goal,
+                            t,
+                            &mut poses[i],
+                        );
+                    } else if turn && through[i] == Through::Carried {
+                        poses[i].clone_from(&leg_start[i]);
+                        poses[i][0] =
+                            ik::wrap_angle(poses[i][0] + ik::wrap_angle(torso.tilt - from.tilt));
+                    }
+                    if let Through::Holds(target) = through[i] {
+                        // Without obstacles only the ends of a leg matter: reach is a disc
+                        // (an annulus, whose hole is checked below), which is convex.
+                        let mut chain = limb.chain.clone();
+                        if chain.set_base(base).is_err() || chain.set_angles(&poses[i]).is_err() {
+                            return None;
+                        }
+                        if base.distance(target) > COMFORT * chain.reach() + 1e-4 {
+                            return None;
+                        }
+                        poses[i] = hold_pose(&chain, target, solver)?;
+                        let inner = chain.inner_reach();
+                        if scene.is_empty() && inner > 0.0 {
+                            let (a, b) = if roles[i].is_leg() {
+                                (from.tail(torso_len), to.tail(torso_len))
+                            } else {
+                                (from.neck, to.neck)
+                            };
+                            if planner::obstacles::point_segment_distance(target, a, b) < inner {
+                                return None;
+                            }
+                        }
+                    }
+                    if !scene.is_empty() {
+                        motion::joints(base, limb.chain.lengths(), &poses[i], &mut points);
+                        if scene.polyline_distance(&points) <= POSE_CLEARANCE {
+                            return None;
+                        }
+                    }
+                }
+            }
+            from = to;
+        }
+        Some(poses)
+    }
+
+    /// A way for the torso from `start` to one of `goals` found by a seeded RRT (LaValle's
+    /// rapidly-exploring random tree, grown from the start with a pull towards the goals)
+    /// over neck positions within `discs` and hip tilts all the way round: for a torso
+    /// walled in by the rock, where no straight way is clear. Returns which goal, and the
+    /// waypoints there.
+    fn search(
+        &self,
+        start: Torso,
+        goals: &[Torso],
+        discs: &[(Vec2, f32)],
+        rng: &mut Pcg64,
+    ) -> Option<(usize, Vec<Torso>)> {
+        use rand::RngExt;
+        struct Node {
+            torso: Torso,
+            poses: Vec<Vec<f32>>,
+            parent: usize,
+        }
+        let hips = self.torso_len > 0.0;
+        let metric = |a: Torso, b: Torso| {
+            a.neck.distance(b.neck) + 0.6 * self.torso_len * ik::wrap_angle(a.tilt - b.tilt).abs()
+        };
+        let (mut lo, mut hi) = (Vec2::splat(f32::NEG_INFINITY), Vec2::splat(f32::INFINITY));
+        for &(c, r) in discs {
+            lo = lo.max(c - Vec2::splat(r));
+            hi = hi.min(c + Vec2::splat(r));
+        }
+        if lo.x > hi.x || lo.y > hi.y {
+            return None;
+        }
+        let inside = |p: Vec2| discs.iter().all(|&(c, r)| p.distance(c) <= r);
+        let poses: Vec<Vec<f32>> = self
+            .body
+            .limbs
+            .iter()
+            .map(|l| l.chain.angles().to_vec())
+            .collect();
+        let mut tree = vec![Node {
+            torso: start,
+            poses,
+            parent: usize::MAX,
+        }];
+        let step = 2.5_f32;
+        for _ in 0..TORSO_SEARCH {
+            let aim = if rng.random_bool(0.2) {
+                goals[rng.random_range(0..goals.len())]
+            } else {
+                Torso {
+                    neck: Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y)),
+                    tilt: if hips {
+                        rng.random_range(-MAX_TILT..MAX_TILT)
+                    } else {
+                        0.0
+                    },
+                }
+            };
+            if !inside(aim.neck) {
+                continue;
+            }
+            let near = (0..tree.len())
+                .min_by(|&a, &b| metric(tree[a].torso, aim).total_cmp(&metric(tree[b].torso, aim)))
+                .unwrap_or(0);
+            let from = tree[near].torso;
+            let d = metric(from, aim);
+            let new = if d <= step {
+                aim
+            } else {
+                from.lerp(aim, step / d)
+            };
+            let Some(poses) = self.check(from, tree[near].poses.clone(), &[new]) else {
+                continue;
+            };
+            tree.push(Node {
+                torso: new,
+                poses,
+                parent: near,
+            });
+            let last = tree.len() - 1;
+            for (g, &goal) in goals.iter().enumerate() {
+                if metric(new, goal) <= step
+                    && self.check(new, tree[last].poses.clone(), &[goal]).is_some()
+                {
+                    let mut path = vec![goal];
+                    let mut at = last;
+                    while at != 0 {
+                        path.push(tree[at].torso);
+                        at = tree[at].parent;
+                    }
+                    path.reverse();
+                    return Some((g, path));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// Ways for the torso from `now` to `to`: straight; turning the hips first; moving first
+/// and turning last; and upright through both ends.
+fn shift_paths(now: Torso, to: Torso, hips: bool) -> Vec<Vec<Torso>> {
+    let mut paths = vec![vec![to]];
+    if hips {
+        let turn_first = Torso {
+            neck: now.neck,
+            tilt: to.tilt,
+        };
+        let turn_last = Torso {
+            neck: to.neck,
+            tilt: now.tilt,
+        };
+        paths.push(vec![turn_first, to]);
+        paths.push(vec![turn_last, to]);
+        paths.push(vec![
+            Torso {
+                neck: now.neck,
+                tilt: 0.0,
+            },
+            Torso {
+                neck: to.neck,
+                tilt: 0.0,
+            },
+            to,
+        ]);
+    }
+    paths
+}
+
+/// For each carried limb, a pose drawn up out of the way: folded at the second joint, the
+/// first link pointing up (arms) or down (legs) from the torso, whichever of a few clears
+/// the rock best at the torso `to`. `None` for holding limbs, or when none is clear.
+fn tucked(
+    scene: &Scene,
+    body: &Body,
+    to: Torso,
+    torso_len: f32,
+    through: &[Through],
+    roles: &[LimbRole],
+) -> Vec<Option<Vec<f32>>> {
+    let tail = to.tail(torso_len);
+    let down = (tail - to.neck).try_normalize().unwrap_or(-Vec2::Y);
+    let mut points = Vec::new();
+    body.limbs
+        .iter()
+        .enumerate()
+        .map(|(i, limb)| {
+            if through[i] != Through::Carried {
+                return None;
+            }
+            let (base, dir) = if roles[i].is_leg() {
+                (tail, down)
+            } else {
+                (to.neck, -down)
+            };
+            let n = limb.chain.len();
+            let mut best: Option<(f32, Vec<f32>)> = None;
+            for turn in [0.0_f32, 0.5, -0.5, 1.0, -1.0] {
+                for fold in [2.7_f32, -2.7] {
+                    let mut angles = vec![0.0; n];
+                    angles[0] = dir.to_angle() + turn;
+                    for a in angles.iter_mut().skip(1) {
+                        *a = fold;
+                    }
+                    let mut chain = limb.chain.clone();
+                    if chain.set_angles(&angles).is_err() {
+                        continue;
+                    }
+                    let angles = chain.angles().to_vec();
+                    motion::joints(base, chain.lengths(), &angles, &mut points);
+                    let d = scene.polyline_distance(&points);
+                    if d > POSE_CLEARANCE && best.as_ref().is_none_or(|b| d > b.0) {
+                        best = Some((d, angles));
+                    }
+                }
+            }
+            best.map(|b| b.1)
+        })
+        .collect()
+}
+
+fn plan_hands(
+    ctx: &mut Ctx<'_>,
+    body: &Body,
+    at: MilestoneId,
+    from: Vec2,
+    to: Vec2,
+    next: MilestoneId,
+    next_hand: usize,
+) -> Result<VecDeque<Motion>, HopRefusal> {
+    let Some((lead, trail)) = hands(body, ctx.roadmap, at, next_hand) else {
+        return Err(HopRefusal::NoSupport);
+    };
+    let reach = body.limbs[trail].chain.reach();
+    let hop = from.distance(to);
+    if hop > 2.0 * COMFORT * reach {
+        return Err(HopRefusal::OutOfReach {
+            hop,
+            reach: 2.0 * COMFORT * reach,
+        });
+    }
+    let torso_len = ctx.spec.torso_length();
+    let leg_reach = body.limbs.get(2).map_or(0.0, |l| l.chain.reach());
+    let scene = Scene::around(
+        ctx.obstacles(),
+        (from + to) * 0.5,
+        hop * 0.5 + reach + torso_len + leg_reach + HEAD + 1.0,
+    );
+    let first = hand_hop(ctx, &scene, body, (lead, trail), from, to, next);
+    let Err(refusal) = first else {
+        return first;
+    };
+    // Fallbacks, each a few limb moves before the hop: the legs drawn up out of the way;
+    // the hand that stays taking its hold again with the other bend (it may be bent the
+    // wrong way for every torso position), hanging on the other hand meanwhile; both.
+    let mut starts: Vec<(Body, VecDeque<Motion>)> = Vec::new();
+    if let Some(t) = tuck_legs(ctx, &scene, body) {
+        starts.push(t);
+    }
+    let mut regripped = Vec::new();
+    for (b, prefix) in std::iter::once((body.clone(), VecDeque::new())).chain(starts.clone()) {
+        for (rb, m) in regrips(ctx, &scene, &b, lead, trail, at, from) {
+            let mut p = prefix.clone();
+            p.push_back(m);
+            regripped.push((rb, p));
+        }
+    }
+    starts.extend(regripped);
+    for (b, prefix) in starts {
+        if let Ok(rest) = hand_hop(ctx, &scene, &b, (lead, trail), from, to, next) {
+            let mut motions = prefix;
+            motions.extend(rest);
+            return Ok(motions);
+        }
+    }
+    Err(refusal)
+}
+
+/// The body with its legs drawn up (folded, clear of the rock, free) and the swings that
+/// do it; `None` when no leg can be drawn up or none needs it.
+fn tuck_legs(ctx: &mut Ctx<'_>, scene: &Scene, body: &Body) -> Option<(Body, VecDeque<Motion>)> {
+    let roles = ctx.spec.roles();
+    if !roles.iter().any(|r| r.is_leg()) {
+        return None;
+    }
+    let torso_len = ctx.spec.torso_length();
+    let through: Vec<Through> = roles
+        .iter()
+        .map(|r| {
+            if r.is_leg() {
+                Through::Carried
+            } else {
+                Through::Holds(Vec2::ZERO)
+            }
+        })
+        .collect();
+    let tucks = tucked(scene, body, Torso::of(body), torso_len, &through, roles);
+    let mut out = body.clone();
+    let mut motions = VecDeque::new();
+    for (k, tuck) in tucks.into_iter().enumerate() {
+        let Some(tuck) = tuck else { continue };
+        let chain = &body.limbs[k].chain;
+        if motion::joint_span(chain, chain.angles(), &tuck) < 0.1 {
+            continue;
+        }
+        let mut checker = Checker::new(scene, chain);
+        let Ok(waypoints) = motion::plan_swing_to(chain, &tuck, &mut checker, ctx.rng) else {
+            continue;
+        };
+        if out.limbs[k].chain.set_angles(&tuck).is_err() {
+            continue;
+        }
+        out.limbs[k].grip = None;
+        motions.push_back(Motion::Swing {
+            limb: k,
+            waypoints,
+            grip: None,
+            target: out.limbs[k].chain.end_effector(),
+        });
+    }
+    (!motions.is_empty()).then_some((out, motions))
+}
+
+/// The staying hand taking its hold again with another bend, while the other hand holds
+/// on: the bodies after it, with the swing that does it.
+fn regrips(
+    ctx: &mut Ctx<'_>,
+    scene: &Scene,
+    body: &Body,
+    lead: usize,
+    trail: usize,
+    at: MilestoneId,
+    from: Vec2,
+) -> Vec<(Body, Motion)> {
+    let mut out = Vec::new();
+    let Some(Grip::Hold(other)) = body.limbs[trail].grip else {
+        return out;
+    };
+    let Some(other_at) = ctx.position(other) else {
+        return out;
+    };
+    if other_at.distance(body.neck) > COMFORT * body.limbs[trail].chain.reach() {
+        return out;
+    }
+    let chain = &body.limbs[lead].chain;
+    let mut checker = Checker::new(scene, chain);
+    let Ok(goals) = motion::goal_poses(chain, from, ctx.solver, &mut checker, ctx.rng) else {
+        return out;
+    };
+    for goal in goals
+        .into_iter()
+        .filter(|g| motion::joint_span(chain, chain.angles(), g) > 0.2)
+    {
+        let mut checker = Checker::new(scene, chain);
+        let Ok(waypoints) = motion::plan_swing_to(chain, &goal, &mut checker, ctx.rng) else {
+            continue;
+        };
+        let mut b = body.clone();
+        if b.limbs[lead].chain.set_angles(&goal).is_err() {
+            continue;
+        }
+        out.push((
+            b,
+            Motion::Swing {
+                limb: lead,
+                waypoints,
+                grip: Some(Grip::Hold(at)),
+                target: from,
+            },
+        ));
+    }
+    out
+}
+
+/// The hop with `hands.0` staying on `from` and `hands.1` moving to `to`: the torso to a
+/// comfortable clear spot (with the limbs that cannot hold on through the move let go
+/// first), then the moving hand's swing.
+fn hand_hop(
+    ctx: &mut Ctx<'_>,
+    scene: &Scene,
+    body: &Body,
+    (lead, trail): (usize, usize),
+    from: Vec2,
+    to: Vec2,
+    next: MilestoneId,
+) -> Result<VecDeque<Motion>, HopRefusal> {
+    let roles = ctx.spec.roles();
+    let arm = &body.limbs[trail].chain;
+    let reach = arm.reach();
+    let torso_len = ctx.spec.torso_length();
+    let hang = match ctx.spec {
+        BodySpec::TwoArm { neck_offset, .. } | BodySpec::FourLimb { neck_offset, .. } => {
+            neck_offset.min(COMFORT * reach)
+        }
+        _ => 0.0,
+    };
+    let now = Torso::of(body);
+    let candidates = torso_candidates(
+        from,
+        to,
+        reach,
+        arm.inner_reach(),
+        hang,
+        now,
+        torso_len > 0.0,
+        ctx.wind * ctx.tuning.sway,
+    );
+    let grips: Vec<Option<Vec2>> = body
+        .limbs
+        .iter()
+        .map(|l| grip_point(ctx.roadmap, l.grip))
+        .collect();
+    let mut last = HopRefusal::NoClearTorso;
+    let mut tried = 0;
+    let mut search_goals: Vec<Torso> = Vec::new();
+    let mut points = Vec::new();
+    for torso in candidates {
+        if tried >= TORSO_TRIES {
+            break;
+        }
+        if !scene.is_empty()
+            && torso_segments(torso, torso_len)
+                .iter()
+                .any(|&(p, q)| scene.segment_distance(p, q) <= POSE_CLEARANCE)
+        {
+            continue;
+        }
+        // The hand that stays must reach its hold from here, clear of the rock.
+        let mut lead_chain = body.limbs[lead].chain.clone();
+        if lead_chain.set_base(torso.neck).is_err() {
+            continue;
+        }
+        let Some(lead_pose) = hold_pose(&lead_chain, from, ctx.solver) else {
+            continue;
+        };
+        if !scene.is_empty() {
+            motion::joints(torso.neck, lead_chain.lengths(), &lead_pose, &mut points);
+            if scene.polyline_distance(&points) <= POSE_CLEARANCE {
+                continue;
+            }
+        }
+        tried += 1;
+        let tail = torso.tail(torso_len);
+        let tail_now = now.tail(torso_len);
+        // Each other limb holds on through the shift if its grip stays within reach at
+        // both ends; else it lets go first and is carried.
+        let through: Vec<Through> = (0..body.limbs.len())
+            .map(|k| {
+                let Some(g) = grips[k] else {
+                    return Through::Carried;
+                };
+                if k == lead {
+                    return Through::Holds(g);
+                }
+                let (b0, b1) = if roles[k].is_leg() {
+                    (tail_now, tail)
+                } else {
+                    (now.neck, torso.neck)
+                };
+                let r = COMFORT * body.limbs[k].chain.reach();
+                if g.distance(b0) <= r && g.distance(b1) <= r {
+                    Through::Holds(g)
+                } else {
+                    Through::Carried
+                }
+            })
+            .collect();
+        let only_lead: Vec<Through> = (0..body.limbs.len())
+            .map(|k| {
+                if k == lead {
+                    through[k]
+                } else {
+                    Through::Carried
+                }
+            })
+            .collect();
+        let mut plan = None;
+        let none = vec![None; body.limbs.len()];
+        'paths: for path in shift_paths(now, torso, torso_len > 0.0) {
+            for attempt in [&through, &only_lead] {
+                // Carried limbs as they are, then drawn up out of the way.
+                let tucks = tucked(scene, body, torso, torso_len, attempt, roles);
+                for carry in [&none, &tucks] {
+                    let shift = Shift {
+                        scene,
+                        body,
+                        torso_len,
+                        through: attempt,
+                        carry,
+                        turn: false,
+                        solver: ctx.solver,
+                        roles,
+                    };
+                    if let Some(poses) = shift.check(
+                        now,
+                        body.limbs
+                            .iter()
+                            .map(|l| l.chain.angles().to_vec())
+                            .collect(),
+                        &path,
+                    ) {
+                        plan = Some((attempt.clone(), path, poses, carry.clone()));
+                        break 'paths;
+                    }
+                    if tucks.iter().all(Option::is_none) {
+                        break;
+                    }
+                }
+                if through == only_lead {
+                    break;
+                }
+            }
+        }
+        if plan.is_none() && search_goals.len() < TORSO_SEARCHES {
+            search_goals.push(torso);
+        }
+        let Some((through, path, poses, carry)) = plan else {
+            last = HopRefusal::NoClearPath;
+            continue;
+        };
+        let mut trail_chain = body.limbs[trail].chain.clone();
+        if trail_chain.set_base(torso.neck).is_err()
+            || trail_chain.set_angles(&poses[trail]).is_err()
+        {
+            continue;
+        }
+        let mut checker = Checker::new(scene, &trail_chain);
+        match motion::plan_swing(&trail_chain, to, ctx.solver, &mut checker, ctx.rng) {
+            Ok(waypoints) => {
+                let mut motions = VecDeque::new();
+                for (k, t) in through.iter().enumerate() {
+                    if *t == Through::Carried && grips[k].is_some() {
+                        motions.push_back(Motion::Lift { limb: k });
+                    }
+                }
+                let mut at = now;
+                let mut carry = Some(carry);
+                for w in path {
+                    if w.neck.distance(at.neck) > 1e-4 || (w.tilt - at.tilt).abs() > 1e-4 {
+                        motions.push_back(Motion::Shift {
+                            to: w,
+                            carry: carry.take().unwrap_or_default(),
+                            turn: false,
+                        });
+                    }
+                    at = w;
+                }
+                motions.push_back(Motion::Swing {
+                    limb: trail,
+                    waypoints,
+                    grip: Some(Grip::Hold(next)),
+                    target: to,
+                });
+                return Ok(motions);
+            }
+            Err(e) => last = e.into(),
+        }
+    }
+    // No straight way to any: the climber hangs on the staying hand alone and a search
+    // finds a way to one of the first few torso positions: first with the other limbs
+    // drawn up as it goes and then hanging; then with every other limb drawn in along the
+    // torso first (a long thin shape, like a diver's), turning with it.
+    let only_lead: Vec<Through> = (0..body.limbs.len())
+        .map(|k| {
+            if k == lead {
+                Through::Holds(from)
+            } else {
+                Through::Carried
+            }
+        })
+        .collect();
+    let discs = [(from, COMFORT * body.limbs[lead].chain.reach())];
+    if let Some(first) = search_goals.first() {
+        let tucks = tucked(scene, body, *first, torso_len, &only_lead, roles);
+        let mut goals: Vec<(Torso, Waypoints)> = Vec::new();
+        for &torso in &search_goals {
+            let mut trail_chain = body.limbs[trail].chain.clone();
+            let pose = tucks[trail]
+                .clone()
+                .unwrap_or_else(|| trail_chain.angles().to_vec());
+            if trail_chain.set_base(torso.neck).is_err() || trail_chain.set_angles(&pose).is_err() {
+                continue;
+            }
+            let mut checker = Checker::new(scene, &trail_chain);
+            match motion::plan_swing(&trail_chain, to, ctx.solver, &mut checker, ctx.rng) {
+                Ok(waypoints) => goals.push((torso, waypoints)),
+                Err(e) => last = e.into(),
+            }
+        }
+        let shift = Shift {
+            scene,
+            body,
+            torso_len,
+            through: &only_lead,
+            carry: &tucks,
+            turn: false,
+            solver: ctx.solver,
+            roles,
+        };
+        let targets: Vec<Torso> = goals.iter().map(|g| g.0).collect();
+        if !targets.is_empty()
+            && let Some((k, path)) = shift.search(now, &targets, &discs, ctx.rng)
+        {
+            let mut motions: VecDeque<Motion> = (0..body.limbs.len())
+                .filter(|&j| j != lead && grips[j].is_some())
+                .map(|limb| Motion::Lift { limb })
+                .collect();
+            let mut carry = Some(tucks);
+            motions.extend(path.into_iter().map(|to| Motion::Shift {
+                to,
+                carry: carry.take().unwrap_or_default(),
+                turn: false,
+            }));
+            motions.push_back(Motion::Swing {
+                limb: trail,
+                waypoints: goals.swap_remove(k).1,
+                grip: Some(Grip::Hold(next)),
+                target: to,
+            });
+            return Ok(motions);
+        }
+    }
+    let streamlined = streamline(ctx, scene, body, lead);
+    let Some((lined, mut motions)) = streamlined else {
+        return Err(last);
+    };
+    let mut goals: Vec<(Torso, Waypoints)> = Vec::new();
+    for torso in search_goals {
+        let mut trail_chain = lined.limbs[trail].chain.clone();
+        let mut pose = trail_chain.angles().to_vec();
+        pose[0] = ik::wrap_angle(pose[0] + ik::wrap_angle(torso.tilt - now.tilt));
+        if trail_chain.set_base(torso.neck).is_err() || trail_chain.set_angles(&pose).is_err() {
+            continue;
+        }
+        let mut checker = Checker::new(scene, &trail_chain);
+        match motion::plan_swing(&trail_chain, to, ctx.solver, &mut checker, ctx.rng) {
+            Ok(waypoints) => goals.push((torso, waypoints)),
+            Err(e) => last = e.into(),
+        }
+    }
+    if goals.is_empty() {
+        return Err(last);
+    }
+    let shift = Shift {
+        scene,
+        body: &lined,
+        torso_len,
+        through: &only_lead,
+        carry: &[],
+        turn: true,
+        solver: ctx.solver,
+        roles,
+    };
+    let targets: Vec<Torso> = goals.iter().map(|g| g.0).collect();
+    let Some((k, path)) = shift.search(now, &targets, &discs, ctx.rng) else {
+        return Err(HopRefusal::NoClearPath);
+    };
+    motions.extend(path.into_iter().map(|to| Motion::Shift {
+        to,
+        carry: Vec::new(),
+        turn: true,
+    }));
+    motions.push_back(Motion::Swing {
+        limb: trail,
+        waypoints: goals.swap_remove(k).1,
+        grip: Some(Grip::Hold(next)),
+        target: to,
+    });
+    Ok(motions)
+}
+
+/// The body with every limb but `keep` let go and drawn in along the torso (the first link
+/// along it, the rest folded back), and the motions that do it; `None` when a limb cannot
+/// get there clear of the rock.
+fn streamline(
+    ctx: &mut Ctx<'_>,
+    scene: &Scene,
+    body: &Body,
+    keep: usize,
+) -> Option<(Body, VecDeque<Motion>)> {
+    let roles = ctx.spec.roles();
+    let torso = Torso::of(body);
+    let axis = (body.tail - body.neck)
+        .try_normalize()
+        .unwrap_or(-Vec2::Y)
+        .to_angle();
+    let mut out = body.clone();
+    let mut lifts = VecDeque::new();
+    let mut swings = VecDeque::new();
+    for (k, limb) in body.limbs.iter().enumerate() {
+        if k == keep {
+            continue;
+        }
+        if limb.grip.is_some() {
+            lifts.push_back(Motion::Lift { limb: k });
+            out.limbs[k].grip = None;
+        }
+        let side = match roles[k] {
+            LimbRole::Arm(s) | LimbRole::Leg(s) => s.sign(),
+            LimbRole::Chain => 1.0,
+        };
+        let n = limb.chain.len();
+        let mut best = None;
+        for fold in [2.9_f32, -2.9] {
+            let mut angles = vec![0.0; n];
+            angles[0] = axis + 0.1 * side;
+            for (j, a) in angles.iter_mut().enumerate().skip(1) {
+                *a = if j % 2 == 1 {
+                    fold * side
+                } else {
+                    -fold * side
+                };
+            }
+            let mut chain = limb.chain.clone();
+            if chain.set_angles(&angles).is_err() {
+                continue;
+            }
+            let mut checker = Checker::new(scene, &limb.chain);
+            if let Ok(w) = motion::plan_swing_to(&limb.chain, chain.angles(), &mut checker, ctx.rng)
+            {
+                best = Some((chain, w));
+                break;
+            }
+        }
+        let (chain, waypoints) = best?;
+        let target = chain.end_effector();
+        out.limbs[k].chain = chain;
+        swings.push_back(Motion::Swing {
+            limb: k,
+            waypoints,
+            grip: None,
+            target,
+        });
+    }
+    let _ = torso;
+    lifts.extend(swings);
+    Some((out, lifts))
+}
+
+/// A swing of a free foot onto a foothold within reach below the hips, or onto bare rock.
+fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
+    let BodySpec::FourLimb { leg_offset, .. } = ctx.spec else {
+        return None;
+    };
+    let chain = &body.limbs[leg].chain;
+    let reach = chain.reach();
+    let hips = body.tail;
+    let side = ctx.spec.roles()[leg];
+    let sign = match side {
+        LimbRole::Leg(s) => s.sign(),
+        _ => 1.0,
+    };
+    let tilt = Torso::of(body).tilt;
+    let mut ideal = Vec2::new(sign * leg_offset.0, -leg_offset.1);
+    let lo = chain.inner_reach() + 0.1 * reach;
+    let hi = 0.9 * reach;
+    ideal = ideal.clamp_length(lo.min(hi), hi);
+    let ideal = hips + Vec2::from_angle(tilt).rotate(ideal);
+    let scene = Scene::around(ctx.obstacles(), hips, reach + 1.0);
+    let mut candidates: Vec<(f32, Grip, Vec2)> = Vec::new();
+    for h in ctx.roadmap.within(hips, hi) {
+        let Some(p) = ctx.position(h) else { continue };
+        if p.y < hips.y - 1.0 && p.distance(hips) >= lo && (ctx.foothold)(h) {
+            candidates.push((p.distance(ideal) - 1.5, Grip::Hold(h), p));
+        }
+    }
+    for turn in [0.0_f32, 20.0, -20.0, 40.0, -40.0] {
+        for scale in [1.0_f32, 0.8] {
+            let p = hips + Vec2::from_angle(turn.to_radians()).rotate(ideal - hips) * scale;
+            if scene.point_distance(p) > 0.5 {
+                candidates.push((p.distance(ideal), Grip::Point(p), p));
+            }
+        }
+    }
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, grip, target) in candidates.into_iter().take(8) {
+        let mut checker = Checker::new(&scene, chain);
+        if let Ok(waypoints) = motion::plan_swing(chain, target, ctx.solver, &mut checker, ctx.rng)
+        {
+            return Some(Motion::Swing {
+                limb: leg,
+                waypoints,
+                grip: Some(grip),
+                target,
+            });
+        }
+    }
+    None
+}
+
+/// The body of a climber gripping its start hold `start` at `at`, in a pose clear of the
+/// obstacles: a serial chain standing off the hold (upright if it can), arms both on the
+/// hold with the torso hanging below, feet on the rock below the hips where they reach.
+///
+/// # Errors
+/// [`HopRefusal::NoClearPose`] or [`HopRefusal::NoClearTorso`] when no such pose is found.
+pub(crate) fn start_body(
+    ctx: &mut Ctx<'_>,
+    start: MilestoneId,
+    at: Vec2,
+) -> Result<Body, HopRefusal> {
+    let spec = ctx.spec;
+    let mut body = Body::new(spec, start, at).map_err(|_| HopRefusal::NoClearPose)?;
+    let reach = spec.reach();
+    let scene = Scene::around(
+        ctx.obstacles(),
+        at,
+        2.0 * reach + spec.torso_length() + HEAD + 1.0,
+    );
+    if scene.is_empty() {
+        return Ok(body);
+    }
+    let mut points = Vec::new();
+    match spec {
+        BodySpec::Cartwheel { .. } | BodySpec::Worm { .. } => {
+            let chain = &mut body.limbs[0].chain;
+            let n = chain.len();
+            let mut tries: Vec<Vec<f32>> = Vec::new();
+            for k in 0..24 {
+                let first = std::f32::consts::FRAC_PI_2 + k as f32 * std::f32::consts::TAU / 24.0;
+                let mut straight = vec![0.0; n];
+                straight[0] = first;
+                tries.push(straight);
+                if n >= 2 {
+                    let mut folded = vec![0.0; n];
+                    folded[0] = first;
+                    folded[1] = 2.5;
+                    tries.push(folded);
+                }
+            }
+            for angles in tries {
+                motion::joints(at, chain.lengths(), &angles, &mut points);
+                if scene.polyline_distance(&points) > POSE_CLEARANCE {
+                    chain
+                        .set_angles(&angles)
+                        .map_err(|_| HopRefusal::NoClearPose)?;
+                    return Ok(body);
+                }
+            }
+            Err(HopRefusal::NoClearPose)
+        }
+        BodySpec::TwoArm { arm, .. } | BodySpec::FourLimb { arm, .. } => {
+            let reach: f32 = arm.iter().sum();
+            let inner = body.limbs[0].chain.inner_reach();
+            let hang = match spec {
+                BodySpec::TwoArm { neck_offset, .. } | BodySpec::FourLimb { neck_offset, .. } => {
+                    neck_offset.min(COMFORT * reach)
+                }
+                _ => 0.0,
+            };
+            let torso_len = spec.torso_length();
+            let now = Torso::of(&body);
+            for torso in
+                torso_candidates(at, at, reach, inner, hang, now, torso_len > 0.0, Vec2::ZERO)
+                    .into_iter()
+                    .take(4 * TORSO_TRIES)
+            {
+                if torso_segments(torso, torso_len)
+                    .iter()
+                    .any(|&(p, q)| scene.segment_distance(p, q) <= POSE_CLEARANCE)
+                {
+                    continue;
+                }
+                let mut trial = body.clone();
+                trial.neck = torso.neck;
+                trial.tail = torso.tail(torso_len);
+                let mut ok = true;
+                for k in 0..2 {
+                    let chain = &mut trial.limbs[k].chain;
+                    let placed = chain.set_base(torso.neck).is_ok()
+                        && hold_pose(chain, at, ctx.solver)
+                            .is_some_and(|pose| chain.set_angles(&pose).is_ok());
+                    let clear = placed && {
+                        motion::joints(torso.neck, chain.lengths(), chain.angles(), &mut points);
+                        scene.polyline_distance(&points) > POSE_CLEARANCE
+                    };
+                    ok &= clear;
+                }
+                if !ok {
+                    continue;
+                }
+                // Legs: on their spot if clear, else hanging clear, else folded up.
+                let mut legs_ok = true;
+                for k in 2..trial.limbs.len() {
+                    let tail = trial.tail;
+                    let limb = &mut trial.limbs[k];
+                    if limb.chain.set_base(tail).is_err() {
+                        legs_ok = false;
+                        break;
+                    }
+                    let clear = |chain: &Chain, points: &mut Vec<Vec2>| {
+                        motion::joints(chain.base(), chain.lengths(), chain.angles(), points);
+                        scene.polyline_distance(points) > POSE_CLEARANCE
+                    };
+                    if clear(&limb.chain, &mut points) {
+                        continue;
+                    }
+                    limb.grip = None;
+                    let n = limb.chain.len();
+                    let mut placed = false;
+                    for k in 0..12 {
+                        let mut angles = vec![0.0; n];
+                        angles[0] =
+                            -std::f32::consts::FRAC_PI_2 + k as f32 * std::f32::consts::TAU / 12.0;
+                        if n >= 2 {
+                            angles[1] = 2.6;
+                        }
+                        if limb.chain.set_angles(&angles).is_ok() && clear(&limb.chain, &mut points)
+                        {
+                            placed = true;
+                            break;
+                        }
+                    }
+                    legs_ok &= placed;
+                }
+                if legs_ok {
+                    return Ok(trial);
+                }
+            }
+            Err(HopRefusal::NoClearTorso)
+        }
+    }
+}
+
+/// Whether the body can make the hop from `from` to `to` at all, whatever pose it is in:
+/// the reach, and a clear pose at the end of the move (for two-arm and four-limb bodies, a
+/// clear torso with both hands on their holds). A hop that fails here fails in any climb;
+/// one that passes may still need its swing planned around the rock.
+pub(crate) fn hop_feasible(
+    spec: &BodySpec,
+    obstacles: &[Obstacle],
+    solver: Solver,
+    rng: &mut Pcg64,
+    from: Vec2,
+    to: Vec2,
+) -> Result<(), HopRefusal> {
+    let hop = from.distance(to);
+    match spec {
+        BodySpec::Cartwheel { links } => {
+            let chain = Chain::straight(from, links).map_err(|_| HopRefusal::NoClearPose)?;
+            reach_check(&chain, hop)?;
+            let scene = Scene::around(obstacles, from, chain.reach() + 1.0);
+            let mut checker = Checker::new(&scene, &chain);
+            motion::goal_poses(&chain, to, solver, &mut checker, rng)?;
+            Ok(())
+        }
+        BodySpec::Worm { links } => {
+            let chain = Chain::straight(from, links).map_err(|_| HopRefusal::NoClearPose)?;
+            let reach = chain.reach();
+            if hop > reach * (1.0 + 1e-4) {
+                return Err(HopRefusal::OutOfReach { hop, reach });
+            }
+            let scene = Scene::around(obstacles, from, 2.0 * reach + 1.0);
+            let reversed_links: Vec<f32> = links.iter().rev().copied().collect();
+            let mut last = HopRefusal::NoClearPose;
+            for spot in bunch_spots(&chain, from, to) {
+                let d = spot.distance(to);
+                if d > reach * 0.999
+                    || d + 1e-3 < chain.inner_reach()
+                    || spot.distance(from) + 1e-3 < chain.inner_reach()
+                    || scene.point_distance(spot) <= 2.0 * POSE_CLEARANCE
+                {
+                    continue;
+                }
+                let mut checker = Checker::new(&scene, &chain);
+                if let Err(e) = motion::goal_poses(&chain, spot, solver, &mut checker, rng) {
+                    last = e.into();
+                    continue;
+                }
+                let tail =
+                    Chain::straight(spot, &reversed_links).map_err(|_| HopRefusal::NoClearPose)?;
+                let mut checker = Checker::new(&scene, &tail);
+                match motion::goal_poses(&tail, to, solver, &mut checker, rng) {
+                    Ok(_) => return Ok(()),
+                    Err(e) => last = e.into(),
+                }
+            }
+            Err(last)
+        }
+        BodySpec::TwoArm { arm, neck_offset }
+        | BodySpec::FourLimb {
+            arm, neck_offset, ..
+        } => {
+            let reach: f32 = arm.iter().sum();
+            if hop > 2.0 * COMFORT * reach {
+                return Err(HopRefusal::OutOfReach {
+                    hop,
+                    reach: 2.0 * COMFORT * reach,
+                });
+            }
+            let torso_len = spec.torso_length();
+            let scene = Scene::around(
+                obstacles,
+                (from + to) * 0.5,
+                hop * 0.5 + reach + torso_len + HEAD + 1.0,
+            );
+            let shoulder = |neck: Vec2, side: f32| {
+                let mut angles = vec![0.0; arm.len()];
+                angles[0] = std::f32::consts::FRAC_PI_2 - 0.3 * side;
+                Chain::new(neck, arm, &angles).ok()
+            };
+            let inner = shoulder(from, 1.0).map_or(0.0, |c| c.inner_reach());
+            let now = Torso {
+                neck: from - Vec2::Y * neck_offset.min(COMFORT * reach),
+                tilt: 0.0,
+            };
+            let mut points = Vec::new();
+            for torso in torso_candidates(
+                from,
+                to,
+                reach,
+                inner,
+                neck_offset.min(COMFORT * reach),
+                now,
+                torso_len > 0.0,
+                Vec2::ZERO,
+            ) {
+                if scene.is_empty() {
+                    return Ok(());
+                }
+                if torso_segments(torso, torso_len)
+                    .iter()
+                    .any(|&(p, q)| scene.segment_distance(p, q) <= POSE_CLEARANCE)
+                {
+                    continue;
+                }
+                let clear_to = |hold: Vec2, side: f32, points: &mut Vec<Vec2>| {
+                    shoulder(torso.neck, side)
+                        .and_then(|c| hold_pose(&c, hold, solver).map(|p| (c, p)))
+                        .is_some_and(|(c, pose)| {
+                            motion::joints(torso.neck, c.lengths(), &pose, points);
+                            scene.polyline_distance(points) > POSE_CLEARANCE
+                        })
+                };
+                let fits = [-1.0, 1.0]
+                    .into_iter()
+                    .any(|s| clear_to(from, s, &mut points))
+                    && [-1.0, 1.0]
+                        .into_iter()
+                        .any(|s| clear_to(to, s, &mut points));
+                if fits {
+                    return Ok(());
+                }
+            }
+            Err(HopRefusal::NoClearTorso)
+        }
+    }
+}
