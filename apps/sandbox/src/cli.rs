@@ -309,6 +309,7 @@ pub fn summary_json(world: &World) -> serde_json::Value {
                 "rests": s.rests,
                 "stalls": s.stalls,
                 "refused_hops": s.refused_hops,
+                "aborted_moves": s.aborted_moves,
                 "stuck_reason": a.stuck_reason().map(|r| r.to_string()),
                 "longest_without_progress": s.longest_without_progress,
                 "min_energy": s.min_energy,

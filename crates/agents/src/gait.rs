@@ -289,7 +289,7 @@ const TORSO_TRIES: usize = 24;
 /// Torso positions a search may look for a way to, when no straight way is clear.
 const TORSO_SEARCHES: usize = 8;
 /// Tries of that search.
-const TORSO_SEARCH: usize = 600;
+const TORSO_SEARCH: usize = 4000;
 /// The most the hips tilt from straight below the neck, either way, in the search for a way
 /// through: all the way round, hips over the head, where the rock leaves nothing else.
 const MAX_TILT: f32 = std::f32::consts::PI;
@@ -598,6 +598,7 @@ fn torso_candidates(
     now: Torso,
     hips: bool,
     sway: Vec2,
+    dense: bool,
 ) -> Vec<Torso> {
     let r = COMFORT * reach;
     let discs = [(a, r), (b, r)];
@@ -633,6 +634,20 @@ fn torso_candidates(
         for k in 0..n {
             let angle = std::f32::consts::TAU * (k as f32 + 0.5 * (ring * 10.0).fract()) / n as f32;
             consider(centre + Vec2::from_angle(angle) * radius, &mut out);
+        }
+    }
+    if dense {
+        // Among the rock, the spot that works can be anywhere in reach: a grid over it.
+        let spacing = 0.1 * reach;
+        let (lo, hi) = (a.min(b) - Vec2::splat(r), a.max(b) + Vec2::splat(r));
+        let mut y = lo.y;
+        while y <= hi.y {
+            let mut x = lo.x;
+            while x <= hi.x {
+                consider(Vec2::new(x, y), &mut out);
+                x += spacing;
+            }
+            y += spacing;
         }
     }
     out.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -685,10 +700,23 @@ impl Shift<'_> {
             // Carried limbs hang as they are (a limp limb does not turn with the hips),
             // and on the first leg draw up as they go.
             let leg_start = poses.clone();
+            // Fine enough for every point: the torso's travel plus the farthest any point
+            // of a limb drawing up moves.
+            let drawing: f32 = (0..body.limbs.len())
+                .filter_map(|i| match (leg, through[i], carry.get(i)) {
+                    (0, Through::Carried, Some(Some(goal))) => {
+                        let chain = &body.limbs[i].chain;
+                        let levers = motion::lever_arms(chain.lengths());
+                        Some(motion::sweep_length(chain, &levers, &leg_start[i], goal))
+                    }
+                    _ => None,
+                })
+                .fold(0.0, f32::max);
             let travel = from
                 .neck
                 .distance(to.neck)
-                .max(from.tail(torso_len).distance(to.tail(torso_len)));
+                .max(from.tail(torso_len).distance(to.tail(torso_len)))
+                + drawing;
             let steps = if scene.is_empty() {
                 1
             } else {
@@ -757,98 +785,190 @@ impl Shift<'_> {
         Some(poses)
     }
 
-    /// A way for the torso from `start` to one of `goals` found by a seeded RRT (LaValle's
-    /// rapidly-exploring random tree, grown from the start with a pull towards the goals)
-    /// over neck positions within `discs` and hip tilts all the way round: for a torso
-    /// walled in by the rock, where no straight way is clear. Returns which goal, and the
-    /// waypoints there.
+    /// A way for the whole body from `start` (its torso and every limb's pose) to one of
+    /// `goals` (each a torso and every limb's pose there), found by seeded RRT-Connect
+    /// (Kuffner and LaValle, 2000): one tree from the start and one from the goals, each
+    /// growing towards random whole-body poses (the neck within `discs`, the hips' tilt all
+    /// the way round, every carried limb's joints) and then reaching for the other. Returns
+    /// the waypoints, each a torso and every limb's pose there, ending at a goal, and that
+    /// goal's index.
     fn search(
         &self,
-        start: Torso,
-        goals: &[Torso],
+        start: (Torso, Vec<Vec<f32>>),
+        goals: &[(Torso, Vec<Vec<f32>>)],
         discs: &[(Vec2, f32)],
         rng: &mut Pcg64,
-    ) -> Option<(usize, Vec<Torso>)> {
+    ) -> Option<(Vec<(Torso, Vec<Vec<f32>>)>, usize)> {
         use rand::RngExt;
+        #[derive(Clone)]
         struct Node {
             torso: Torso,
             poses: Vec<Vec<f32>>,
             parent: usize,
+            /// Which goal a node of the goals' tree grew from.
+            root: usize,
         }
         let hips = self.torso_len > 0.0;
-        let metric = |a: Torso, b: Torso| {
-            a.neck.distance(b.neck) + 0.6 * self.torso_len * ik::wrap_angle(a.tilt - b.tilt).abs()
+        let limbs = &self.body.limbs;
+        let levers: Vec<Vec<f32>> = limbs
+            .iter()
+            .map(|l| motion::lever_arms(l.chain.lengths()))
+            .collect();
+        let carried: Vec<usize> = (0..limbs.len())
+            .filter(|&k| self.through[k] == Through::Carried)
+            .collect();
+        let metric = |a: &Node, torso: Torso, poses: &[Vec<f32>]| {
+            let mut d = a.torso.neck.distance(torso.neck)
+                + 0.6 * self.torso_len * ik::wrap_angle(a.torso.tilt - torso.tilt).abs();
+            for &k in &carried {
+                d +=
+                    0.5 * motion::sweep_length(&limbs[k].chain, &levers[k], &a.poses[k], &poses[k]);
+            }
+            d
         };
         let (mut lo, mut hi) = (Vec2::splat(f32::NEG_INFINITY), Vec2::splat(f32::INFINITY));
         for &(c, r) in discs {
             lo = lo.max(c - Vec2::splat(r));
             hi = hi.min(c + Vec2::splat(r));
         }
-        if lo.x > hi.x || lo.y > hi.y {
+        if lo.x > hi.x || lo.y > hi.y || goals.is_empty() {
             return None;
         }
         let inside = |p: Vec2| discs.iter().all(|&(c, r)| p.distance(c) <= r);
-        let poses: Vec<Vec<f32>> = self
-            .body
-            .limbs
-            .iter()
-            .map(|l| l.chain.angles().to_vec())
-            .collect();
-        let mut tree = vec![Node {
-            torso: start,
-            poses,
-            parent: usize::MAX,
-        }];
-        let step = 2.5_f32;
+        let step = 3.0_f32;
+        // One step from `from` towards (torso, poses): the new node's torso and poses, if
+        // the way there is clear.
+        let extend = |from: &Node,
+                      torso: Torso,
+                      poses: &[Vec<f32>]|
+         -> Option<(Torso, Vec<Vec<f32>>, bool)> {
+            let d = metric(from, torso, poses);
+            let f = if d <= step { 1.0 } else { step / d };
+            let new_torso = from.torso.lerp(torso, f);
+            let mut new_poses = from.poses.clone();
+            for &k in &carried {
+                motion::interpolate_into(
+                    &limbs[k].chain,
+                    &from.poses[k],
+                    &poses[k],
+                    f,
+                    &mut new_poses[k],
+                );
+            }
+            let carry: Vec<Option<Vec<f32>>> = (0..limbs.len())
+                .map(|k| carried.contains(&k).then(|| new_poses[k].clone()))
+                .collect();
+            let edge = Shift {
+                carry: &carry,
+                ..*self
+            };
+            let end = edge.check(from.torso, from.poses.clone(), &[new_torso])?;
+            Some((new_torso, end, f >= 1.0))
+        };
+        let nearest = |tree: &[Node], torso: Torso, poses: &[Vec<f32>]| {
+            (0..tree.len())
+                .min_by(|&a, &b| {
+                    metric(&tree[a], torso, poses).total_cmp(&metric(&tree[b], torso, poses))
+                })
+                .unwrap_or(0)
+        };
+        let mut trees: [Vec<Node>; 2] = [
+            vec![Node {
+                torso: start.0,
+                poses: start.1,
+                parent: usize::MAX,
+                root: 0,
+            }],
+            goals
+                .iter()
+                .enumerate()
+                .map(|(g, (torso, poses))| Node {
+                    torso: *torso,
+                    poses: poses.clone(),
+                    parent: usize::MAX,
+                    root: g,
+                })
+                .collect(),
+        ];
+        let mut a = 0;
         for _ in 0..TORSO_SEARCH {
-            let aim = if rng.random_bool(0.2) {
-                goals[rng.random_range(0..goals.len())]
-            } else {
-                Torso {
-                    neck: Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y)),
-                    tilt: if hips {
-                        rng.random_range(-MAX_TILT..MAX_TILT)
-                    } else {
-                        0.0
-                    },
+            let mut poses = trees[0][0].poses.clone();
+            for &k in &carried {
+                for x in &mut poses[k] {
+                    *x = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
                 }
+            }
+            let torso = Torso {
+                neck: Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y)),
+                tilt: if hips {
+                    rng.random_range(-MAX_TILT..MAX_TILT)
+                } else {
+                    0.0
+                },
             };
-            if !inside(aim.neck) {
+            if !inside(torso.neck) {
                 continue;
             }
-            let near = (0..tree.len())
-                .min_by(|&a, &b| metric(tree[a].torso, aim).total_cmp(&metric(tree[b].torso, aim)))
-                .unwrap_or(0);
-            let from = tree[near].torso;
-            let d = metric(from, aim);
-            let new = if d <= step {
-                aim
-            } else {
-                from.lerp(aim, step / d)
-            };
-            let Some(poses) = self.check(from, tree[near].poses.clone(), &[new]) else {
+            let near = nearest(&trees[a], torso, &poses);
+            let Some((t_new, p_new, _)) = extend(&trees[a][near], torso, &poses) else {
+                a = 1 - a;
                 continue;
             };
-            tree.push(Node {
-                torso: new,
-                poses,
+            let root = trees[a][near].root;
+            trees[a].push(Node {
+                torso: t_new,
+                poses: p_new.clone(),
                 parent: near,
+                root,
             });
-            let last = tree.len() - 1;
-            for (g, &goal) in goals.iter().enumerate() {
-                if metric(new, goal) <= step
-                    && self.check(new, tree[last].poses.clone(), &[goal]).is_some()
-                {
-                    let mut path = vec![goal];
-                    let mut at = last;
-                    while at != 0 {
-                        path.push(tree[at].torso);
-                        at = tree[at].parent;
-                    }
-                    path.reverse();
-                    return Some((g, path));
+            let new_a = trees[a].len() - 1;
+            // The other tree reaches for it.
+            let b = 1 - a;
+            let mut at = nearest(&trees[b], t_new, &p_new);
+            loop {
+                let Some((t, p, arrived)) = extend(&trees[b][at], t_new, &p_new) else {
+                    break;
+                };
+                let root = trees[b][at].root;
+                trees[b].push(Node {
+                    torso: t,
+                    poses: p,
+                    parent: at,
+                    root,
+                });
+                at = trees[b].len() - 1;
+                if arrived {
+                    let walk = |tree: &[Node], mut i: usize| {
+                        let mut out = vec![(tree[i].torso, tree[i].poses.clone())];
+                        while tree[i].parent != usize::MAX {
+                            i = tree[i].parent;
+                            out.push((tree[i].torso, tree[i].poses.clone()));
+                        }
+                        out
+                    };
+                    let (from_start, to_goal, goal) = if a == 0 {
+                        (
+                            walk(&trees[0], new_a),
+                            walk(&trees[1], at),
+                            trees[1][at].root,
+                        )
+                    } else {
+                        (
+                            walk(&trees[0], at),
+                            walk(&trees[1], new_a),
+                            trees[1][new_a].root,
+                        )
+                    };
+                    let mut path: Vec<(Torso, Vec<Vec<f32>>)> =
+                        from_start.into_iter().rev().skip(1).collect();
+                    path.extend(to_goal.into_iter().skip(1));
+                    return Some((path, goal));
+                }
+                if trees[b].len() > 4 * TORSO_SEARCH {
+                    break;
                 }
             }
+            a = 1 - a;
         }
         None
     }
@@ -1121,6 +1241,7 @@ fn hand_hop(
         now,
         torso_len > 0.0,
         ctx.wind * ctx.tuning.sway,
+        !scene.is_empty(),
     );
     let grips: Vec<Option<Vec2>> = body
         .limbs
@@ -1129,6 +1250,7 @@ fn hand_hop(
         .collect();
     let mut last = HopRefusal::NoClearTorso;
     let mut tried = 0;
+    let mut failed: Vec<Torso> = Vec::new();
     let mut search_goals: Vec<Torso> = Vec::new();
     let mut points = Vec::new();
     for torso in candidates {
@@ -1156,6 +1278,14 @@ fn hand_hop(
                 continue;
             }
         }
+        // One try per neighbourhood: a candidate next to one that failed fails the same way.
+        if failed.iter().any(|f: &Torso| {
+            f.neck.distance(torso.neck) < 0.06 * reach
+                && ik::wrap_angle(f.tilt - torso.tilt).abs() < 0.3
+        }) {
+            continue;
+        }
+        failed.push(torso);
         tried += 1;
         let tail = torso.tail(torso_len);
         let tail_now = now.tail(torso_len);
@@ -1250,13 +1380,19 @@ fn hand_hop(
                         motions.push_back(Motion::Lift { limb: k });
                     }
                 }
+                // Each leg as checked: the first one draws the carried limbs up, even where
+                // the torso stays put.
                 let mut at = now;
+                let drawing = carry.iter().any(Option::is_some);
                 let mut carry = Some(carry);
-                for w in path {
-                    if w.neck.distance(at.neck) > 1e-4 || (w.tilt - at.tilt).abs() > 1e-4 {
+                for (k, w) in path.into_iter().enumerate() {
+                    let moves = w.neck.distance(at.neck) > 1e-4
+                        || ik::wrap_angle(w.tilt - at.tilt).abs() > 1e-4;
+                    let carry = carry.take().unwrap_or_default();
+                    if moves || (k == 0 && drawing) {
                         motions.push_back(Motion::Shift {
                             to: w,
-                            carry: carry.take().unwrap_or_default(),
+                            carry,
                             turn: false,
                         });
                     }
@@ -1273,10 +1409,12 @@ fn hand_hop(
             Err(e) => last = e.into(),
         }
     }
-    // No straight way to any: the climber hangs on the staying hand alone and a search
-    // finds a way to one of the first few torso positions: first with the other limbs
-    // drawn up as it goes and then hanging; then with every other limb drawn in along the
-    // torso first (a long thin shape, like a diver's), turning with it.
+    // No straight way to any: the climber hangs on the staying hand alone while a search
+    // over its whole body (the torso and every other limb's joints) finds a way to one of
+    // the first few torso positions from which the moving hand can reach the next hold.
+    if search_goals.is_empty() {
+        return Err(last);
+    }
     let only_lead: Vec<Through> = (0..body.limbs.len())
         .map(|k| {
             if k == lead {
@@ -1286,172 +1424,87 @@ fn hand_hop(
             }
         })
         .collect();
-    let discs = [(from, COMFORT * body.limbs[lead].chain.reach())];
-    if let Some(first) = search_goals.first() {
-        let tucks = tucked(scene, body, *first, torso_len, &only_lead, roles);
-        let mut goals: Vec<(Torso, Waypoints)> = Vec::new();
-        for &torso in &search_goals {
-            let mut trail_chain = body.limbs[trail].chain.clone();
-            let pose = tucks[trail]
-                .clone()
-                .unwrap_or_else(|| trail_chain.angles().to_vec());
-            if trail_chain.set_base(torso.neck).is_err() || trail_chain.set_angles(&pose).is_err() {
-                continue;
-            }
-            let mut checker = Checker::new(scene, &trail_chain);
-            match motion::plan_swing(&trail_chain, to, ctx.solver, &mut checker, ctx.rng) {
-                Ok(waypoints) => goals.push((torso, waypoints)),
-                Err(e) => last = e.into(),
-            }
-        }
-        let shift = Shift {
-            scene,
-            body,
-            torso_len,
-            through: &only_lead,
-            carry: &tucks,
-            turn: false,
-            solver: ctx.solver,
-            roles,
-        };
-        let targets: Vec<Torso> = goals.iter().map(|g| g.0).collect();
-        if !targets.is_empty()
-            && let Some((k, path)) = shift.search(now, &targets, &discs, ctx.rng)
-        {
-            let mut motions: VecDeque<Motion> = (0..body.limbs.len())
-                .filter(|&j| j != lead && grips[j].is_some())
-                .map(|limb| Motion::Lift { limb })
-                .collect();
-            let mut carry = Some(tucks);
-            motions.extend(path.into_iter().map(|to| Motion::Shift {
-                to,
-                carry: carry.take().unwrap_or_default(),
-                turn: false,
-            }));
-            motions.push_back(Motion::Swing {
-                limb: trail,
-                waypoints: goals.swap_remove(k).1,
-                grip: Some(Grip::Hold(next)),
-                target: to,
-            });
-            return Ok(motions);
-        }
-    }
-    let streamlined = streamline(ctx, scene, body, lead);
-    let Some((lined, mut motions)) = streamlined else {
-        return Err(last);
-    };
-    let mut goals: Vec<(Torso, Waypoints)> = Vec::new();
-    for torso in search_goals {
-        let mut trail_chain = lined.limbs[trail].chain.clone();
-        let mut pose = trail_chain.angles().to_vec();
-        pose[0] = ik::wrap_angle(pose[0] + ik::wrap_angle(torso.tilt - now.tilt));
-        if trail_chain.set_base(torso.neck).is_err() || trail_chain.set_angles(&pose).is_err() {
-            continue;
-        }
-        let mut checker = Checker::new(scene, &trail_chain);
-        match motion::plan_swing(&trail_chain, to, ctx.solver, &mut checker, ctx.rng) {
-            Ok(waypoints) => goals.push((torso, waypoints)),
-            Err(e) => last = e.into(),
-        }
-    }
-    if goals.is_empty() {
-        return Err(last);
-    }
     let shift = Shift {
         scene,
-        body: &lined,
+        body,
         torso_len,
         through: &only_lead,
         carry: &[],
-        turn: true,
+        turn: false,
         solver: ctx.solver,
         roles,
     };
-    let targets: Vec<Torso> = goals.iter().map(|g| g.0).collect();
-    let Some((k, path)) = shift.search(now, &targets, &discs, ctx.rng) else {
+    let discs = [(from, COMFORT * body.limbs[lead].chain.reach())];
+    // Each goal: the torso there, the staying hand on its hold, the other limbs drawn up,
+    // and the moving hand's swing from there already planned.
+    let mut goals: Vec<(Torso, Vec<Vec<f32>>)> = Vec::new();
+    let mut swings: Vec<Waypoints> = Vec::new();
+    for &torso in &search_goals {
+        let tucks = tucked(scene, body, torso, torso_len, &only_lead, roles);
+        let mut poses: Vec<Vec<f32>> = body
+            .limbs
+            .iter()
+            .enumerate()
+            .map(|(k, l)| {
+                tucks[k]
+                    .clone()
+                    .unwrap_or_else(|| l.chain.angles().to_vec())
+            })
+            .collect();
+        let mut lead_chain = body.limbs[lead].chain.clone();
+        let Some(lead_pose) = lead_chain
+            .set_base(torso.neck)
+            .ok()
+            .and_then(|()| hold_pose(&lead_chain, from, ctx.solver))
+        else {
+            continue;
+        };
+        poses[lead] = lead_pose;
+        // The goal pose itself must be clear.
+        if shift.check(torso, poses.clone(), &[torso]).is_none() {
+            continue;
+        }
+        let mut chain = body.limbs[trail].chain.clone();
+        if chain.set_base(torso.neck).is_err() || chain.set_angles(&poses[trail]).is_err() {
+            continue;
+        }
+        let mut checker = Checker::new(scene, &chain);
+        if let Ok(w) = motion::plan_swing(&chain, to, ctx.solver, &mut checker, ctx.rng) {
+            goals.push((torso, poses));
+            swings.push(w);
+        }
+    }
+    let start: Vec<Vec<f32>> = body
+        .limbs
+        .iter()
+        .map(|l| l.chain.angles().to_vec())
+        .collect();
+    let Some((path, goal)) = shift.search((now, start), &goals, &discs, ctx.rng) else {
         return Err(HopRefusal::NoClearPath);
     };
-    motions.extend(path.into_iter().map(|to| Motion::Shift {
-        to,
-        carry: Vec::new(),
-        turn: true,
+    let waypoints = swings.swap_remove(goal);
+    let mut motions: VecDeque<Motion> = (0..body.limbs.len())
+        .filter(|&j| j != lead && grips[j].is_some())
+        .map(|limb| Motion::Lift { limb })
+        .collect();
+    motions.extend(path.into_iter().map(|(to, poses)| {
+        Motion::Shift {
+            to,
+            carry: poses
+                .into_iter()
+                .enumerate()
+                .map(|(k, p)| (k != lead).then_some(p))
+                .collect(),
+            turn: false,
+        }
     }));
     motions.push_back(Motion::Swing {
         limb: trail,
-        waypoints: goals.swap_remove(k).1,
+        waypoints,
         grip: Some(Grip::Hold(next)),
         target: to,
     });
     Ok(motions)
-}
-
-/// The body with every limb but `keep` let go and drawn in along the torso (the first link
-/// along it, the rest folded back), and the motions that do it; `None` when a limb cannot
-/// get there clear of the rock.
-fn streamline(
-    ctx: &mut Ctx<'_>,
-    scene: &Scene,
-    body: &Body,
-    keep: usize,
-) -> Option<(Body, VecDeque<Motion>)> {
-    let roles = ctx.spec.roles();
-    let torso = Torso::of(body);
-    let axis = (body.tail - body.neck)
-        .try_normalize()
-        .unwrap_or(-Vec2::Y)
-        .to_angle();
-    let mut out = body.clone();
-    let mut lifts = VecDeque::new();
-    let mut swings = VecDeque::new();
-    for (k, limb) in body.limbs.iter().enumerate() {
-        if k == keep {
-            continue;
-        }
-        if limb.grip.is_some() {
-            lifts.push_back(Motion::Lift { limb: k });
-            out.limbs[k].grip = None;
-        }
-        let side = match roles[k] {
-            LimbRole::Arm(s) | LimbRole::Leg(s) => s.sign(),
-            LimbRole::Chain => 1.0,
-        };
-        let n = limb.chain.len();
-        let mut best = None;
-        for fold in [2.9_f32, -2.9] {
-            let mut angles = vec![0.0; n];
-            angles[0] = axis + 0.1 * side;
-            for (j, a) in angles.iter_mut().enumerate().skip(1) {
-                *a = if j % 2 == 1 {
-                    fold * side
-                } else {
-                    -fold * side
-                };
-            }
-            let mut chain = limb.chain.clone();
-            if chain.set_angles(&angles).is_err() {
-                continue;
-            }
-            let mut checker = Checker::new(scene, &limb.chain);
-            if let Ok(w) = motion::plan_swing_to(&limb.chain, chain.angles(), &mut checker, ctx.rng)
-            {
-                best = Some((chain, w));
-                break;
-            }
-        }
-        let (chain, waypoints) = best?;
-        let target = chain.end_effector();
-        out.limbs[k].chain = chain;
-        swings.push_back(Motion::Swing {
-            limb: k,
-            waypoints,
-            grip: None,
-            target,
-        });
-    }
-    let _ = torso;
-    lifts.extend(swings);
-    Some((out, lifts))
 }
 
 /// A swing of a free foot onto a foothold within reach below the hips, or onto bare rock.
@@ -1567,10 +1620,18 @@ pub(crate) fn start_body(
             };
             let torso_len = spec.torso_length();
             let now = Torso::of(&body);
-            for torso in
-                torso_candidates(at, at, reach, inner, hang, now, torso_len > 0.0, Vec2::ZERO)
-                    .into_iter()
-                    .take(4 * TORSO_TRIES)
+            for torso in torso_candidates(
+                at,
+                at,
+                reach,
+                inner,
+                hang,
+                now,
+                torso_len > 0.0,
+                Vec2::ZERO,
+                true,
+            )
+            .into_iter()
             {
                 if torso_segments(torso, torso_len)
                     .iter()
@@ -1731,6 +1792,7 @@ pub(crate) fn hop_feasible(
                 now,
                 torso_len > 0.0,
                 Vec2::ZERO,
+                !scene.is_empty(),
             ) {
                 if scene.is_empty() {
                     return Ok(());

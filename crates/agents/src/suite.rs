@@ -181,6 +181,8 @@ pub struct CaseResult {
     pub longest_without_progress: f32,
     /// Moves the climbers' bodies refused.
     pub refused_hops: u32,
+    /// Planned motions stopped short at run time.
+    pub aborted_moves: u32,
 }
 
 /// Whether any link, torso or head of `agent` touches an obstacle.
@@ -216,6 +218,7 @@ pub fn run_case(
         touches: 0,
         longest_without_progress: 0.0,
         refused_hops: 0,
+        aborted_moves: 0,
     };
     let mut world = match World::new(scenario, seed) {
         Ok(w) => w,
@@ -243,6 +246,7 @@ pub fn run_case(
             .longest_without_progress
             .max(a.stats().longest_without_progress);
         result.refused_hops += a.stats().refused_hops;
+        result.aborted_moves += a.stats().aborted_moves;
     }
     result
 }
@@ -316,9 +320,10 @@ impl SuiteReport {
             .iter()
             .map(|r| r.longest_without_progress)
             .fold(0.0, f32::max);
+        let aborted: u32 = self.results.iter().map(|r| r.aborted_moves).sum();
         let _ = writeln!(
             out,
-            "{} climbs, {touches} ticks touching an obstacle, at most {longest:.1} s without progress, {:.1} s wall clock",
+            "{} climbs, {touches} ticks touching an obstacle, {aborted} planned motions stopped short, at most {longest:.1} s without progress, {:.1} s wall clock",
             self.results.len(),
             self.wall_seconds
         );
@@ -363,6 +368,7 @@ pub fn run_suite(params: &SuiteParams, progress: impl Fn(usize, usize) + Sync) -
                 touches: 0,
                 longest_without_progress: 0.0,
                 refused_hops: 0,
+                aborted_moves: 0,
             },
         };
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;

@@ -130,6 +130,9 @@ pub struct AgentStats {
     pub stalls: u32,
     /// Moves its body refused (each blocked for it and routed around).
     pub refused_hops: u32,
+    /// Planned motions stopped short in a tick because a link would have touched the rock
+    /// or a holding limb could not keep its hold (each hop refused and routed around).
+    pub aborted_moves: u32,
     /// The lowest energy reached.
     pub min_energy: f32,
     /// Distance climbed along the route, hold to hold.
@@ -1032,10 +1035,25 @@ impl World {
                         .collect();
                     let from = Torso::of(&a.body);
                     let len = a.spec.body.torso_length();
+                    // As long as the torso's travel, or the free limbs' turn at their own
+                    // speed, whichever takes longer.
+                    let t = &a.spec.tuning;
+                    let limbs_turn = a
+                        .body
+                        .limbs
+                        .iter()
+                        .zip(&carry)
+                        .filter_map(|(l, goal)| {
+                            let goal = goal.as_ref()?;
+                            (l.grip.is_none())
+                                .then(|| motion::joint_span(&l.chain, l.chain.angles(), goal))
+                        })
+                        .fold(0.0, f32::max);
                     let length = from
                         .neck
                         .distance(to.neck)
-                        .max(from.tail(len).distance(to.tail(len)));
+                        .max(from.tail(len).distance(to.tail(len)))
+                        .max(limbs_turn * t.body_speed / t.limb_speed);
                     a.phase = Phase::Shift { neck: to.neck };
                     a.active = Some(Active::Shift {
                         from,
@@ -1216,6 +1234,7 @@ impl World {
     fn abort_hop(&mut self, i: usize) {
         let a = &mut self.agents[i];
         a.stats.stalls += 1;
+        a.stats.aborted_moves += 1;
         a.active = None;
         a.phase = Phase::Idle;
         let hop = a.hop.take();
@@ -1348,18 +1367,24 @@ impl World {
             if let Some(target) = holds[k] {
                 // The batch solved this limb at the start of the tick; the scalar solve
                 // is the fallback for a limb the batch did not take.
+                let previous = limb.chain.clone();
                 let batched = tracking.get(i, k).and_then(|(batch, ci)| {
                     (batch.write_to(ci, &mut limb.chain) == Ok(true))
                         .then(|| batch.report(ci))
                         .flatten()
                 });
-                let reached = match batched {
-                    Some(r) if r.reached => true,
-                    _ => match gait::hold_pose(&limb.chain, target, a.solver) {
+                // The batch's pose if it reached, kept the bend and is clear; else the
+                // scalar solve from last tick's pose, as the plan was checked with.
+                let same_bend = limb.chain.len() != 2
+                    || (limb.chain.angles()[1] >= 0.0) == (previous.angles()[1] >= 0.0);
+                let mut reached = matches!(batched, Some(r) if r.reached) && same_bend;
+                if !reached || chain_touches(obstacles, &limb.chain) {
+                    limb.chain = previous;
+                    reached = match gait::hold_pose(&limb.chain, target, a.solver) {
                         Some(pose) => limb.chain.set_angles(&pose).is_ok(),
                         None => false,
-                    },
-                };
+                    };
+                }
                 if let Some(r) = batched {
                     a.stats.stalls += r.stalls;
                     a.residual = r.distance;
