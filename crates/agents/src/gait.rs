@@ -26,7 +26,9 @@ use planner::{MilestoneId, Obstacle, Roadmap};
 use rand_pcg::Pcg64;
 
 use crate::body::{Body, Grip, HEAD, reversed};
-use crate::motion::{self, Checker, POSE_CLEARANCE, Scene, SwingRefusal, Waypoints};
+use crate::motion::{
+    self, Checker, POSE_CLEARANCE, SWEEP_CLEARANCE, Scene, SwingRefusal, Waypoints,
+};
 use crate::scenario::{BodySpec, Tuning};
 
 /// Which side of the body a limb is on.
@@ -696,6 +698,22 @@ impl Shift<'_> {
         } = *self;
         let mut points = Vec::new();
         let mut from = start;
+        // Every limb's joints at the last sample.
+        let mut last_points: Vec<Vec<Vec2>> = body
+            .limbs
+            .iter()
+            .enumerate()
+            .map(|(i, limb)| {
+                let base = if roles[i].is_leg() {
+                    start.tail(torso_len)
+                } else {
+                    start.neck
+                };
+                let mut p = Vec::new();
+                motion::joints(base, limb.chain.lengths(), &poses[i], &mut p);
+                p
+            })
+            .collect();
         for (leg, &to) in path.iter().enumerate() {
             // Carried limbs hang as they are (a limp limb does not turn with the hips),
             // and on the first leg draw up as they go.
@@ -774,9 +792,19 @@ impl Shift<'_> {
                     }
                     if !scene.is_empty() {
                         motion::joints(base, limb.chain.lengths(), &poses[i], &mut points);
-                        if scene.polyline_distance(&points) <= POSE_CLEARANCE {
+                        // A holding limb's elbow can swing faster than the torso moves: the
+                        // clearance covers half its move since the last sample too.
+                        let moved = last_points[i]
+                            .iter()
+                            .zip(&points)
+                            .map(|(p, q)| p.distance(*q))
+                            .fold(0.0, f32::max);
+                        if scene.polyline_distance(&points)
+                            <= POSE_CLEARANCE.max(0.5 * moved + SWEEP_CLEARANCE)
+                        {
                             return None;
                         }
+                        last_points[i].clone_from(&points);
                     }
                 }
             }
