@@ -4,6 +4,8 @@
 //! sandbox [WALL] [--seed N] [--screenshot FILE --frames N] [--mute] [--crowd N]
 //! sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
 //! sandbox validate WALL
+//! sandbox generate --kind K --direction D [--seed N] [--reach R] --out FILE
+//! sandbox suite [--walls N] [--seeds S] [--reach R] [--json]
 //! sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
 //!     [--size WxH] [--seed N] [--fps F] [--seconds T] [--roadmap] [--margins]
 //!     [--stick] [--no-particles] [--reveal-slippery] [--models DIR]
@@ -16,6 +18,8 @@ use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
+use agents::generate::{Direction, WallKind, WallParams};
+use agents::suite::{SuiteParams, SuiteReport};
 use agents::{Scenario, World};
 
 use crate::shots::{self, Output, RenderOptions};
@@ -24,6 +28,10 @@ const USAGE: &str = "usage:
   sandbox [WALL] [--seed N] [--screenshot FILE [--frames N]] [--mute] [--crowd N]   (the window)
   sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
   sandbox validate WALL
+  sandbox generate --kind K --direction D [--seed N] [--reach R] --out FILE
+      (kinds: open cluttered sparse dense slippery chimney maze roof traverse;
+       directions: up down left right diagonal)
+  sandbox suite [--walls N] [--seeds S] [--reach R] [--json]
   sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
       [--size WxH] [--seed N] [--fps F] [--seconds T] [--roadmap] [--margins]
       [--stick] [--no-particles] [--reveal-slippery] [--models DIR]";
@@ -43,6 +51,24 @@ pub struct RunOptions {
     pub trace: Option<PathBuf>,
 }
 
+/// Options of `sandbox generate`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenerateOptions {
+    /// What to generate (the seed defaults to 1, the reach to 14).
+    pub params: WallParams,
+    /// Where to write it.
+    pub out: PathBuf,
+}
+
+/// Options of `sandbox suite`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SuiteOptions {
+    /// What to run (default: 200 walls, 3 seeds, reach 14).
+    pub params: SuiteParams,
+    /// Print one JSON object instead of the table.
+    pub json: bool,
+}
+
 /// A parsed command.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
@@ -50,6 +76,10 @@ pub enum Command {
     Run(RunOptions),
     /// Check a file.
     Validate(PathBuf),
+    /// Write a generated wall.
+    Generate(GenerateOptions),
+    /// Climb generated walls with every body.
+    Suite(SuiteOptions),
     /// Draw pictures of a climb.
     Render(RenderOptions),
     /// Open the window.
@@ -175,6 +205,69 @@ fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String>
     Ok(Command::Render(o))
 }
 
+fn count(name: &str, v: &str, range: std::ops::RangeInclusive<u64>) -> Result<u64, String> {
+    v.parse().ok().filter(|n| range.contains(n)).ok_or_else(|| {
+        format!(
+            "`{name}` takes a whole number from {} to {}, not `{v}`",
+            range.start(),
+            range.end()
+        )
+    })
+}
+
+fn parse_generate(mut it: std::slice::Iter<'_, String>) -> Result<Command, String> {
+    let (mut kind, mut direction, mut out) = (None, None, None);
+    let mut params = WallParams {
+        kind: WallKind::Open,
+        direction: Direction::Up,
+        seed: 1,
+        reach: 14.0,
+    };
+    while let Some(arg) = it.next() {
+        match arg.as_str() {
+            "--kind" => kind = Some(value_of(&mut it, "--kind")?.parse::<WallKind>()?),
+            "--direction" => {
+                direction = Some(value_of(&mut it, "--direction")?.parse::<Direction>()?);
+            }
+            "--seed" => params.seed = seed(value_of(&mut it, "--seed")?)?,
+            "--reach" => params.reach = number("--reach", value_of(&mut it, "--reach")?)?,
+            "--out" => out = Some(PathBuf::from(value_of(&mut it, "--out")?)),
+            flag if flag.starts_with("--") => {
+                return Err(format!("unknown option `{flag}`\n{USAGE}"));
+            }
+            extra => return Err(format!("unexpected argument `{extra}`\n{USAGE}")),
+        }
+    }
+    params.kind = kind.ok_or_else(|| format!("`generate` needs `--kind`\n{USAGE}"))?;
+    params.direction =
+        direction.ok_or_else(|| format!("`generate` needs `--direction`\n{USAGE}"))?;
+    let out = out.ok_or_else(|| format!("`generate` needs `--out FILE`\n{USAGE}"))?;
+    Ok(Command::Generate(GenerateOptions { params, out }))
+}
+
+fn parse_suite(mut it: std::slice::Iter<'_, String>) -> Result<Command, String> {
+    let mut o = SuiteOptions {
+        params: SuiteParams::default(),
+        json: false,
+    };
+    while let Some(arg) = it.next() {
+        match arg.as_str() {
+            "--walls" => {
+                o.params.walls =
+                    count("--walls", value_of(&mut it, "--walls")?, 1..=100_000)? as usize;
+            }
+            "--seeds" => o.params.seeds = count("--seeds", value_of(&mut it, "--seeds")?, 1..=100)?,
+            "--reach" => o.params.reach = number("--reach", value_of(&mut it, "--reach")?)?,
+            "--json" => o.json = true,
+            flag if flag.starts_with("--") => {
+                return Err(format!("unknown option `{flag}`\n{USAGE}"));
+            }
+            extra => return Err(format!("unexpected argument `{extra}`\n{USAGE}")),
+        }
+    }
+    Ok(Command::Suite(o))
+}
+
 /// Parses the arguments (without the program name).
 ///
 /// # Errors
@@ -239,6 +332,8 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
             Ok(Command::Run(options))
         }
         "render" => parse_render(it),
+        "generate" => parse_generate(it),
+        "suite" => parse_suite(it),
         "-h" | "--help" | "help" => Err(USAGE.to_owned()),
         other
             if other.starts_with("--")
@@ -417,6 +512,8 @@ pub fn main(args: &[String]) -> i32 {
                 2
             }
         },
+        Command::Generate(options) => generate(&options),
+        Command::Suite(options) => suite(&options),
         Command::Window(options) => match crate::app::run(&options) {
             Ok(()) => 0,
             Err(message) => {
@@ -484,4 +581,115 @@ pub fn main(args: &[String]) -> i32 {
             i32::from(!outcome.world.agents().iter().all(agents::Agent::finished))
         }
     }
+}
+
+/// `sandbox generate`: writes the wall, with a comment saying how to make it again.
+fn generate(options: &GenerateOptions) -> i32 {
+    let p = &options.params;
+    let wall = match agents::generate::generate(p) {
+        Ok(w) => w,
+        Err(e) => {
+            eprintln!("{e}");
+            return 2;
+        }
+    };
+    let header = format!(
+        "// stick-solo scenario, format version 1 (see docs/wall-format.md).\n// Made by `sandbox generate --kind {} --direction {} --seed {} --reach {}`: solvable for hops up to {}.\n",
+        p.kind.id(),
+        p.direction.id(),
+        p.seed,
+        p.reach,
+        p.reach
+    );
+    match wall.save_with_header(&options.out, &header) {
+        Ok(()) => {
+            println!(
+                "{}: {} ({} holds, {} obstacles)",
+                options.out.display(),
+                wall.name,
+                wall.holds.len(),
+                wall.obstacles.len()
+            );
+            0
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            2
+        }
+    }
+}
+
+/// The JSON summary of a suite: finish rates per body and direction, and every climb that
+/// did not finish.
+#[must_use]
+pub fn suite_json(report: &SuiteReport) -> serde_json::Value {
+    use serde_json::json;
+    let mut bodies: Vec<&str> = Vec::new();
+    for r in &report.results {
+        if !bodies.contains(&r.body) {
+            bodies.push(r.body);
+        }
+    }
+    let rate = |(a, b): (usize, usize)| json!({"finished": a, "climbs": b});
+    let per_body: serde_json::Map<String, serde_json::Value> = bodies
+        .iter()
+        .map(|&name| {
+            let mut by_direction = serde_json::Map::new();
+            for d in Direction::ALL {
+                by_direction.insert(
+                    d.id().to_owned(),
+                    rate(report.rate(|r| r.body == name && r.direction == d)),
+                );
+            }
+            (
+                name.to_owned(),
+                json!({"all": rate(report.rate(|r| r.body == name)), "by_direction": by_direction}),
+            )
+        })
+        .collect();
+    let failures: Vec<serde_json::Value> = report
+        .results
+        .iter()
+        .filter(|r| !r.finished)
+        .map(|r| {
+            json!({
+                "wall": r.wall,
+                "body": r.body,
+                "seed": r.seed,
+                "seconds": r.seconds,
+                "stuck_reason": r.stuck_reason,
+                "error": r.error,
+            })
+        })
+        .collect();
+    json!({
+        "climbs": report.results.len(),
+        "bodies": per_body,
+        "ticks_touching_obstacles": report.results.iter().map(|r| u64::from(r.touches)).sum::<u64>(),
+        "aborted_moves": report.results.iter().map(|r| u64::from(r.aborted_moves)).sum::<u64>(),
+        "longest_without_progress": report.results.iter().map(|r| r.longest_without_progress).fold(0.0, f32::max),
+        "wall_seconds": report.wall_seconds,
+        "failures": failures,
+    })
+}
+
+/// `sandbox suite`: climbs the generated walls, with a progress bar on a terminal.
+fn suite(options: &SuiteOptions) -> i32 {
+    let tty = std::io::stderr().is_terminal();
+    let report = agents::suite::run_suite(&options.params, |done, total| {
+        if tty {
+            let filled = done * 30 / total.max(1);
+            eprint!("\r[{:<30}] {done}/{total} climbs", "#".repeat(filled));
+        }
+    });
+    if tty {
+        eprintln!();
+    }
+    if options.json {
+        println!("{}", suite_json(&report));
+    } else {
+        print!("{}", report.table());
+    }
+    let _ = std::io::stdout().flush();
+    i32::from(report.results.iter().any(|r| !r.finished))
 }

@@ -494,12 +494,37 @@ impl Scenario {
     /// # Errors
     /// [`AgentError::Io`].
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), AgentError> {
+        self.save_with_header(path, "")
+    }
+
+    /// As [`Scenario::save`], with `header` (comment lines, each starting `//`) written
+    /// before the scenario.
+    ///
+    /// ```
+    /// let dir = std::env::temp_dir().join("stick-solo-doc-header");
+    /// std::fs::create_dir_all(&dir)?;
+    /// let path = dir.join("wall.ron");
+    /// let wall = agents::generate::generate(&agents::generate::WallParams {
+    ///     kind: agents::generate::WallKind::Open,
+    ///     direction: agents::generate::Direction::Up,
+    ///     seed: 1,
+    ///     reach: 14.0,
+    /// })?;
+    /// wall.save_with_header(&path, "// A generated wall.\n")?;
+    /// assert!(std::fs::read_to_string(&path)?.starts_with("// A generated wall.\n("));
+    /// assert_eq!(agents::Scenario::load(&path)?, wall);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`AgentError::Io`].
+    pub fn save_with_header(&self, path: impl AsRef<Path>, header: &str) -> Result<(), AgentError> {
         let path = path.as_ref();
         let io = |e: std::io::Error| AgentError::Io {
             file: path.to_path_buf(),
             message: e.to_string(),
         };
-        let text = self.to_ron()?;
+        let text = format!("{header}{}\n", self.to_ron()?);
         let mut tmp = path.as_os_str().to_owned();
         tmp.push(".tmp");
         let tmp = PathBuf::from(tmp);

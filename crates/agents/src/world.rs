@@ -599,7 +599,6 @@ impl World {
                     &mut memos.last_mut().expect("just pushed").2
                 }
             };
-            check_route(&roadmap, spec, solver, memo, start, finish)?;
             let first_hand = usize::from(agent_rng.random_bool(0.5));
             let body = gait::start_body(
                 &mut Ctx {
@@ -620,6 +619,7 @@ impl World {
                     spec.name, position.x, position.y
                 ))
             })?;
+            check_route(&roadmap, spec, solver, memo, start, finish)?;
             let planner = DStarLite::new(&roadmap, start, finish)?;
             agents.push(Agent {
                 gait: Gait::of(&spec.body, first_hand),
