@@ -159,8 +159,7 @@ impl std::fmt::Display for HopRefusal {
 impl From<SwingRefusal> for HopRefusal {
     fn from(r: SwingRefusal) -> Self {
         match r {
-            SwingRefusal::OutOfReach => Self::NoClearPose,
-            SwingRefusal::NoClearPose => Self::NoClearPose,
+            SwingRefusal::OutOfReach | SwingRefusal::NoClearPose => Self::NoClearPose,
             SwingRefusal::NoClearPath => Self::NoClearPath,
         }
     }
@@ -588,20 +587,47 @@ fn into_discs(mut p: Vec2, discs: &[(Vec2, f32)]) -> Vec2 {
     p
 }
 
-/// Torso candidates for hands on `a` and `b`, the most comfortable first: the neck within
-/// reach of both, near a spot hanging `hang` below their middle (pushed by the wind) and
-/// near where it is now; hips tilted at most 50 degrees.
-fn torso_candidates(
+/// A whole-body pose in a way search: the torso and the carried limbs' joint angles.
+type BodyPose = (Torso, Vec<Vec<f32>>);
+
+/// What [`torso_candidates`] searches around.
+#[derive(Clone, Copy)]
+struct TorsoQuery {
+    /// The two hands' holds (the same hold twice for one hand).
     a: Vec2,
     b: Vec2,
+    /// The arms' reach and inner reach.
     reach: f32,
     inner: f32,
+    /// How far below the hands the neck likes to hang.
     hang: f32,
+    /// The torso now.
     now: Torso,
+    /// Whether the body has hips that tilt.
     hips: bool,
+    /// The wind's push on the neck.
     sway: Vec2,
+    /// Rock in reach: search a grid over the whole reach.
     dense: bool,
-) -> Vec<Torso> {
+}
+
+/// Torso candidates for hands on `a` and `b`, the most comfortable first: the neck within
+/// reach of both, near a spot hanging `hang` below their middle (pushed by the wind) and
+/// near where it is now, the hips below or tilted any way round. `dense` (there is rock
+/// in reach) adds a grid over the whole reach; without it the most comfortable spot alone
+/// is given where it fits.
+fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
+    let TorsoQuery {
+        a,
+        b,
+        reach,
+        inner,
+        hang,
+        now,
+        hips,
+        sway,
+        dense,
+    } = *q;
     let r = COMFORT * reach;
     let discs = [(a, r), (b, r)];
     let ideal = (a + b) * 0.5 - Vec2::Y * hang + sway;
@@ -613,13 +639,22 @@ fn torso_candidates(
     } else {
         &[0.0]
     };
-    let mut out: Vec<(f32, Torso)> = Vec::new();
-    let consider = |p: Vec2, out: &mut Vec<(f32, Torso)>| {
-        let ok = discs.iter().all(|&(c, r)| {
+    let fits = |p: Vec2| {
+        discs.iter().all(|&(c, r)| {
             let d = p.distance(c);
             d <= r + 1e-4 && d >= inner + 0.05 * reach
-        });
-        if !ok {
+        })
+    };
+    if !dense && fits(centre) {
+        // Without rock in reach nothing can be in the way: the most comfortable spot does.
+        return vec![Torso {
+            neck: centre,
+            tilt: 0.0,
+        }];
+    }
+    let mut out: Vec<(f32, Torso)> = Vec::new();
+    let consider = |p: Vec2, out: &mut Vec<(f32, Torso)>| {
+        if !fits(p) {
             return;
         }
         for &tilt in tilts {
@@ -822,11 +857,11 @@ impl Shift<'_> {
     /// goal's index.
     fn search(
         &self,
-        start: (Torso, Vec<Vec<f32>>),
-        goals: &[(Torso, Vec<Vec<f32>>)],
+        start: BodyPose,
+        goals: &[BodyPose],
         discs: &[(Vec2, f32)],
         rng: &mut Pcg64,
-    ) -> Option<(Vec<(Torso, Vec<Vec<f32>>)>, usize)> {
+    ) -> Option<(Vec<BodyPose>, usize)> {
         use rand::RngExt;
         #[derive(Clone)]
         struct Node {
@@ -953,10 +988,7 @@ impl Shift<'_> {
             // The other tree reaches for it.
             let b = 1 - a;
             let mut at = nearest(&trees[b], t_new, &p_new);
-            loop {
-                let Some((t, p, arrived)) = extend(&trees[b][at], t_new, &p_new) else {
-                    break;
-                };
+            while let Some((t, p, arrived)) = extend(&trees[b][at], t_new, &p_new) {
                 let root = trees[b][at].root;
                 trees[b].push(Node {
                     torso: t,
@@ -987,8 +1019,7 @@ impl Shift<'_> {
                             trees[1][new_a].root,
                         )
                     };
-                    let mut path: Vec<(Torso, Vec<Vec<f32>>)> =
-                        from_start.into_iter().rev().skip(1).collect();
+                    let mut path: Vec<BodyPose> = from_start.into_iter().rev().skip(1).collect();
                     path.extend(to_goal.into_iter().skip(1));
                     return Some((path, goal));
                 }
@@ -1260,17 +1291,17 @@ fn hand_hop(
         _ => 0.0,
     };
     let now = Torso::of(body);
-    let candidates = torso_candidates(
-        from,
-        to,
+    let candidates = torso_candidates(&TorsoQuery {
+        a: from,
+        b: to,
         reach,
-        arm.inner_reach(),
+        inner: arm.inner_reach(),
         hang,
         now,
-        torso_len > 0.0,
-        ctx.wind * ctx.tuning.sway,
-        !scene.is_empty(),
-    );
+        hips: torso_len > 0.0,
+        sway: ctx.wind * ctx.tuning.sway,
+        dense: !scene.is_empty(),
+    });
     let grips: Vec<Option<Vec2>> = body
         .limbs
         .iter()
@@ -1465,7 +1496,7 @@ fn hand_hop(
     let discs = [(from, COMFORT * body.limbs[lead].chain.reach())];
     // Each goal: the torso there, the staying hand on its hold, the other limbs drawn up,
     // and the moving hand's swing from there already planned.
-    let mut goals: Vec<(Torso, Vec<Vec<f32>>)> = Vec::new();
+    let mut goals: Vec<BodyPose> = Vec::new();
     let mut swings: Vec<Waypoints> = Vec::new();
     for &torso in &search_goals {
         let tucks = tucked(scene, body, torso, torso_len, &only_lead, roles);
@@ -1648,19 +1679,17 @@ pub(crate) fn start_body(
             };
             let torso_len = spec.torso_length();
             let now = Torso::of(&body);
-            for torso in torso_candidates(
-                at,
-                at,
+            for torso in torso_candidates(&TorsoQuery {
+                a: at,
+                b: at,
                 reach,
                 inner,
                 hang,
                 now,
-                torso_len > 0.0,
-                Vec2::ZERO,
-                true,
-            )
-            .into_iter()
-            {
+                hips: torso_len > 0.0,
+                sway: Vec2::ZERO,
+                dense: true,
+            }) {
                 if torso_segments(torso, torso_len)
                     .iter()
                     .any(|&(p, q)| scene.segment_distance(p, q) <= POSE_CLEARANCE)
@@ -1811,17 +1840,17 @@ pub(crate) fn hop_feasible(
                 tilt: 0.0,
             };
             let mut points = Vec::new();
-            for torso in torso_candidates(
-                from,
-                to,
+            for torso in torso_candidates(&TorsoQuery {
+                a: from,
+                b: to,
                 reach,
                 inner,
-                neck_offset.min(COMFORT * reach),
+                hang: neck_offset.min(COMFORT * reach),
                 now,
-                torso_len > 0.0,
-                Vec2::ZERO,
-                !scene.is_empty(),
-            ) {
+                hips: torso_len > 0.0,
+                sway: Vec2::ZERO,
+                dense: !scene.is_empty(),
+            }) {
                 if scene.is_empty() {
                     return Ok(());
                 }

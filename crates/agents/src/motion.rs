@@ -302,6 +302,10 @@ pub(crate) fn goal_poses(
             );
         }
         for start in starts {
+            if checker.scene.is_empty() && !found.is_empty() {
+                // Nothing to avoid: the solution nearest the current pose is enough.
+                break;
+            }
             let mut trial = chain.clone();
             if trial.set_angles(&start).is_err() {
                 continue;
@@ -564,7 +568,7 @@ fn rrt_connect(
                 };
                 let mut path: Vec<Vec<f32>> = from_start.into_iter().rev().collect();
                 path.extend(to_goal.into_iter().skip(1));
-                return Some(shortcut(checker, path));
+                return Some(shortcut(checker, &path));
             }
         }
         a = 1 - a;
@@ -574,7 +578,7 @@ fn rrt_connect(
 
 /// Drops waypoints that a clear straight path can skip, greedily from the start.
 /// `path` begins with the start pose; the result leaves it out.
-fn shortcut(checker: &mut Checker<'_>, path: Vec<Vec<f32>>) -> Waypoints {
+fn shortcut(checker: &mut Checker<'_>, path: &[Vec<f32>]) -> Waypoints {
     let mut out = Vec::new();
     let mut i = 0;
     while i + 1 < path.len() {

@@ -403,6 +403,15 @@ pub struct World {
     occupancy: Vec<Option<usize>>,
     gusts: Vec<f32>,
     tracking: Tracking,
+    scratch: Scratch,
+}
+
+/// Buffers a shift tick reuses instead of allocating.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    poses: Vec<Vec<f32>>,
+    points: Vec<Vec2>,
+    let_go: Vec<usize>,
 }
 
 /// This tick's IK for every limb that holds on while its body shifts, solved as batches
@@ -589,16 +598,16 @@ impl World {
                 .ok_or(AgentError::UnknownAgent(index))?;
             let mut agent_rng =
                 Pcg64::seed_from_u64(seed.wrapping_mul(1_000_003).wrapping_add(index as u64));
-            let memo = match memos
+            let k = if let Some(k) = memos
                 .iter()
                 .position(|(b, s, _)| *b == spec.body && *s == solver)
             {
-                Some(k) => &mut memos[k].2,
-                None => {
-                    memos.push((spec.body.clone(), solver, HopMemo::new()));
-                    &mut memos.last_mut().expect("just pushed").2
-                }
+                k
+            } else {
+                memos.push((spec.body.clone(), solver, HopMemo::new()));
+                memos.len() - 1
             };
+            let memo = &mut memos[k].2;
             let first_hand = usize::from(agent_rng.random_bool(0.5));
             let body = gait::start_body(
                 &mut Ctx {
@@ -660,6 +669,7 @@ impl World {
         let mut world = Self {
             occupancy: vec![None; roadmap.id_bound()],
             tracking: Tracking::default(),
+            scratch: Scratch::default(),
             hold_ids: (0..scenario.holds.len() as u32).map(MilestoneId).collect(),
             scenario,
             seed,
@@ -1290,13 +1300,12 @@ impl World {
         a.body.limbs[limb].chain = moved;
         if done {
             a.active = None;
-            match grip {
-                Some(grip) => self.grab(i, limb, grip, target),
-                None => {
-                    a.stats.moves += 1;
-                    a.since_progress = 0;
-                    a.phase = Phase::Idle;
-                }
+            if let Some(grip) = grip {
+                self.grab(i, limb, grip, target);
+            } else {
+                a.stats.moves += 1;
+                a.since_progress = 0;
+                a.phase = Phase::Idle;
             }
         }
     }
@@ -1305,101 +1314,94 @@ impl World {
     /// their grips; a limb that cannot stops the shift where it is.
     fn shift(&mut self, i: usize) {
         let obstacles = self.roadmap.obstacles();
-        let holds: Vec<Option<Vec2>> = self.agents[i]
-            .body
-            .limbs
-            .iter()
-            .map(|l| grip_position(&self.roadmap, l.grip))
-            .collect();
         let tracking = &self.tracking;
+        let scratch = &mut self.scratch;
         let a = &mut self.agents[i];
         let Some((torso, done, arrived)) = a.shift_step() else {
             return;
         };
         let len = a.spec.body.torso_length();
         let roles = a.spec.body.roles();
-        let (carry_from, carry, t, turn) = match &a.active {
-            Some(Active::Shift {
-                carry_from,
-                carry,
-                length,
-                turn,
-                from,
-                ..
-            }) => (
-                carry_from.clone(),
-                carry.clone(),
-                if *length > 0.0 { done / length } else { 1.0 },
-                turn.then(|| ik::wrap_angle(torso.tilt - from.tilt)),
-            ),
-            _ => (Vec::new(), Vec::new(), 1.0, None),
+        let Some(Active::Shift {
+            carry_from,
+            carry,
+            length,
+            turn,
+            from,
+            ..
+        }) = &a.active
+        else {
+            return;
         };
-        let mut next = a.body.clone();
-        next.neck = torso.neck;
-        next.tail = torso.tail(len);
+        let t = if *length > 0.0 { done / length } else { 1.0 };
+        let turn = turn.then(|| ik::wrap_angle(torso.tilt - from.tilt));
+        let (neck, tail) = (torso.neck, torso.tail(len));
+        // Every limb's pose after this tick, worked out before the body changes: a limb
+        // that cannot keep its grip or would touch the rock stops the shift where it is.
+        scratch.poses.resize_with(a.body.limbs.len(), Vec::new);
+        scratch.let_go.clear();
         let mut ok = !torso_touches(obstacles, torso, len);
-        for (k, limb) in next.limbs.iter_mut().enumerate() {
+        for (k, limb) in a.body.limbs.iter().enumerate() {
             if !ok {
                 break;
             }
-            let base = if roles[k].is_leg() {
-                next.tail
-            } else {
-                next.neck
-            };
-            if limb.chain.set_base(base).is_err() {
-                ok = false;
-                break;
-            }
+            let base = if roles[k].is_leg() { tail } else { neck };
+            let pose = &mut scratch.poses[k];
+            pose.clear();
+            pose.extend_from_slice(limb.chain.angles());
             if let Some(Some(start)) = carry_from.get(k) {
                 // A free limb draws up as the torso moves, or is held along it.
-                let mut pose = start.clone();
+                pose.clone_from(start);
                 if let Some(Some(goal)) = carry.get(k) {
-                    motion::interpolate_into(&limb.chain, start, goal, t, &mut pose);
+                    motion::interpolate_into(&limb.chain, start, goal, t, pose);
                 } else if let Some(turn) = turn {
                     pose[0] = ik::wrap_angle(pose[0] + turn);
                 }
-                if limb.chain.set_angles(&pose).is_err() {
-                    ok = false;
-                    break;
-                }
             }
-            if let Some(target) = holds[k] {
-                // The batch solved this limb at the start of the tick; the scalar solve
-                // is the fallback for a limb the batch did not take.
-                let previous = limb.chain.clone();
+            let touches = |pose: &[f32], points: &mut Vec<Vec2>| {
+                motion::joints(base, limb.chain.lengths(), pose, points);
+                points.windows(2).any(|w| {
+                    obstacles
+                        .iter()
+                        .any(|o| o.distance_to_segment(w[0], w[1]) <= TICK_CLEARANCE)
+                })
+            };
+            if let Some(target) = grip_position(&self.roadmap, limb.grip) {
+                // The batch solved this limb at the start of the tick. Its pose is taken if
+                // it reached, kept the bend and is clear; else the scalar solve from last
+                // tick's pose, as the plan was checked with.
                 let batched = tracking.get(i, k).and_then(|(batch, ci)| {
-                    (batch.write_to(ci, &mut limb.chain) == Ok(true))
-                        .then(|| batch.report(ci))
-                        .flatten()
+                    let report = batch.report(ci)?;
+                    batch.angles_into(ci, pose).then_some(report)
                 });
-                // The batch's pose if it reached, kept the bend and is clear; else the
-                // scalar solve from last tick's pose, as the plan was checked with.
-                let same_bend = limb.chain.len() != 2
-                    || (limb.chain.angles()[1] >= 0.0) == (previous.angles()[1] >= 0.0);
+                let same_bend =
+                    pose.len() != 2 || (pose[1] >= 0.0) == (limb.chain.angles()[1] >= 0.0);
                 let mut reached = matches!(batched, Some(r) if r.reached) && same_bend;
-                if !reached || chain_touches(obstacles, &limb.chain) {
-                    limb.chain = previous;
-                    reached = match gait::hold_pose(&limb.chain, target, a.solver) {
-                        Some(pose) => limb.chain.set_angles(&pose).is_ok(),
-                        None => false,
-                    };
-                }
                 if let Some(r) = batched {
                     a.stats.stalls += r.stalls;
                     a.residual = r.distance;
                 }
+                if !reached || (!obstacles.is_empty() && touches(pose, &mut scratch.points)) {
+                    let mut moved = limb.chain.clone();
+                    reached = moved.set_base(base).is_ok()
+                        && gait::hold_pose(&moved, target, a.solver).is_some_and(|p| {
+                            pose.clone_from(&p);
+                            true
+                        });
+                }
                 if !reached {
                     if roles[k].is_leg() {
                         // A foot that can no longer reach lets go and hangs.
-                        limb.grip = None;
+                        scratch.let_go.push(k);
+                        pose.clear();
+                        pose.extend_from_slice(limb.chain.angles());
                     } else {
                         ok = false;
                         break;
                     }
                 }
             }
-            if chain_touches(obstacles, &limb.chain) {
+            if !obstacles.is_empty() && touches(pose, &mut scratch.points) {
                 ok = false;
             }
         }
@@ -1407,18 +1409,14 @@ impl World {
             self.abort_hop(i);
             return;
         }
-        let a = &mut self.agents[i];
-        let let_go: Vec<MilestoneId> = a
-            .body
-            .limbs
-            .iter()
-            .zip(&next.limbs)
-            .filter_map(|(old, new)| match (old.grip, new.grip) {
-                (Some(Grip::Hold(h)), None) => Some(h),
-                _ => None,
-            })
-            .collect();
-        a.body = next;
+        a.body.neck = neck;
+        a.body.tail = tail;
+        for (k, limb) in a.body.limbs.iter_mut().enumerate() {
+            let base = if roles[k].is_leg() { tail } else { neck };
+            let set = limb.chain.set_base(base).is_ok()
+                && limb.chain.set_angles(&scratch.poses[k]).is_ok();
+            debug_assert!(set, "every pose above is finite and inside the limits");
+        }
         if let Some(Active::Shift { done: d, .. }) = &mut a.active {
             *d = done;
         }
@@ -1428,14 +1426,13 @@ impl World {
             a.phase = Phase::Idle;
         }
         // A foot that let go frees its hold.
-        for h in let_go {
-            let held = self.agents[i]
-                .body
-                .limbs
-                .iter()
-                .any(|l| l.grip == Some(Grip::Hold(h)));
-            if !held && self.occupancy.get(h.index()) == Some(&Some(i)) {
-                self.occupancy[h.index()] = None;
+        for k in std::mem::take(&mut scratch.let_go) {
+            let a = &mut self.agents[i];
+            if let Some(Grip::Hold(h)) = a.body.limbs[k].grip.take() {
+                let held = a.body.limbs.iter().any(|l| l.grip == Some(Grip::Hold(h)));
+                if !held && self.occupancy.get(h.index()) == Some(&Some(i)) {
+                    self.occupancy[h.index()] = None;
+                }
             }
         }
     }
