@@ -5,7 +5,7 @@
 //! sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
 //! sandbox validate WALL
 //! sandbox generate --kind K --direction D [--seed N] [--reach R] --out FILE
-//! sandbox suite [--walls N] [--seeds S] [--reach R] [--json]
+//! sandbox suite [--walls N] [--first I] [--seeds S] [--reach R] [--json]
 //! sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
 //!     [--size WxH] [--seed N] [--fps F] [--seconds T] [--roadmap] [--margins]
 //!     [--stick] [--no-particles] [--reveal-slippery] [--models DIR]
@@ -31,7 +31,7 @@ const USAGE: &str = "usage:
   sandbox generate --kind K --direction D [--seed N] [--reach R] --out FILE
       (kinds: open cluttered sparse dense slippery chimney maze roof traverse;
        directions: up down left right diagonal)
-  sandbox suite [--walls N] [--seeds S] [--reach R] [--json]
+  sandbox suite [--walls N] [--first I] [--seeds S] [--reach R] [--json]
   sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
       [--size WxH] [--seed N] [--fps F] [--seconds T] [--roadmap] [--margins]
       [--stick] [--no-particles] [--reveal-slippery] [--models DIR]";
@@ -255,6 +255,10 @@ fn parse_suite(mut it: std::slice::Iter<'_, String>) -> Result<Command, String> 
             "--walls" => {
                 o.params.walls =
                     count("--walls", value_of(&mut it, "--walls")?, 1..=100_000)? as usize;
+            }
+            "--first" => {
+                o.params.first =
+                    count("--first", value_of(&mut it, "--first")?, 0..=1_000_000)? as usize;
             }
             "--seeds" => o.params.seeds = count("--seeds", value_of(&mut it, "--seeds")?, 1..=100)?,
             "--reach" => o.params.reach = number("--reach", value_of(&mut it, "--reach")?)?,

@@ -271,3 +271,49 @@ fn render_refuses_bad_options_with_a_message() {
     assert_eq!(code, 2);
     assert!(stderr.contains("hold.glb"), "{stderr}");
 }
+
+#[test]
+fn generate_writes_a_wall_that_validates_and_climbs() {
+    let out = scratch("generated-maze-left.ron");
+    let (code, _, err) = sandbox(&[
+        "generate",
+        "--kind",
+        "maze",
+        "--direction",
+        "left",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.starts_with("//"), "the file names how it was made");
+    assert!(text.contains("maze"), "{text}");
+    let (code, _, err) = sandbox(&["validate", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, json, err) = sandbox(&["run", out.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
+    assert_eq!(v["finished"], true);
+    let (code, _, err) = sandbox(&["generate", "--kind", "cave", "--direction", "up"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown wall kind `cave`"), "{err}");
+}
+
+#[test]
+fn suite_climbs_walls_from_the_first_one_asked_for() {
+    let (code, out, err) = sandbox(&[
+        "suite", "--walls", "2", "--first", "200", "--seeds", "1", "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let bodies = v["bodies"].as_object().unwrap();
+    assert_eq!(bodies.len(), 6, "{v}");
+    for (name, b) in bodies {
+        assert_eq!(b["all"]["climbs"], 2, "{name}");
+    }
+    let (code, _, err) = sandbox(&["suite", "--first", "x"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--first"), "{err}");
+}

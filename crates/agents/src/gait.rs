@@ -394,7 +394,7 @@ impl Gait {
         };
         match *self {
             Self::Cartwheel => plan_cartwheel(ctx, body, from, to, next),
-            Self::Worm => plan_worm(ctx, body, from, to, next),
+            Self::Worm => plan_worm(ctx, body, (at, from), to, next),
             Self::TwoArm { next_hand } | Self::FourLimb { next_hand } => {
                 plan_hands(ctx, body, at, from, to, next, next_hand)
             }
@@ -480,20 +480,39 @@ fn bunch_spots(chain: &Chain, head: Vec2, to: Vec2) -> Vec<Vec2> {
 fn plan_worm(
     ctx: &mut Ctx<'_>,
     body: &Body,
-    from: Vec2,
+    (at, from): (MilestoneId, Vec2),
     to: Vec2,
     next: MilestoneId,
 ) -> Result<VecDeque<Motion>, HopRefusal> {
     let mut chain = body.limbs[0].chain.clone();
     let mut motions = VecDeque::new();
     if chain.base().distance(from) > 1e-2 {
-        // Mid-hop: the free end holds the climber's hold; pivot there first.
-        if grip_point(ctx.roadmap, body.limbs[0].grip).is_some_and(|p| p.distance(from) <= 1e-2) {
-            chain = reversed(&chain).map_err(|_| HopRefusal::NoSupport)?;
-            motions.push_back(Motion::Pivot);
-        } else {
-            return Err(HopRefusal::NoSupport);
+        let end_holds =
+            grip_point(ctx.roadmap, body.limbs[0].grip).is_some_and(|p| p.distance(from) <= 1e-2);
+        if !end_holds {
+            // The head slid off the next hold and hangs from the tail's smear: it
+            // reaches back for the climber's hold first.
+            if body.limbs[0].grip.is_some() {
+                return Err(HopRefusal::NoSupport);
+            }
+            let scene = Scene::around(ctx.obstacles(), chain.base(), chain.reach() + 1.0);
+            let mut checker = Checker::new(&scene, &chain);
+            let back = motion::plan_swing(&chain, from, ctx.solver, &mut checker, ctx.rng)
+                .map_err(HopRefusal::from)?;
+            let goal = back.last().ok_or(HopRefusal::NoClearPath)?;
+            chain
+                .set_angles(goal)
+                .map_err(|_| HopRefusal::NoClearPath)?;
+            motions.push_back(Motion::Swing {
+                limb: 0,
+                waypoints: back,
+                grip: Some(Grip::Hold(at)),
+                target: from,
+            });
         }
+        // Mid-hop: the free end holds the climber's hold; pivot there first.
+        chain = reversed(&chain).map_err(|_| HopRefusal::NoSupport)?;
+        motions.push_back(Motion::Pivot);
     }
     let reach = chain.reach();
     let hop = from.distance(to);

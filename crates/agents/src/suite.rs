@@ -27,6 +27,9 @@ pub struct SuiteParams {
     /// How many generated walls (default: `200`); wall `i` has kind `i mod 9`, direction
     /// `(i / 9) mod 5` and seed `i / 45 + 1`.
     pub walls: usize,
+    /// The first wall's index (default: `0`): walls `first..first + walls` are climbed, so
+    /// a run from 200 on climbs walls the default suite never saw.
+    pub first: usize,
     /// Seeds of each climb, `1..=seeds` (default: `3`).
     pub seeds: u64,
     /// The walls' reach (default: `14`).
@@ -39,6 +42,7 @@ impl Default for SuiteParams {
     fn default() -> Self {
         Self {
             walls: 200,
+            first: 0,
             seeds: 3,
             reach: 14.0,
             max_seconds: 600.0,
@@ -336,7 +340,7 @@ pub fn run_suite(params: &SuiteParams, progress: impl Fn(usize, usize) + Sync) -
     let started = Instant::now();
     let bodies = bodies(params.reach);
     let mut cases = Vec::new();
-    for i in 0..params.walls {
+    for i in params.first..params.first.saturating_add(params.walls) {
         let p = wall_params(i, params.reach);
         for (b, _) in bodies.iter().enumerate() {
             for seed in 1..=params.seeds {

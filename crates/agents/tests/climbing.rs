@@ -158,3 +158,33 @@ fn the_worm_bunches_up_to_hop_nearly_its_full_reach() {
     assert!(a.finished(), "{:?} {:?}", a.phase(), a.stats());
     assert_eq!(a.stats().refused_hops, 0);
 }
+
+/// On the suite's wall 202 (slippery, leftwards), the race's worm stretches its head onto a
+/// slippery hold with nowhere clear to fall: the head slides off and the worm hangs from
+/// its tail's smear. It reaches back for the hold it came from and climbs on.
+#[test]
+fn a_worm_whose_head_slides_off_reaches_back_for_its_hold() {
+    use agents::suite::{bodies, wall_params, with_body};
+    let wall = agents::generate::generate(&wall_params(202, 14.0)).unwrap();
+    let race = bodies(14.0).into_iter().find(|b| b.name == "race").unwrap();
+    let mut world = World::new(with_body(&wall, &race), 1).unwrap();
+    let worm = world
+        .agents()
+        .iter()
+        .position(|a| a.name().starts_with("worm"))
+        .unwrap();
+    let mut slid = false;
+    while !world.is_over() && world.time() < 120.0 {
+        world.tick();
+        for e in world.drain_events() {
+            slid |= e.agent == worm && matches!(e.kind, EventKind::Slip { .. });
+        }
+    }
+    assert!(
+        slid,
+        "the worm never slipped: the wall no longer tests this"
+    );
+    for a in world.agents() {
+        assert!(a.finished(), "{}: {:?}", a.name(), a.phase());
+    }
+}
