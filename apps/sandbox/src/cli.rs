@@ -488,6 +488,14 @@ pub fn summary_text(world: &World) -> String {
     out
 }
 
+/// A wall file's error, naming the file once: parse and read errors already name it.
+fn wall_error(path: &std::path::Path, e: &agents::AgentError) -> String {
+    match e {
+        agents::AgentError::Parse { .. } | agents::AgentError::Io { .. } => e.to_string(),
+        _ => format!("{}: {e}", path.display()),
+    }
+}
+
 /// Runs the command line; returns the exit status.
 #[must_use]
 pub fn main(args: &[String]) -> i32 {
@@ -512,7 +520,7 @@ pub fn main(args: &[String]) -> i32 {
                 0
             }
             Err(e) => {
-                eprintln!("{}: {e}", path.display());
+                eprintln!("{}", wall_error(&path, &e));
                 2
             }
         },
@@ -561,12 +569,7 @@ pub fn main(args: &[String]) -> i32 {
             let outcome = match outcome {
                 Ok(o) => o,
                 Err(e) => {
-                    let message = e.to_string();
-                    if message.starts_with(&options.wall.display().to_string()) {
-                        eprintln!("{message}");
-                    } else {
-                        eprintln!("{}: {message}", options.wall.display());
-                    }
+                    eprintln!("{}", wall_error(&options.wall, &e));
                     return 2;
                 }
             };

@@ -95,9 +95,20 @@ pub fn wall_camera(world: &World, size: [u32; 2]) -> Camera {
     )
 }
 
-/// Steps `world` to simulated time `t`, feeding its events to `particles`.
+/// Simulated seconds [`advance`] goes on after the climb is over, for the particles.
+pub const SETTLE_SECONDS: f32 = 1.0;
+
+/// Steps `world` to simulated time `t`, feeding its events to `particles`; or, once every
+/// climber is done or stuck, [`SETTLE_SECONDS`] past that, whatever `t` says.
 pub fn advance(world: &mut World, particles: &mut Particles, t: f32) {
+    let mut over_since = None;
     while world.time() + 1e-4 < t {
+        if world.is_over() {
+            let since = *over_since.get_or_insert(world.time());
+            if world.time() >= since + SETTLE_SECONDS {
+                break;
+            }
+        }
         world.tick();
         particles.observe(&world.drain_events());
     }

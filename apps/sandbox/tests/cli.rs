@@ -105,6 +105,14 @@ fn bad_input_exits_2_with_a_message() {
     let (code, _, err) = sandbox(&["validate", broken.to_str().unwrap()]);
     assert_eq!(code, 2);
     assert!(err.contains("broken.ron:2:"), "{err}");
+    assert_eq!(
+        err.matches("broken.ron").count(),
+        1,
+        "the file named once: {err}"
+    );
+    let (code, _, err) = sandbox(&["validate", "/no/such/wall.ron"]);
+    assert_eq!(code, 2);
+    assert_eq!(err.matches("/no/such/wall.ron").count(), 1, "{err}");
     let (code, _, err) = sandbox(&["run", "/no/such/wall.ron"]);
     assert_eq!(code, 2);
     assert!(err.contains("/no/such/wall.ron"), "{err}");
@@ -316,4 +324,34 @@ fn suite_climbs_walls_from_the_first_one_asked_for() {
     let (code, _, err) = sandbox(&["suite", "--first", "x"]);
     assert_eq!(code, 2);
     assert!(err.contains("--first"), "{err}");
+}
+
+#[test]
+fn render_at_a_far_time_stops_a_second_after_the_climb_is_over() {
+    let w = wall("closed-form-2link.ron");
+    let out = scratch("far.png");
+    let (code, stdout, stderr) = sandbox(&[
+        "render",
+        w.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--at",
+        "1e30",
+        "--size",
+        "64x40",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let up_to: f32 = stdout
+        .split("up to ")
+        .nth(1)
+        .and_then(|s| s.split(" s").next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let (_, json, _) = sandbox(&["run", w.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_str(json.trim()).unwrap();
+    let over = v["sim_seconds"].as_f64().unwrap() as f32;
+    assert!(
+        (up_to - over - 1.0).abs() < 0.05,
+        "rendered up to {up_to} s, the climb was over at {over} s"
+    );
 }

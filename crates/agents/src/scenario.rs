@@ -17,8 +17,20 @@ pub const FORMAT_VERSION: u32 = 1;
 /// The most milestones a scenario may ask the roadmap to sample.
 pub const MAX_SAMPLES: usize = 1_000_000;
 
+/// The largest coordinate a wall may use: its bounds lie within `±MAX_COORD` on both axes.
+pub const MAX_COORD: f32 = 1e6;
+
 /// A point, written `(x, y)`.
 pub type Point = (f32, f32);
+
+/// A number for a message: plain, or in exponent form when it is very large or tiny.
+fn num(x: f32) -> String {
+    if x != 0.0 && !(1e-4..1e7).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
 
 pub(crate) fn v(p: Point) -> Vec2 {
     Vec2::new(p.0, p.1)
@@ -452,6 +464,8 @@ impl Scenario {
     /// assert!(err.to_string().starts_with("bad.ron:1:"));
     /// ```
     pub fn from_ron(text: &str, origin: &str) -> Result<Self, AgentError> {
+        // A UTF-8 byte-order mark (some Windows editors write one) is not RON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let scenario: Self = ron::from_str(text).map_err(|e| AgentError::Parse {
             file: PathBuf::from(origin),
             line: e.span.start.line,
@@ -555,6 +569,17 @@ impl Scenario {
                 "bounds: `min` must be finite and below and left of `max`".into(),
             ));
         }
+        let (b0, b1) = (self.bounds.min, self.bounds.max);
+        if [b0.0, b0.1, b1.0, b1.1].iter().any(|c| c.abs() > MAX_COORD) {
+            return Err(Invalid(format!(
+                "bounds ({}, {}) to ({}, {}) reach past ±{MAX_COORD}, the largest coordinate a wall may use",
+                num(b0.0),
+                num(b0.1),
+                num(b1.0),
+                num(b1.1)
+            )));
+        }
+        self.check_obstacles_near_bounds()?;
         for (i, h) in self.holds.iter().enumerate() {
             if !finite(h.pos) {
                 return Err(Invalid(format!(
@@ -630,6 +655,14 @@ impl Scenario {
                 )));
             }
             check_tuning(&a.name, &a.tuning)?;
+            if let Some(c) = a.color
+                && !c.iter().all(|x| (0.0..=1.0).contains(x))
+            {
+                return Err(Invalid(format!(
+                    "agent '{}': color ({}, {}, {}) must have each part from 0 to 1",
+                    a.name, c[0], c[1], c[2]
+                )));
+            }
             if !finite(a.start) {
                 return Err(Invalid(format!(
                     "agent '{}': start {:?} is not finite",
@@ -650,6 +683,47 @@ impl Scenario {
                 return Err(Invalid(format!(
                     "agent '{}': start {:?} is not one of the holds",
                     a.name, a.start
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every obstacle's ends or centre lie within the bounds grown by their own width and
+    /// height on every side, and its radius and margin are at most the bounds' diagonal.
+    fn check_obstacles_near_bounds(&self) -> Result<(), AgentError> {
+        let (b0, b1) = (v(self.bounds.min), v(self.bounds.max));
+        let size = b1 - b0;
+        let (lo, hi) = (b0 - size, b1 + size);
+        let diagonal = size.length();
+        let near = |p: Point| {
+            let p = v(p);
+            p.cmpge(lo).all() && p.cmple(hi).all()
+        };
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let (points, sizes): (&[Point], [f32; 2]) = match o {
+                ObstacleSpec::Segment { a, b, margin } => (&[*a, *b][..], [*margin, 0.0]),
+                ObstacleSpec::Circle {
+                    center,
+                    radius,
+                    margin,
+                } => (std::slice::from_ref(center), [*radius, *margin]),
+            };
+            if let Some(p) = points.iter().find(|&&p| !near(p)) {
+                return Err(AgentError::Invalid(format!(
+                    "obstacle {i}: ({}, {}) lies far outside the bounds ({}, {}) to ({}, {}); obstacles must lie within one wall's width and height of them",
+                    num(p.0),
+                    num(p.1),
+                    b0.x,
+                    b0.y,
+                    b1.x,
+                    b1.y
+                )));
+            }
+            if let Some(r) = sizes.iter().find(|r| r.abs() > diagonal) {
+                return Err(AgentError::Invalid(format!(
+                    "obstacle {i}: size {} is larger than the wall's diagonal {diagonal:.1}",
+                    num(*r)
                 )));
             }
         }

@@ -310,6 +310,28 @@ fn bad_files_give_their_own_clear_messages() {
         ),
         (GOOD.replace("max: (50, 50)", "max: (-60, 50)"), "bounds"),
         (
+            GOOD.replace(
+                "min: (-50, -50), max: (50, 50)",
+                "min: (-2e38, -50), max: (2e38, 50)",
+            ),
+            "bounds (-2e38, -50) to (2e38, 50) reach past ±1000000, the largest coordinate",
+        ),
+        (
+            GOOD.replace("center: (30, 30)", "center: (0, 1e30)"),
+            "obstacle 0: (0, 1e30) lies far outside the bounds (-50, -50) to (50, 50)",
+        ),
+        (
+            GOOD.replace("radius: 5,", "radius: 1e9,"),
+            "obstacle 0: size 1e9 is larger than the wall's diagonal 141.4",
+        ),
+        (
+            GOOD.replace(
+                "start: (0, -40))",
+                "start: (0, -40), color: Some((5, -1, NaN)))",
+            ),
+            "agent 'a': color (5, -1, NaN) must have each part from 0 to 1",
+        ),
+        (
             GOOD.replace("(pos: (0, -30))", "(pos: (NaN, -30))"),
             "hold 1: position (NaN, -30.0) is not finite",
         ),
@@ -452,4 +474,51 @@ fn a_slip_keeps_the_route_before_it_and_the_new_route_avoids_the_hold() {
         }
     }
     panic!("no slip on slippery.ron with seed 1");
+}
+
+#[test]
+fn limits_hold_at_their_edges() {
+    // Bounds right at the largest coordinate are fine; a hair past, refused.
+    let at_edge = GOOD.replace(
+        "min: (-50, -50), max: (50, 50)",
+        "min: (-1000000, -50), max: (1000000, 50)",
+    );
+    assert!(Scenario::from_ron(&at_edge, "edge.ron").is_ok());
+    let past = GOOD.replace(
+        "min: (-50, -50), max: (50, 50)",
+        "min: (-1000001, -50), max: (50, 50)",
+    );
+    assert!(Scenario::from_ron(&past, "past.ron").is_err());
+    // An obstacle one wall-width outside the bounds is fine; further, refused.
+    let near = GOOD.replace("center: (30, 30)", "center: (150, 30)");
+    assert!(Scenario::from_ron(&near, "near.ron").is_ok());
+    let far = GOOD.replace("center: (30, 30)", "center: (151, 30)");
+    assert!(Scenario::from_ron(&far, "far.ron").is_err());
+    // Colours from 0 to 1, ends included.
+    let c = |col: &str| {
+        GOOD.replace(
+            "start: (0, -40))",
+            &format!("start: (0, -40), color: Some({col}))"),
+        )
+    };
+    assert!(Scenario::from_ron(&c("(0, 1, 0.5)"), "c.ron").is_ok());
+    assert!(Scenario::from_ron(&c("(0, 1.001, 0.5)"), "c.ron").is_err());
+}
+
+#[test]
+fn a_file_starting_with_a_byte_order_mark_reads() {
+    let text = format!("\u{feff}{GOOD}");
+    assert_eq!(
+        Scenario::from_ron(&text, "bom.ron").unwrap(),
+        Scenario::from_ron(GOOD, "good.ron").unwrap()
+    );
+}
+
+#[test]
+fn a_climber_that_starts_on_the_finish_is_done_at_tick_zero() {
+    let text = GOOD.replace("start: (0, -40))", "start: (0, -20))");
+    let world = World::new(Scenario::from_ron(&text, "t.ron").unwrap(), 1).unwrap();
+    assert!(world.is_over());
+    assert!(world.agents()[0].finished());
+    assert_eq!(world.agents()[0].stats().finish_seconds, Some(0.0));
 }

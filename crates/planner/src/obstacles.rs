@@ -302,8 +302,10 @@ impl Obstacles {
         }
         mean_extent /= self.list.len() as f32;
         let span = (hi - lo).max(Vec2::splat(1e-3));
-        // Cells about the size of a typical obstacle, at most ~64k of them.
-        let min_cell = (span.x * span.y / 65_536.0).sqrt();
+        // Cells about the size of a typical obstacle, at most ~64k of them (and at most 64k
+        // along either side): the area in f64, so far-flung obstacles cannot overflow it.
+        let (sx, sy) = (f64::from(span.x), f64::from(span.y));
+        let min_cell = (sx * sy / 65_536.0).sqrt().max(sx.max(sy) / 65_536.0) as f32;
         let cell = mean_extent.max(min_cell).max(1e-3);
         grid.origin = lo;
         grid.cell = cell;
@@ -424,6 +426,26 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn far_flung_obstacles_keep_the_grid_small() {
+        // One wrong exponent in a wall file once asked for 51.5 GB of grid cells.
+        for far in [1e13_f32, 1e30, 3e38] {
+            let obs = Obstacles::new(vec![
+                Obstacle::circle(Vec2::new(50.0, 0.0), 1.0, 0.0).unwrap(),
+                Obstacle::circle(Vec2::new(0.0, far), 1.0, 0.0).unwrap(),
+            ])
+            .unwrap();
+            assert!(
+                obs.grid.cells.len() <= 4 * 65_536,
+                "{far}: {}",
+                obs.grid.cells.len()
+            );
+            assert_eq!(obs.containing(Vec2::new(50.0, 0.5)), Some(0));
+            assert_eq!(obs.containing(Vec2::new(0.0, 0.0)), None);
+            assert!(obs.blocks(Vec2::new(40.0, 0.0), Vec2::new(60.0, 0.0)));
+        }
+    }
 
     #[test]
     fn segment_inside_circle_is_blocked() {
