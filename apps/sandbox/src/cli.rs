@@ -356,35 +356,58 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
 pub struct RunOutcome {
     /// The world at the end.
     pub world: World,
-    /// The trace, if asked for.
-    pub trace: Option<String>,
 }
 
 /// Simulates a scenario to the finish or the time limit. `progress` is called with the
-/// simulated time now and then.
+/// simulated time now and then. With `options.trace`, the trace file is created before
+/// the first tick and written as the run goes (buffered), so memory stays flat however
+/// long the run.
 ///
 /// # Errors
-/// The scenario's load or build error.
+/// The scenario's load or build error, or [`agents::AgentError::Io`] naming the trace
+/// file when it cannot be created or written (before any tick, for a path that cannot be
+/// created).
 pub fn simulate(
     options: &RunOptions,
     mut progress: impl FnMut(f32),
 ) -> Result<RunOutcome, agents::AgentError> {
+    use std::io::Write as _;
     let scenario = Scenario::load(&options.wall)?;
     let mut world = World::new(scenario, options.seed)?;
-    let mut trace = options.trace.as_ref().map(|_| String::new());
-    if let Some(t) = trace.as_mut() {
-        world.write_trace(t);
-    }
+    let io_error = |path: &PathBuf, e: &std::io::Error| agents::AgentError::Io {
+        file: path.clone(),
+        message: e.to_string(),
+    };
+    let mut trace = match &options.trace {
+        Some(path) => Some((
+            path,
+            std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| io_error(path, &e))?),
+        )),
+        None => None,
+    };
+    let mut lines = String::new();
+    let mut write =
+        |world: &World, trace: &mut Option<(&PathBuf, std::io::BufWriter<std::fs::File>)>| {
+            if let Some((path, out)) = trace {
+                lines.clear();
+                world.write_trace(&mut lines);
+                out.write_all(lines.as_bytes())
+                    .map_err(|e| io_error(path, &e))?;
+            }
+            Ok::<(), agents::AgentError>(())
+        };
+    write(&world, &mut trace)?;
     while !world.is_over() && world.time() < options.max_seconds {
         world.tick();
-        if let Some(t) = trace.as_mut() {
-            world.write_trace(t);
-        }
+        write(&world, &mut trace)?;
         if world.ticks() % 60 == 0 {
             progress(world.time());
         }
     }
-    Ok(RunOutcome { world, trace })
+    if let Some((path, mut out)) = trace {
+        out.flush().map_err(|e| io_error(path, &e))?;
+    }
+    Ok(RunOutcome { world })
 }
 
 /// The JSON summary of a run.
@@ -573,12 +596,6 @@ pub fn main(args: &[String]) -> i32 {
                     return 2;
                 }
             };
-            if let (Some(path), Some(trace)) = (&options.trace, &outcome.trace)
-                && let Err(e) = std::fs::write(path, trace)
-            {
-                eprintln!("{}: {e}", path.display());
-                return 2;
-            }
             if options.json {
                 println!("{}", summary_json(&outcome.world));
             } else {

@@ -355,3 +355,29 @@ fn render_at_a_far_time_stops_a_second_after_the_climb_is_over() {
         "rendered up to {up_to} s, the climb was over at {over} s"
     );
 }
+
+#[test]
+fn a_trace_that_cannot_be_created_fails_before_the_first_tick() {
+    let options = sandbox::cli::RunOptions {
+        wall: wall("slippery.ron"),
+        seed: 1,
+        max_seconds: 600.0,
+        json: false,
+        trace: Some(PathBuf::from("/nonexistent/dir/x.trace")),
+    };
+    let mut ticked = false;
+    let err = sandbox::cli::simulate(&options, |_| ticked = true).unwrap_err();
+    assert!(!ticked, "it simulated before failing");
+    assert!(
+        err.to_string().contains("/nonexistent/dir/x.trace"),
+        "{err}"
+    );
+    let (code, _, err) = sandbox(&[
+        "run",
+        wall("slippery.ron").to_str().unwrap(),
+        "--trace",
+        "/nonexistent/dir/x.trace",
+    ]);
+    assert_eq!(code, 2);
+    assert_eq!(err.matches("/nonexistent/dir/x.trace").count(), 1, "{err}");
+}
