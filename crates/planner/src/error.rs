@@ -75,6 +75,25 @@ pub enum PlannerError {
         /// The offending radius.
         radius: f32,
     },
+    /// A hold or milestone has a coordinate that is not zero but smaller in size than the
+    /// triangulation can place (about 1.8e-43: an `f32` subnormal).
+    #[error("{what} {index} at ({}, {}) has a coordinate too near zero for the triangulation (nonzero but below 1.8e-43 in size); use 0", .point.x, .point.y)]
+    TinyCoordinate {
+        /// "hold" or "milestone".
+        what: &'static str,
+        /// The hold's index in the wall's list, or the milestone's id.
+        index: usize,
+        /// Its position.
+        point: Vec2,
+    },
+    /// More milestones asked for than a roadmap holds.
+    #[error("{count} milestones asked for (holds and samples); a roadmap holds at most {max}")]
+    TooManyMilestones {
+        /// How many were asked for (saturating).
+        count: usize,
+        /// [`crate::MAX_MILESTONES`].
+        max: usize,
+    },
     /// The wall has no milestones at all.
     #[error("the wall is empty: it has no holds and sampling placed no milestones")]
     EmptyWall,
@@ -140,6 +159,20 @@ pub enum PlannerError {
         /// The offending cost.
         cost: f32,
     },
+}
+
+/// A finite point whose coordinates spade's triangulation accepts.
+pub(crate) fn check_placeable(
+    what: &'static str,
+    index: usize,
+    point: Vec2,
+) -> Result<(), PlannerError> {
+    check_point(what, point)?;
+    if spade::validate_coordinate(point.x).is_err() || spade::validate_coordinate(point.y).is_err()
+    {
+        return Err(PlannerError::TinyCoordinate { what, index, point });
+    }
+    Ok(())
 }
 
 pub(crate) fn check_point(what: &'static str, point: Vec2) -> Result<(), PlannerError> {

@@ -28,7 +28,7 @@ use rand_pcg::Pcg64;
 use spade::handles::FixedVertexHandle;
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
-use crate::error::check_point;
+use crate::error::{check_placeable, check_point};
 use crate::{Obstacle, Obstacles, PlannerError};
 
 /// A milestone's stable identifier. Hand-placed holds get ids `0..holds.len()` in order,
@@ -107,6 +107,9 @@ impl RoadmapParams {
         Ok(())
     }
 }
+
+/// The most milestones (holds, samples and added ones) a roadmap holds: 16,777,216.
+pub const MAX_MILESTONES: usize = 1 << 24;
 
 /// Seeded uniform sampling of milestones in a rectangle, at least `min_spacing` apart
 /// (from each other and from the hand-placed holds), outside every obstacle.
@@ -576,8 +579,18 @@ impl Roadmap {
     pub fn build(wall: &Wall, params: RoadmapParams) -> Result<Self, PlannerError> {
         params.validate()?;
         let obstacles = Obstacles::new(wall.obstacles.clone())?;
-        for &h in &wall.holds {
-            check_point("hold", h)?;
+        for (hold, &h) in wall.holds.iter().enumerate() {
+            check_placeable("hold", hold, h)?;
+        }
+        let asked = wall
+            .holds
+            .len()
+            .saturating_add(wall.sampling.map_or(0, |s| s.count));
+        if asked > MAX_MILESTONES {
+            return Err(PlannerError::TooManyMilestones {
+                count: asked,
+                max: MAX_MILESTONES,
+            });
         }
         for (hold, &p) in wall.holds.iter().enumerate() {
             if let Some(obstacle) = obstacles.containing(p) {
@@ -1306,7 +1319,13 @@ impl Roadmap {
     }
 
     fn insert_at(&mut self, id: MilestoneId, p: Vec2) -> Result<Changes, PlannerError> {
-        check_point("milestone", p)?;
+        check_placeable("milestone", id.index(), p)?;
+        if self.slots.len() >= MAX_MILESTONES {
+            return Err(PlannerError::TooManyMilestones {
+                count: self.slots.len() + 1,
+                max: MAX_MILESTONES,
+            });
+        }
         if let Some(obstacle) = self.obstacles.containing(p) {
             return Err(PlannerError::InsideObstacle { point: p, obstacle });
         }

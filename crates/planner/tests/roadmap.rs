@@ -4,7 +4,10 @@ mod common;
 
 use common::{random_roadmap, random_wall};
 use glam::Vec2;
-use planner::{MilestoneId, Obstacle, PlannerError, Roadmap, RoadmapParams, Role, Sampling, Wall};
+use planner::{
+    MAX_MILESTONES, MilestoneId, Obstacle, PlannerError, Roadmap, RoadmapParams, Role, Sampling,
+    Wall,
+};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -373,5 +376,70 @@ fn sampled_walls_respect_spacing() {
         for b in &positions[i + 1..] {
             assert!(a.distance(*b) >= 1.0);
         }
+    }
+}
+
+#[test]
+fn a_hold_too_near_zero_for_the_triangulation_is_named() {
+    let wall = Wall {
+        holds: vec![Vec2::new(0.0, -5.0), Vec2::new(1e-44, 5.0)],
+        ..Default::default()
+    };
+    let err = Roadmap::build(&wall, RoadmapParams::default()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            PlannerError::TinyCoordinate {
+                what: "hold",
+                index: 1,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(err.to_string().starts_with("hold 1 at ("), "{err}");
+    // A milestone added later is refused the same way; the roadmap is untouched.
+    let wall = Wall {
+        holds: vec![Vec2::new(0.0, -5.0), Vec2::new(0.0, 5.0)],
+        ..Default::default()
+    };
+    let mut roadmap = Roadmap::build(&wall, RoadmapParams::default()).unwrap();
+    let err = roadmap.add_milestone(Vec2::new(3.0, 1e-44)).unwrap_err();
+    assert!(matches!(
+        err,
+        PlannerError::TinyCoordinate {
+            what: "milestone",
+            index: 2,
+            ..
+        }
+    ));
+    assert_eq!(roadmap.milestone_count(), 2);
+}
+
+#[test]
+fn more_milestones_than_a_roadmap_holds_is_an_error_not_a_panic() {
+    for count in [usize::MAX, MAX_MILESTONES] {
+        let wall = Wall {
+            holds: vec![Vec2::ZERO],
+            sampling: Some(Sampling {
+                count,
+                min: Vec2::splat(-10.0),
+                max: Vec2::splat(10.0),
+                min_spacing: 1.0,
+                seed: 1,
+            }),
+            ..Default::default()
+        };
+        let err = Roadmap::build(&wall, RoadmapParams::default()).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                PlannerError::TooManyMilestones {
+                    max: MAX_MILESTONES,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
     }
 }
