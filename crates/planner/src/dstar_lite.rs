@@ -245,6 +245,8 @@ pub struct DStarLite {
     expansions: u64,
     /// Edges this climber found unusable, as undirected pairs.
     cut_edges: std::collections::BTreeSet<(u32, u32)>,
+    /// The [`Roadmap::lineage`] it was made on.
+    lineage: u64,
 }
 
 impl DStarLite {
@@ -274,6 +276,7 @@ impl DStarLite {
             nodes: vec![Node::default(); n],
             expansions: 0,
             cut_edges: std::collections::BTreeSet::new(),
+            lineage: roadmap.lineage(),
         };
         planner.reset(roadmap);
         Ok(planner)
@@ -304,6 +307,18 @@ impl DStarLite {
         self.compute(roadmap);
     }
 
+    /// [`PlannerError::ForeignRoadmap`] unless `roadmap` is of this planner's lineage.
+    fn check(&self, roadmap: &Roadmap) -> Result<(), PlannerError> {
+        if roadmap.lineage() == self.lineage {
+            Ok(())
+        } else {
+            Err(PlannerError::ForeignRoadmap {
+                planner: self.lineage,
+                roadmap: roadmap.lineage(),
+            })
+        }
+    }
+
     /// The climber's current milestone.
     #[must_use]
     pub fn start(&self) -> MilestoneId {
@@ -329,10 +344,10 @@ impl DStarLite {
     }
 
     /// The next milestone on the shortest path (the goal itself when already there), or
-    /// `None` when no path is left: what a climber needs each move, in O(degree).
+    /// `None` when no path is left (or `roadmap` is not the one this planner was made on): what a climber needs each move, in O(degree).
     #[must_use]
     pub fn next_milestone(&self, roadmap: &Roadmap) -> Option<MilestoneId> {
-        if !self.nodes[self.start.index()].g.is_finite() {
+        if self.check(roadmap).is_err() || !self.nodes[self.start.index()].g.is_finite() {
             return None;
         }
         if self.start == self.goal {
@@ -360,10 +375,10 @@ impl DStarLite {
     }
 
     /// The shortest path from the current milestone to the goal, read off the search, or
-    /// `None` when there is none.
+    /// `None` when there is none (or `roadmap` is not the one this planner was made on).
     #[must_use]
     pub fn path(&self, roadmap: &Roadmap) -> Option<Path> {
-        if !self.nodes[self.start.index()].g.is_finite() {
+        if self.check(roadmap).is_err() || !self.nodes[self.start.index()].g.is_finite() {
             return None;
         }
         let mut milestones = vec![self.start];
@@ -386,8 +401,10 @@ impl DStarLite {
     /// to cover it.
     ///
     /// # Errors
-    /// [`PlannerError::UnknownMilestone`].
+    /// [`PlannerError::UnknownMilestone`], or [`PlannerError::ForeignRoadmap`] for a roadmap
+    /// this planner was not made on.
     pub fn move_to(&mut self, roadmap: &Roadmap, to: MilestoneId) -> Result<(), PlannerError> {
+        self.check(roadmap)?;
         if !roadmap.contains(to) {
             return Err(PlannerError::UnknownMilestone(to));
         }
@@ -402,7 +419,8 @@ impl DStarLite {
     /// now costs infinity for this planner, and the path is repaired.
     ///
     /// # Errors
-    /// [`PlannerError::UnknownMilestone`].
+    /// [`PlannerError::UnknownMilestone`], or [`PlannerError::ForeignRoadmap`] for a roadmap
+    /// this planner was not made on.
     pub fn block(&mut self, roadmap: &Roadmap, id: MilestoneId) -> Result<(), PlannerError> {
         self.set_blocked(roadmap, id, true)
     }
@@ -410,7 +428,8 @@ impl DStarLite {
     /// Undoes [`DStarLite::block`].
     ///
     /// # Errors
-    /// [`PlannerError::UnknownMilestone`].
+    /// [`PlannerError::UnknownMilestone`], or [`PlannerError::ForeignRoadmap`] for a roadmap
+    /// this planner was not made on.
     pub fn unblock(&mut self, roadmap: &Roadmap, id: MilestoneId) -> Result<(), PlannerError> {
         self.set_blocked(roadmap, id, false)
     }
@@ -438,7 +457,8 @@ impl DStarLite {
     /// ```
     ///
     /// # Errors
-    /// [`PlannerError::UnknownMilestone`].
+    /// [`PlannerError::UnknownMilestone`], or [`PlannerError::ForeignRoadmap`] for a roadmap
+    /// this planner was not made on.
     pub fn block_edge(
         &mut self,
         roadmap: &Roadmap,
@@ -451,7 +471,8 @@ impl DStarLite {
     /// Undoes [`DStarLite::block_edge`].
     ///
     /// # Errors
-    /// [`PlannerError::UnknownMilestone`].
+    /// [`PlannerError::UnknownMilestone`], or [`PlannerError::ForeignRoadmap`] for a roadmap
+    /// this planner was not made on.
     pub fn unblock_edge(
         &mut self,
         roadmap: &Roadmap,
@@ -491,6 +512,7 @@ impl DStarLite {
         b: MilestoneId,
         blocked: bool,
     ) -> Result<(), PlannerError> {
+        self.check(roadmap)?;
         for id in [a, b] {
             if !roadmap.contains(id) {
                 return Err(PlannerError::UnknownMilestone(id));
@@ -540,6 +562,7 @@ impl DStarLite {
         id: MilestoneId,
         blocked: bool,
     ) -> Result<(), PlannerError> {
+        self.check(roadmap)?;
         if !roadmap.contains(id) {
             return Err(PlannerError::UnknownMilestone(id));
         }
@@ -582,8 +605,10 @@ impl DStarLite {
     ///
     /// # Errors
     /// [`PlannerError::UnknownMilestone`] when the goal or the current milestone was
-    /// removed; plan anew with [`DStarLite::new`] then.
+    /// removed; plan anew with [`DStarLite::new`] then. [`PlannerError::ForeignRoadmap`]
+    /// for a roadmap this planner was not made on.
     pub fn apply(&mut self, roadmap: &Roadmap, changes: &Changes) -> Result<(), PlannerError> {
+        self.check(roadmap)?;
         for id in [self.goal, self.start] {
             if !roadmap.contains(id) {
                 return Err(PlannerError::UnknownMilestone(id));

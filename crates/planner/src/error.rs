@@ -86,6 +86,17 @@ pub enum PlannerError {
         /// Its position.
         point: Vec2,
     },
+    /// A [`crate::DStarLite`] planner was used with a roadmap other than the one it was
+    /// made on (or a clone or edit of it).
+    #[error(
+        "this D* Lite planner was made on roadmap {planner}, not on roadmap {roadmap}; make a planner per roadmap"
+    )]
+    ForeignRoadmap {
+        /// The planner's roadmap lineage.
+        planner: u64,
+        /// The roadmap's.
+        roadmap: u64,
+    },
     /// More milestones asked for than a roadmap holds.
     #[error("{count} milestones asked for (holds and samples); a roadmap holds at most {max}")]
     TooManyMilestones {

@@ -375,6 +375,17 @@ pub struct Roadmap {
     buckets: Buckets,
     cost_fn: CostFn,
     min_cost_ratio: f32,
+    /// Which build this roadmap descends from (clones and edits keep it): a [`DStarLite`]
+    /// planner is tied to it.
+    ///
+    /// [`DStarLite`]: crate::DStarLite
+    lineage: u64,
+}
+
+/// A fresh [`Roadmap::lineage`] for each build.
+fn next_lineage() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl PartialEq for Roadmap {
@@ -561,6 +572,14 @@ impl SpacingGrid {
 }
 
 impl Roadmap {
+    /// Which build this roadmap descends from: every [`Roadmap::build`] (and every
+    /// deserialized roadmap) gets a new one, clones and edits keep it. A
+    /// [`DStarLite`](crate::DStarLite) planner answers only to roadmaps of its own lineage.
+    #[must_use]
+    pub fn lineage(&self) -> u64 {
+        self.lineage
+    }
+
     /// Builds the roadmap of a wall: holds and sampled milestones, Delaunay candidate
     /// edges filtered by length and obstacles, and connected components.
     ///
@@ -678,6 +697,7 @@ impl Roadmap {
             buckets,
             cost_fn: length_cost,
             min_cost_ratio: 1.0,
+            lineage: next_lineage(),
         };
         if roadmap.slots.iter().any(Option::is_none) {
             // spade merged an exact duplicate (sampling with no spacing): index only the
@@ -710,6 +730,7 @@ impl Roadmap {
             buckets: Buckets::default(),
             cost_fn: length_cost,
             min_cost_ratio: 1.0,
+            lineage: next_lineage(),
         };
         roadmap.rebuild_buckets();
         roadmap

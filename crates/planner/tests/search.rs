@@ -432,3 +432,49 @@ fn dstar_lite_matches_dijkstra_after_edge_blocks() {
     }
     assert!(checks > 600, "only {checks} checks");
 }
+
+#[test]
+fn a_dstar_lite_planner_answers_only_to_its_own_roadmap() {
+    let line = |n: usize| planner::Wall {
+        holds: (0..n).map(|i| Vec2::new(0.0, 10.0 * i as f32)).collect(),
+        ..Default::default()
+    };
+    let params = planner::RoadmapParams {
+        max_edge: 12.0,
+        ..Default::default()
+    };
+    let big = planner::Roadmap::build(&line(20), params).unwrap();
+    let small = planner::Roadmap::build(&line(3), params).unwrap();
+    let mut planner = DStarLite::new(&big, MilestoneId(0), MilestoneId(19)).unwrap();
+    // Another roadmap: every call says so (or finds no path) instead of indexing out of
+    // bounds.
+    assert!(planner.path(&small).is_none());
+    assert!(planner.next_milestone(&small).is_none());
+    for err in [
+        planner.move_to(&small, MilestoneId(1)).unwrap_err(),
+        planner.block(&small, MilestoneId(1)).unwrap_err(),
+        planner.unblock(&small, MilestoneId(1)).unwrap_err(),
+        planner
+            .block_edge(&small, MilestoneId(0), MilestoneId(1))
+            .unwrap_err(),
+        planner
+            .unblock_edge(&small, MilestoneId(0), MilestoneId(1))
+            .unwrap_err(),
+        planner
+            .apply(&small, &planner::Changes::default())
+            .unwrap_err(),
+    ] {
+        assert!(
+            matches!(err, planner::PlannerError::ForeignRoadmap { .. }),
+            "{err:?}"
+        );
+    }
+    // A clone (and an edit of it) is the same roadmap's lineage: the planner goes on.
+    let mut edited = big.clone();
+    let (_, changes) = edited.add_milestone(Vec2::new(5.0, 5.0)).unwrap();
+    planner.apply(&edited, &changes).unwrap();
+    assert_eq!(
+        planner.path(&edited).unwrap().milestones.last(),
+        Some(&MilestoneId(19))
+    );
+}
