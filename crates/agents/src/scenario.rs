@@ -696,9 +696,10 @@ impl Scenario {
         let size = b1 - b0;
         let (lo, hi) = (b0 - size, b1 + size);
         let diagonal = size.length();
+        // A coordinate that is not finite is the planner's to name (`planner_obstacles`).
         let near = |p: Point| {
             let p = v(p);
-            p.cmpge(lo).all() && p.cmple(hi).all()
+            !p.is_finite() || (p.cmpge(lo).all() && p.cmple(hi).all())
         };
         for (i, o) in self.obstacles.iter().enumerate() {
             let (points, sizes): (&[Point], [f32; 2]) = match o {

@@ -321,6 +321,10 @@ fn bad_files_give_their_own_clear_messages() {
             "obstacle 0: (0, 1e30) lies far outside the bounds (-50, -50) to (50, 50)",
         ),
         (
+            GOOD.replace("center: (30, 30)", "center: (NaN, 30)"),
+            "obstacle 0: circle centre (NaN, 30) is not finite",
+        ),
+        (
             GOOD.replace("radius: 5,", "radius: 1e9,"),
             "obstacle 0: size 1e9 is larger than the wall's diagonal 141.4",
         ),
