@@ -155,8 +155,9 @@ impl Roadmap {
     }
 
     /// As [`Roadmap::astar`], treating the milestones for which `blocked` returns `true` as
-    /// absent (a climber's private knowledge of slippery holds). The start and goal are
-    /// never treated as blocked.
+    /// absent (a climber's private knowledge of slippery holds). The rule is
+    /// [`DStarLite`](crate::DStarLite)'s: a blocked milestone is absent even as the start
+    /// or the goal, so a blocked start or goal has no path (`Ok(None)`).
     ///
     /// # Errors
     /// [`PlannerError::UnknownMilestone`].
@@ -172,7 +173,7 @@ impl Roadmap {
         if !self.contains(start) {
             return Err(PlannerError::UnknownMilestone(start));
         }
-        if !self.connected(start, goal) {
+        if !self.connected(start, goal) || blocked(start) || blocked(goal) {
             return Ok(None);
         }
         let scale = self.safe_heuristic_scale(&[], goal_position);
@@ -189,7 +190,7 @@ impl Roadmap {
             },
             |u, out| {
                 for e in self.neighbors(MilestoneId(u as u32)) {
-                    if e.to == goal || !blocked(e.to) {
+                    if !blocked(e.to) {
                         out.push((e.to.index(), f64::from(e.cost)));
                     }
                 }

@@ -167,10 +167,29 @@ pub struct Wall {
 /// is scaled by the smallest cost-to-length ratio on the roadmap).
 pub type CostFn = fn(Vec2, Vec2) -> f32;
 
-/// The default edge cost: Euclidean length.
+/// The default edge cost: Euclidean length (worked out in f64, so holds more than
+/// 1.8e19 apart get their length, not infinity).
 #[must_use]
 pub fn length_cost(a: Vec2, b: Vec2) -> f32 {
-    a.distance(b)
+    span(a, b)
+}
+
+/// The distance between two points, without the f32 overflow of squaring large offsets
+/// (f32 where that is finite, so ordinary walls keep their exact lengths).
+#[expect(
+    clippy::cast_possible_truncation,
+    reason = "at most sqrt(2) times f32::MAX"
+)]
+pub(crate) fn span(a: Vec2, b: Vec2) -> f32 {
+    let d = a.distance(b);
+    if d.is_finite() {
+        return d;
+    }
+    let (dx, dy) = (
+        f64::from(b.x) - f64::from(a.x),
+        f64::from(b.y) - f64::from(a.y),
+    );
+    (dx * dx + dy * dy).sqrt() as f32
 }
 
 /// One end of an edge, with the edge's cost.
@@ -810,7 +829,7 @@ impl Roadmap {
             let (a, b) = (va.data().id, vb.data().id);
             // Exact: the f64 positions were made from these f32 ones.
             let (pa, pb) = (vec2(va.data().position), vec2(vb.data().position));
-            let length = pa.distance(pb);
+            let length = span(pa, pb);
             if length < min || length > max {
                 continue;
             }
@@ -884,7 +903,7 @@ impl Roadmap {
             return Ok(None);
         }
         let (pa, pb) = (sa.position, sb.position);
-        let length = pa.distance(pb);
+        let length = span(pa, pb);
         if length < self.params.min_edge
             || length > self.params.max_edge
             || self.obstacles.blocks(pa, pb)
@@ -917,7 +936,7 @@ impl Roadmap {
         lists[a.index()].push(Edge { to: b, cost });
         lists[b.index()].push(Edge { to: a, cost });
         if let (Some(pa), Some(pb)) = (self.position(a), self.position(b)) {
-            let length = pa.distance(pb);
+            let length = span(pa, pb);
             if length > 0.0 {
                 self.min_cost_ratio = self.min_cost_ratio.min(cost / length);
             }
@@ -954,7 +973,7 @@ impl Roadmap {
             };
             for e in self.adj(MilestoneId(i as u32)) {
                 if let Some(pb) = self.position(e.to) {
-                    let length = pa.distance(pb);
+                    let length = span(pa, pb);
                     if length > 0.0 {
                         ratio = ratio.min(e.cost / length);
                     }
@@ -1209,7 +1228,7 @@ impl Roadmap {
         for id in near {
             let Some(slot) = self.slot(id) else { continue };
             if slot.inside_obstacle
-                || slot.position.distance(p) > self.params.max_edge
+                || span(slot.position, p) > self.params.max_edge
                 || self.obstacles.blocks(p, slot.position)
             {
                 continue;
@@ -1436,7 +1455,7 @@ impl Roadmap {
 
     fn extra_allowed(&self, a: MilestoneId, b: MilestoneId) -> bool {
         self.params.extra_edges
-            && matches!((self.position(a), self.position(b)), (Some(pa), Some(pb)) if pa.distance(pb) <= self.params.max_edge)
+            && matches!((self.position(a), self.position(b)), (Some(pa), Some(pb)) if span(pa, pb) <= self.params.max_edge)
     }
 
     /// Removes a milestone and its edges, and connects the neighbours the triangulation now

@@ -443,3 +443,23 @@ fn more_milestones_than_a_roadmap_holds_is_an_error_not_a_panic() {
         );
     }
 }
+
+#[test]
+fn holds_far_apart_get_their_edge() {
+    // Squared in f32, an offset of 2e19 overflows to infinity and the edge was dropped.
+    let wall = Wall {
+        holds: vec![Vec2::ZERO, Vec2::new(2e19, 0.0)],
+        ..Default::default()
+    };
+    let params = RoadmapParams {
+        max_edge: 3e19,
+        ..Default::default()
+    };
+    let roadmap = Roadmap::build(&wall, params).unwrap();
+    assert!(roadmap.connected(MilestoneId(0), MilestoneId(1)));
+    let path = roadmap
+        .astar(MilestoneId(0), MilestoneId(1))
+        .unwrap()
+        .unwrap();
+    assert!((path.cost / 2e19 - 1.0).abs() < 1e-6, "{}", path.cost);
+}

@@ -478,3 +478,39 @@ fn a_dstar_lite_planner_answers_only_to_its_own_roadmap() {
         Some(&MilestoneId(19))
     );
 }
+
+#[test]
+fn astar_avoiding_and_dstar_lite_agree_on_a_blocked_start_or_goal() {
+    let wall = planner::Wall {
+        holds: (0..5).map(|i| Vec2::new(0.0, 10.0 * i as f32)).collect(),
+        ..Default::default()
+    };
+    let roadmap = planner::Roadmap::build(
+        &wall,
+        planner::RoadmapParams {
+            max_edge: 12.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (start, goal) = (MilestoneId(0), MilestoneId(4));
+    for blocked in [start, goal, MilestoneId(2)] {
+        let astar = roadmap
+            .astar_avoiding(start, goal, |m| m == blocked)
+            .unwrap();
+        let mut dstar = DStarLite::new(&roadmap, start, goal).unwrap();
+        dstar.block(&roadmap, blocked).unwrap();
+        assert!(astar.is_none(), "A* found a way past blocked {blocked:?}");
+        assert!(
+            dstar.path(&roadmap).is_none(),
+            "D* Lite found a way past {blocked:?}"
+        );
+    }
+    // Nothing blocked: both find the line.
+    let astar = roadmap
+        .astar_avoiding(start, goal, |_| false)
+        .unwrap()
+        .unwrap();
+    let dstar = DStarLite::new(&roadmap, start, goal).unwrap();
+    assert_eq!(dstar.path(&roadmap).unwrap().milestones, astar.milestones);
+}
