@@ -636,6 +636,7 @@ impl Scenario {
             return Err(Invalid("no agents: add at least one climber".into()));
         }
         let obstacles = self.planner_obstacles()?;
+        let diagonal = v(self.bounds.max).distance(v(self.bounds.min));
         for (i, a) in self.agents.iter().enumerate() {
             if self.agents[..i].iter().any(|b| b.name == a.name) {
                 return Err(Invalid(format!(
@@ -647,7 +648,7 @@ impl Scenario {
                 .solver
                 .parse()
                 .map_err(|e: ik::UnknownSolver| Invalid(format!("agent '{}': {e}", a.name)))?;
-            check_body(&a.name, &a.body, solver)?;
+            check_body(&a.name, &a.body, solver, diagonal)?;
             if !(a.energy.is_finite() && a.energy > 0.0) {
                 return Err(Invalid(format!(
                     "agent '{}': energy {} must be finite and > 0",
@@ -756,10 +757,19 @@ impl Scenario {
     }
 }
 
-fn check_links(name: &str, what: &str, links: &[f32]) -> Result<(), AgentError> {
+/// The most links a limb may have: what the batched IK takes.
+pub const MAX_LINKS: usize = ik::batch::ChainBatch::MAX_LINKS;
+
+fn check_links(name: &str, what: &str, links: &[f32], diagonal: f32) -> Result<(), AgentError> {
     if links.is_empty() {
         return Err(AgentError::Invalid(format!(
             "agent '{name}': {what} has no links"
+        )));
+    }
+    if links.len() > MAX_LINKS {
+        return Err(AgentError::Invalid(format!(
+            "agent '{name}': {what} has {} links; a limb has at most {MAX_LINKS}",
+            links.len()
         )));
     }
     if let Some((i, l)) = links
@@ -771,26 +781,43 @@ fn check_links(name: &str, what: &str, links: &[f32]) -> Result<(), AgentError> 
             "agent '{name}': {what} link {i} has length {l}; lengths must be finite and > 0"
         )));
     }
+    let reach: f32 = links.iter().sum();
+    if reach > diagonal {
+        return Err(AgentError::Invalid(format!(
+            "agent '{name}': {what} reaches {}, more than the wall's diagonal {diagonal:.1}",
+            num(reach)
+        )));
+    }
     Ok(())
 }
 
-fn check_body(name: &str, body: &BodySpec, solver: ik::Solver) -> Result<(), AgentError> {
+fn check_body(
+    name: &str,
+    body: &BodySpec,
+    solver: ik::Solver,
+    diagonal: f32,
+) -> Result<(), AgentError> {
     let positive = |what: &str, x: f32| {
-        if x.is_finite() && x > 0.0 {
-            Ok(())
-        } else {
+        if !(x.is_finite() && x > 0.0) {
             Err(AgentError::Invalid(format!(
                 "agent '{name}': {what} {x} must be finite and > 0"
             )))
+        } else if x > diagonal {
+            Err(AgentError::Invalid(format!(
+                "agent '{name}': {what} {} is more than the wall's diagonal {diagonal:.1}",
+                num(x)
+            )))
+        } else {
+            Ok(())
         }
     };
     let limb = match body {
         BodySpec::Cartwheel { links } | BodySpec::Worm { links } => {
-            check_links(name, "the body", links)?;
+            check_links(name, "the body", links, diagonal)?;
             links.len()
         }
         BodySpec::TwoArm { arm, neck_offset } => {
-            check_links(name, "the arm", arm)?;
+            check_links(name, "the arm", arm, diagonal)?;
             positive("neck_offset", *neck_offset)?;
             arm.len()
         }
@@ -801,13 +828,20 @@ fn check_body(name: &str, body: &BodySpec, solver: ik::Solver) -> Result<(), Age
             neck_offset,
             leg_offset,
         } => {
-            check_links(name, "the arm", arm)?;
-            check_links(name, "the leg", leg)?;
+            check_links(name, "the arm", arm, diagonal)?;
+            check_links(name, "the leg", leg, diagonal)?;
             positive("body", *body)?;
             positive("neck_offset", *neck_offset)?;
             if !(leg_offset.0.is_finite() && leg_offset.1.is_finite()) {
                 return Err(AgentError::Invalid(format!(
                     "agent '{name}': leg_offset is not finite"
+                )));
+            }
+            if leg_offset.0.abs() > diagonal || leg_offset.1.abs() > diagonal {
+                return Err(AgentError::Invalid(format!(
+                    "agent '{name}': leg_offset ({}, {}) reaches past the wall's diagonal {diagonal:.1}",
+                    num(leg_offset.0),
+                    num(leg_offset.1)
                 )));
             }
             if solver == ik::Solver::ClosedForm && leg.len() != 2 {

@@ -321,6 +321,17 @@ fn bad_files_give_their_own_clear_messages() {
             "obstacle 0: (0, 1e30) lies far outside the bounds (-50, -50) to (50, 50)",
         ),
         (
+            GOOD.replace("links: [6, 6]", "links: [6, 3e38]"),
+            "agent 'a': the body reaches 3e38, more than the wall's diagonal 141.4",
+        ),
+        (
+            GOOD.replace(
+                "links: [6, 6]",
+                &format!("links: [{}]", ["1"; 33].join(", ")),
+            ),
+            "agent 'a': the body has 33 links; a limb has at most 32",
+        ),
+        (
             GOOD.replace("center: (30, 30)", "center: (NaN, 30)"),
             "obstacle 0: circle centre (NaN, 30) is not finite",
         ),
@@ -498,6 +509,11 @@ fn limits_hold_at_their_edges() {
     assert!(Scenario::from_ron(&near, "near.ron").is_ok());
     let far = GOOD.replace("center: (30, 30)", "center: (151, 30)");
     assert!(Scenario::from_ron(&far, "far.ron").is_err());
+    // A limb may reach across the wall's diagonal (141.4 here), not further; 32 links.
+    let reach = |links: &str| GOOD.replace("links: [6, 6]", &format!("links: [{links}]"));
+    assert!(Scenario::from_ron(&reach("70, 71"), "r.ron").is_ok());
+    assert!(Scenario::from_ron(&reach("70, 72"), "r.ron").is_err());
+    assert!(Scenario::from_ron(&reach(&["1"; 32].join(", ")), "r.ron").is_ok());
     // Colours from 0 to 1, ends included.
     let c = |col: &str| {
         GOOD.replace(
