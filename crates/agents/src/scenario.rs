@@ -17,6 +17,10 @@ pub const FORMAT_VERSION: u32 = 1;
 /// The most milestones a scenario may ask the roadmap to sample.
 pub const MAX_SAMPLES: usize = 1_000_000;
 
+/// The most roadmap edges a scenario's build may be expected to make (with
+/// `extra_edges`, see [`Scenario::validate`]).
+pub const MAX_EDGES: usize = 20_000_000;
+
 /// The largest coordinate a wall may use: its bounds lie within `±MAX_COORD` on both axes.
 pub const MAX_COORD: f32 = 1e6;
 
@@ -615,6 +619,7 @@ impl Scenario {
                 self.roadmap.samples
             )));
         }
+        self.check_roadmap_size()?;
         if !(0.0..=1.0).contains(&self.slip_probability) {
             return Err(Invalid(format!(
                 "slip_probability {} must be between 0 and 1",
@@ -686,6 +691,37 @@ impl Scenario {
                     a.name, a.start
                 )));
             }
+        }
+        Ok(())
+    }
+
+    /// With `extra_edges`, every pair of milestones within `max_edge` is an edge: a build
+    /// whose expected edge count passes [`MAX_EDGES`] is refused up front, before it runs
+    /// for minutes. The milestones counted are the holds and the samples that fit
+    /// `min_spacing` apart (hexagonal packing) in the bounds.
+    fn check_roadmap_size(&self) -> Result<(), AgentError> {
+        let r = &self.roadmap;
+        if !r.extra_edges || !r.max_edge.is_finite() || !r.min_spacing.is_finite() {
+            return Ok(());
+        }
+        let (b0, b1) = (v(self.bounds.min), v(self.bounds.max));
+        let area = f64::from(b1.x - b0.x) * f64::from(b1.y - b0.y);
+        let spacing = f64::from(r.min_spacing);
+        let fit = if spacing > 0.0 {
+            area / (0.866 * spacing * spacing)
+        } else {
+            f64::INFINITY
+        };
+        let n = self.holds.len() as f64 + (r.samples as f64).min(fit);
+        let reach = f64::from(r.max_edge);
+        let disc = std::f64::consts::PI * reach * reach;
+        let edges = n * (n / area * disc).min(n) / 2.0;
+        if edges > MAX_EDGES as f64 {
+            return Err(AgentError::Invalid(format!(
+                "roadmap: with extra_edges, about {edges:.1e} edges (about {n:.0} milestones, each within max_edge {} of {:.0} others) is more than the {MAX_EDGES} this build allows; lower samples or max_edge, raise min_spacing, or set extra_edges: false",
+                r.max_edge,
+                (n / area * disc).min(n)
+            )));
         }
         Ok(())
     }

@@ -332,6 +332,13 @@ fn bad_files_give_their_own_clear_messages() {
             "agent 'a': the body has 33 links; a limb has at most 32",
         ),
         (
+            GOOD.replace(
+                "roadmap: (max_edge: 12)",
+                "roadmap: (samples: 1000000, min_spacing: 0, min_edge: 3, max_edge: 7, extra_edges: true)",
+            ),
+            "roadmap: with extra_edges, about 7.7e9 edges (about 1000003 milestones, each within max_edge 7 of 15394 others)",
+        ),
+        (
             GOOD.replace("center: (30, 30)", "center: (NaN, 30)"),
             "obstacle 0: circle centre (NaN, 30) is not finite",
         ),
