@@ -1366,6 +1366,8 @@ impl World {
                         .any(|o| o.distance_to_segment(w[0], w[1]) <= TICK_CLEARANCE)
                 })
             };
+            // Whether `pose` is already known to clear the rock.
+            let mut clear = false;
             if let Some(target) = grip_position(&self.roadmap, limb.grip) {
                 // The batch solved this limb at the start of the tick. Its pose is taken if
                 // it reached, kept the bend and is clear; else the scalar solve from last
@@ -1381,7 +1383,8 @@ impl World {
                     a.stats.stalls += r.stalls;
                     a.residual = r.distance;
                 }
-                if !reached || (!obstacles.is_empty() && touches(pose, &mut scratch.points)) {
+                clear = reached && (obstacles.is_empty() || !touches(pose, &mut scratch.points));
+                if !clear {
                     let mut moved = limb.chain.clone();
                     reached = moved.set_base(base).is_ok()
                         && gait::hold_pose(&moved, target, a.solver).is_some_and(|p| {
@@ -1401,7 +1404,7 @@ impl World {
                     }
                 }
             }
-            if !obstacles.is_empty() && touches(pose, &mut scratch.points) {
+            if !clear && !obstacles.is_empty() && touches(pose, &mut scratch.points) {
                 ok = false;
             }
         }
