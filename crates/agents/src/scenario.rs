@@ -583,7 +583,8 @@ impl Scenario {
                 num(b1.1)
             )));
         }
-        self.check_obstacles_near_bounds()?;
+        let diagonal = v(b1).distance(v(b0));
+        self.check_obstacles_near_bounds(diagonal)?;
         for (i, h) in self.holds.iter().enumerate() {
             if !finite(h.pos) {
                 return Err(Invalid(format!(
@@ -641,7 +642,6 @@ impl Scenario {
             return Err(Invalid("no agents: add at least one climber".into()));
         }
         let obstacles = self.planner_obstacles()?;
-        let diagonal = v(self.bounds.max).distance(v(self.bounds.min));
         for (i, a) in self.agents.iter().enumerate() {
             if self.agents[..i].iter().any(|b| b.name == a.name) {
                 return Err(Invalid(format!(
@@ -728,11 +728,10 @@ impl Scenario {
 
     /// Every obstacle's ends or centre lie within the bounds grown by their own width and
     /// height on every side, and its radius and margin are at most the bounds' diagonal.
-    fn check_obstacles_near_bounds(&self) -> Result<(), AgentError> {
+    fn check_obstacles_near_bounds(&self, diagonal: f32) -> Result<(), AgentError> {
         let (b0, b1) = (v(self.bounds.min), v(self.bounds.max));
         let size = b1 - b0;
         let (lo, hi) = (b0 - size, b1 + size);
-        let diagonal = size.length();
         // A coordinate that is not finite is the planner's to name (`planner_obstacles`).
         let near = |p: Point| {
             let p = v(p);
