@@ -371,43 +371,69 @@ pub fn simulate(
     options: &RunOptions,
     mut progress: impl FnMut(f32),
 ) -> Result<RunOutcome, agents::AgentError> {
-    use std::io::Write as _;
     let scenario = Scenario::load(&options.wall)?;
     let mut world = World::new(scenario, options.seed)?;
-    let io_error = |path: &PathBuf, e: &std::io::Error| agents::AgentError::Io {
-        file: path.clone(),
-        message: e.to_string(),
-    };
-    let mut trace = match &options.trace {
-        Some(path) => Some((
-            path,
-            std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| io_error(path, &e))?),
-        )),
-        None => None,
-    };
-    let mut lines = String::new();
-    let mut write =
-        |world: &World, trace: &mut Option<(&PathBuf, std::io::BufWriter<std::fs::File>)>| {
-            if let Some((path, out)) = trace {
-                lines.clear();
-                world.write_trace(&mut lines);
-                out.write_all(lines.as_bytes())
-                    .map_err(|e| io_error(path, &e))?;
-            }
-            Ok::<(), agents::AgentError>(())
-        };
-    write(&world, &mut trace)?;
+    let mut trace = options
+        .trace
+        .as_deref()
+        .map(TraceFile::create)
+        .transpose()?;
+    if let Some(t) = trace.as_mut() {
+        t.write(&world)?;
+    }
     while !world.is_over() && world.time() < options.max_seconds {
         world.tick();
-        write(&world, &mut trace)?;
+        if let Some(t) = trace.as_mut() {
+            t.write(&world)?;
+        }
         if world.ticks() % 60 == 0 {
             progress(world.time());
         }
     }
-    if let Some((path, mut out)) = trace {
-        out.flush().map_err(|e| io_error(path, &e))?;
+    if let Some(t) = trace {
+        t.finish()?;
     }
     Ok(RunOutcome { world })
+}
+
+/// A trace file written tick by tick through a buffer.
+struct TraceFile<'a> {
+    path: &'a std::path::Path,
+    out: std::io::BufWriter<std::fs::File>,
+    /// One tick's lines, reused.
+    lines: String,
+}
+
+impl<'a> TraceFile<'a> {
+    fn create(path: &'a std::path::Path) -> Result<Self, agents::AgentError> {
+        let file = std::fs::File::create(path).map_err(|e| Self::error(path, &e))?;
+        Ok(Self {
+            path,
+            out: std::io::BufWriter::new(file),
+            lines: String::new(),
+        })
+    }
+
+    fn error(path: &std::path::Path, e: &std::io::Error) -> agents::AgentError {
+        agents::AgentError::Io {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        }
+    }
+
+    fn write(&mut self, world: &World) -> Result<(), agents::AgentError> {
+        use std::io::Write as _;
+        self.lines.clear();
+        world.write_trace(&mut self.lines);
+        self.out
+            .write_all(self.lines.as_bytes())
+            .map_err(|e| Self::error(self.path, &e))
+    }
+
+    fn finish(mut self) -> Result<(), agents::AgentError> {
+        use std::io::Write as _;
+        self.out.flush().map_err(|e| Self::error(self.path, &e))
+    }
 }
 
 /// The JSON summary of a run.
