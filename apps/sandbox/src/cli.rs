@@ -19,6 +19,7 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 use agents::generate::{Direction, WallKind, WallParams};
+use agents::scenario::{MAX_AGENTS, MAX_SECONDS};
 use agents::suite::{SuiteParams, SuiteReport};
 use agents::{Scenario, World};
 
@@ -120,9 +121,9 @@ fn parse_window(args: &[String]) -> Result<Command, String> {
                     value_of(&mut it, "--crowd")?
                         .parse()
                         .ok()
-                        .filter(|n: &usize| (1..=100_000).contains(n))
+                        .filter(|n: &usize| (1..=MAX_AGENTS).contains(n))
                         .ok_or_else(|| {
-                            "`--crowd` takes a number of climbers, 1 to 100000".to_owned()
+                            format!("`--crowd` takes a number of climbers, 1 to {MAX_AGENTS}")
                         })?,
                 );
             }
@@ -152,6 +153,18 @@ fn number(name: &str, v: &str) -> Result<f32, String> {
     }
 }
 
+/// The longest animation `render --frames` or `--gif` makes, in simulated seconds.
+pub const MAX_ANIMATION_SECONDS: f32 = 3600.0;
+
+/// A time in seconds from 0 to `max`.
+fn seconds(name: &str, v: &str, max: f32) -> Result<f32, String> {
+    let t = number(name, v)?;
+    if t > max {
+        return Err(format!("`{name}` must be at most {max} seconds, not {v}"));
+    }
+    Ok(t)
+}
+
 fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String> {
     let mut wall = None;
     let mut output = None;
@@ -173,7 +186,7 @@ fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String>
                 &mut output,
             )?,
             "--gif" => set_output(Output::Gif(value_of(&mut it, "--gif")?.into()), &mut output)?,
-            "--at" => o.at = number("--at", value_of(&mut it, "--at")?)?,
+            "--at" => o.at = seconds("--at", value_of(&mut it, "--at")?, MAX_SECONDS)?,
             "--size" => o.size = Some(shots::parse_size(value_of(&mut it, "--size")?)?),
             "--seed" => {
                 o.seed = seed(value_of(&mut it, "--seed")?)?;
@@ -184,7 +197,13 @@ fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String>
                     return Err("`--fps` must be above 0 and at most 120".into());
                 }
             }
-            "--seconds" => o.seconds = number("--seconds", value_of(&mut it, "--seconds")?)?,
+            "--seconds" => {
+                o.seconds = seconds(
+                    "--seconds",
+                    value_of(&mut it, "--seconds")?,
+                    MAX_ANIMATION_SECONDS,
+                )?;
+            }
             "--models" => o.models = Some(value_of(&mut it, "--models")?.into()),
             "--roadmap" => o.draw.roadmap = true,
             "--margins" => o.draw.margins = true,
@@ -316,9 +335,9 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
                         let t: f32 = value_of(&mut it, "--max-seconds")?
                             .parse()
                             .map_err(|_| "`--max-seconds` takes a number".to_owned())?;
-                        if !(t.is_finite() && t > 0.0) {
+                        if !(t.is_finite() && t > 0.0 && t <= MAX_SECONDS) {
                             return Err(format!(
-                                "`--max-seconds` must be a positive number, not {t}"
+                                "`--max-seconds` must be above 0 and at most {MAX_SECONDS} (a day), not {t}"
                             ));
                         }
                         options.max_seconds = t;
@@ -358,6 +377,43 @@ pub struct RunOutcome {
     pub world: World,
 }
 
+/// Tells stderr how a long build is going: nothing for the first second, then a line at
+/// most each second naming the file and the stage just begun ("big.ron: roadmap:
+/// triangulating (1.0 s)"). With `SANDBOX_PROGRESS=all` in the environment, every stage
+/// at once.
+struct BuildReporter<'a> {
+    file: &'a std::path::Path,
+    started: std::time::Instant,
+    next: f32,
+    every: f32,
+}
+
+impl<'a> BuildReporter<'a> {
+    fn new(file: &'a std::path::Path) -> Self {
+        let every = if std::env::var_os("SANDBOX_PROGRESS").is_some_and(|v| v == "all") {
+            0.0
+        } else {
+            1.0
+        };
+        Self {
+            file,
+            started: std::time::Instant::now(),
+            next: every,
+            every,
+        }
+    }
+
+    fn report(&mut self) -> impl FnMut(agents::Progress) + '_ {
+        |p| {
+            let t = self.started.elapsed().as_secs_f32();
+            if t >= self.next {
+                self.next = t + self.every;
+                eprintln!("{}: {p} ({t:.1} s)", self.file.display());
+            }
+        }
+    }
+}
+
 /// Simulates a scenario to the finish or the time limit. `progress` is called with the
 /// simulated time now and then. With `options.trace`, the trace file is created before
 /// the first tick and written as the run goes (buffered), so memory stays flat however
@@ -372,7 +428,11 @@ pub fn simulate(
     mut progress: impl FnMut(f32),
 ) -> Result<RunOutcome, agents::AgentError> {
     let scenario = Scenario::load(&options.wall)?;
-    let mut world = World::new(scenario, options.seed)?;
+    let mut world = World::new_reporting(
+        scenario,
+        options.seed,
+        &mut BuildReporter::new(&options.wall).report(),
+    )?;
     let mut trace = options
         .trace
         .as_deref()
@@ -556,7 +616,9 @@ pub fn main(args: &[String]) -> i32 {
         }
     };
     match command {
-        Command::Validate(path) => match Scenario::load(&path).and_then(|s| World::new(s, 1)) {
+        Command::Validate(path) => match Scenario::load(&path)
+            .and_then(|s| World::new_reporting(s, 1, &mut BuildReporter::new(&path).report()))
+        {
             Ok(world) => {
                 println!(
                     "{}: ok ({} holds, {} milestones, {} obstacles, {} agents)",

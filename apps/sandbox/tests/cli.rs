@@ -327,7 +327,7 @@ fn suite_climbs_walls_from_the_first_one_asked_for() {
 }
 
 #[test]
-fn render_at_a_far_time_stops_a_second_after_the_climb_is_over() {
+fn render_at_the_latest_time_stops_a_second_after_the_climb_is_over() {
     let w = wall("closed-form-2link.ron");
     let out = scratch("far.png");
     let (code, stdout, stderr) = sandbox(&[
@@ -336,7 +336,7 @@ fn render_at_a_far_time_stops_a_second_after_the_climb_is_over() {
         "--out",
         out.to_str().unwrap(),
         "--at",
-        "1e30",
+        "86400",
         "--size",
         "64x40",
     ]);
@@ -380,4 +380,56 @@ fn a_trace_that_cannot_be_created_fails_before_the_first_tick() {
     ]);
     assert_eq!(code, 2);
     assert_eq!(err.matches("/nonexistent/dir/x.trace").count(), 1, "{err}");
+}
+
+#[test]
+fn time_limits_hold_at_their_edges() {
+    use sandbox::cli::parse;
+    let args = |a: &[&str]| a.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+    let run = |t: &str| parse(&args(&["run", "w.ron", "--max-seconds", t]));
+    assert!(run("86400").is_ok());
+    let e = run("86400.1").unwrap_err();
+    assert!(e.contains("at most 86400"), "{e}");
+    assert!(run("0").is_err());
+    let render =
+        |flag: &str, t: &str| parse(&args(&["render", "w.ron", "--out", "x.png", flag, t]));
+    assert!(render("--at", "86400").is_ok());
+    let e = render("--at", "1e30").unwrap_err();
+    assert!(
+        e.contains("`--at` must be at most 86400 seconds, not 1e30"),
+        "{e}"
+    );
+    assert!(render("--seconds", "3600").is_ok());
+    assert!(render("--seconds", "3600.5").is_err());
+    assert!(render("--fps", "120").is_ok());
+    assert!(render("--fps", "121").is_err());
+    let crowd = |n: &str| parse(&args(&["--crowd", n]));
+    assert!(crowd("100000").is_ok());
+    assert!(crowd("100001").is_err());
+}
+
+#[test]
+fn validate_reports_each_stage_of_the_build_on_stderr() {
+    // A long build prints a line a second; `SANDBOX_PROGRESS=all` prints every stage at
+    // once, so the test does not depend on the machine's speed.
+    let w = wall("race.ron");
+    let out = Command::new(env!("CARGO_BIN_EXE_sandbox"))
+        .args(["validate", w.to_str().unwrap()])
+        .env("SANDBOX_PROGRESS", "all")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let err = String::from_utf8(out.stderr).unwrap();
+    for stage in [
+        "race.ron: roadmap: sampling milestones (",
+        "race.ron: roadmap: triangulating (",
+        "race.ron: roadmap: connecting edges (",
+        "race.ron: checking climber 2 of 2 can reach the finish (",
+    ] {
+        assert!(err.contains(stage), "no `{stage}` in:\n{err}");
+    }
+    // Without it, a quick build says nothing.
+    let (code, _, err) = sandbox(&["validate", w.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(err.is_empty(), "{err}");
 }

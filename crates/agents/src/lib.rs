@@ -52,5 +52,6 @@ pub use scenario::{
     WindSpec,
 };
 pub use world::{
-    Agent, AgentStats, NO_PROGRESS_LIMIT, Phase, StuckReason, TICK, World, energy_color,
+    Agent, AgentStats, NO_PROGRESS_LIMIT, Phase, Progress, QUEUE_LIMIT, StuckReason, TICK, World,
+    energy_color,
 };

@@ -24,6 +24,21 @@ pub const MAX_EDGES: usize = 20_000_000;
 /// The largest coordinate a wall may use: its bounds lie within `±MAX_COORD` on both axes.
 pub const MAX_COORD: f32 = 1e6;
 
+/// The most climbers a scenario may hold.
+pub const MAX_AGENTS: usize = 100_000;
+
+/// The most energy a climber may start with.
+pub const MAX_ENERGY: f32 = 1e6;
+
+/// The strongest wind, steady or in gusts (strength 1 sways a body by `tuning.sway`).
+pub const MAX_WIND: f32 = 100.0;
+
+/// The longest simulated time a run or a render may ask for, in seconds (a day).
+pub const MAX_SECONDS: f32 = 86_400.0;
+
+/// The fastest a limb may turn, in rad/s (one radian a tick).
+pub const MAX_LIMB_SPEED: f32 = 60.0;
+
 /// A point, written `(x, y)`.
 pub type Point = (f32, f32);
 
@@ -631,19 +646,30 @@ impl Scenario {
         if !(w.strength.is_finite()
             && w.direction.is_finite()
             && w.gusts.is_finite()
-            && w.strength >= 0.0
-            && w.gusts >= 0.0)
+            && (0.0..=MAX_WIND).contains(&w.strength)
+            && (0.0..=MAX_WIND).contains(&w.gusts))
         {
-            return Err(Invalid(
-                "wind: strength and gusts must be finite and >= 0, direction finite".into(),
-            ));
+            return Err(Invalid(format!(
+                "wind: strength {} and gusts {} must each be from 0 to {MAX_WIND}, direction {} finite",
+                num(w.strength),
+                num(w.gusts),
+                num(w.direction)
+            )));
         }
         if self.agents.is_empty() {
             return Err(Invalid("no agents: add at least one climber".into()));
         }
+        if self.agents.len() > MAX_AGENTS {
+            return Err(Invalid(format!(
+                "{} agents is more than the {MAX_AGENTS} a scenario may hold",
+                self.agents.len()
+            )));
+        }
         let obstacles = self.planner_obstacles()?;
-        for (i, a) in self.agents.iter().enumerate() {
-            if self.agents[..i].iter().any(|b| b.name == a.name) {
+        let mut names = std::collections::HashSet::with_capacity(self.agents.len());
+        let holds = HoldIndex::new(&self.holds);
+        for a in &self.agents {
+            if !names.insert(a.name.as_str()) {
                 return Err(Invalid(format!(
                     "agent '{}': the name is used twice",
                     a.name
@@ -654,13 +680,15 @@ impl Scenario {
                 .parse()
                 .map_err(|e: ik::UnknownSolver| Invalid(format!("agent '{}': {e}", a.name)))?;
             check_body(&a.name, &a.body, solver, diagonal)?;
-            if !(a.energy.is_finite() && a.energy > 0.0) {
+            if !(a.energy.is_finite() && a.energy > 0.0 && a.energy <= MAX_ENERGY) {
                 return Err(Invalid(format!(
-                    "agent '{}': energy {} must be finite and > 0",
-                    a.name, a.energy
+                    "agent '{}': energy {} must be above 0 and at most {}",
+                    a.name,
+                    num(a.energy),
+                    num(MAX_ENERGY)
                 )));
             }
-            check_tuning(&a.name, &a.tuning)?;
+            check_tuning(&a.name, &a.tuning, a.energy, diagonal)?;
             if let Some(c) = a.color
                 && !c.iter().all(|x| (0.0..=1.0).contains(x))
             {
@@ -681,11 +709,7 @@ impl Scenario {
                     a.name, a.start
                 )));
             }
-            if !self
-                .holds
-                .iter()
-                .any(|h| v(h.pos).distance(v(a.start)) <= 1e-3)
-            {
+            if holds.at(a.start).is_none() {
                 return Err(Invalid(format!(
                     "agent '{}': start {:?} is not one of the holds",
                     a.name, a.start
@@ -897,38 +921,93 @@ fn check_body(
     Ok(())
 }
 
-fn check_tuning(name: &str, t: &Tuning) -> Result<(), AgentError> {
-    let fields = [
-        ("limb_speed", t.limb_speed),
-        ("body_speed", t.body_speed),
-        ("tired_speed", t.tired_speed),
-        ("recovery", t.recovery),
-        ("fall_speed", t.fall_speed),
+/// Checks each tuning value against its range (the table in `docs/wall-format.md`): speeds
+/// above 0 and at most one radian, or one wall diagonal, a tick; fractions from 0 to 1; the
+/// rest threshold below the climber's energy, so a rest ends.
+fn check_tuning(name: &str, t: &Tuning, energy: f32, diagonal: f32) -> Result<(), AgentError> {
+    let per_tick = 60.0 * diagonal;
+    // (field, value, lowest, whether the lowest is allowed, highest, whether it is allowed)
+    let ranges = [
+        ("limb_speed", t.limb_speed, 0.0, false, MAX_LIMB_SPEED, true),
+        ("body_speed", t.body_speed, 0.0, false, per_tick, true),
+        ("fall_speed", t.fall_speed, 0.0, false, per_tick, true),
+        ("tired_speed", t.tired_speed, 0.0, false, 1.0, true),
+        ("recovery", t.recovery, 0.0, false, MAX_ENERGY, true),
+        ("move_cost", t.move_cost, 0.0, true, 1.0, false),
+        ("rest_threshold", t.rest_threshold, 0.0, true, energy, false),
+        ("slip_drop", t.slip_drop, 0.0, true, diagonal, true),
+        ("sway", t.sway, 0.0, true, diagonal, true),
     ];
-    for (field, x) in fields {
-        if !(x.is_finite() && x > 0.0) {
+    for (field, x, lo, lo_ok, hi, hi_ok) in ranges {
+        let above = if lo_ok { x >= lo } else { x > lo };
+        let below = if hi_ok { x <= hi } else { x < hi };
+        if !(x.is_finite() && above && below) {
             return Err(AgentError::Invalid(format!(
-                "agent '{name}': tuning.{field} {x} must be finite and > 0"
+                "agent '{name}': tuning.{field} {} must be {} {} and {} {}",
+                num(x),
+                if lo_ok { "at least" } else { "above" },
+                num(lo),
+                if hi_ok { "at most" } else { "below" },
+                num(hi)
             )));
         }
-    }
-    for (field, x) in [
-        ("move_cost", t.move_cost),
-        ("rest_threshold", t.rest_threshold),
-        ("slip_drop", t.slip_drop),
-        ("sway", t.sway),
-    ] {
-        if !(x.is_finite() && x >= 0.0) {
-            return Err(AgentError::Invalid(format!(
-                "agent '{name}': tuning.{field} {x} must be finite and >= 0"
-            )));
-        }
-    }
-    if t.move_cost >= 1.0 {
-        return Err(AgentError::Invalid(format!(
-            "agent '{name}': tuning.move_cost {} must be below 1",
-            t.move_cost
-        )));
     }
     Ok(())
+}
+
+/// Finds the hold at a point (within `1e-3`, as a start must be) without a scan per
+/// lookup: the exact position first, then the holds in the point's cell of a hashed grid.
+pub(crate) struct HoldIndex {
+    cells: std::collections::HashMap<(i64, i64), Vec<usize>>,
+    holds: Vec<Vec2>,
+}
+
+impl HoldIndex {
+    const CELL: f32 = 1.0;
+
+    pub(crate) fn new(holds: &[HoldSpec]) -> Self {
+        let mut cells: std::collections::HashMap<(i64, i64), Vec<usize>> =
+            std::collections::HashMap::with_capacity(holds.len());
+        let holds: Vec<Vec2> = holds.iter().map(|h| v(h.pos)).collect();
+        for (i, p) in holds.iter().enumerate() {
+            if p.is_finite() {
+                cells.entry(Self::cell(*p)).or_default().push(i);
+            }
+        }
+        Self { cells, holds }
+    }
+
+    fn cell(p: Vec2) -> (i64, i64) {
+        // Saturating casts: a far coordinate only shares a cell with its neighbours.
+        (
+            (p.x / Self::CELL).floor() as i64,
+            (p.y / Self::CELL).floor() as i64,
+        )
+    }
+
+    /// The first hold within `1e-3` of `p`, by index.
+    pub(crate) fn at(&self, p: Point) -> Option<usize> {
+        let p = v(p);
+        if !p.is_finite() {
+            return None;
+        }
+        let (cx, cy) = Self::cell(p);
+        let mut best: Option<usize> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let Some(list) = self
+                    .cells
+                    .get(&(cx.saturating_add(dx), cy.saturating_add(dy)))
+                else {
+                    continue;
+                };
+                for &i in list {
+                    if self.holds[i].distance(p) <= 1e-3 && best.is_none_or(|b| i < b) {
+                        best = Some(i);
+                    }
+                }
+            }
+        }
+        best
+    }
 }

@@ -31,6 +31,11 @@ pub const TICK: f32 = 1.0 / 60.0;
 
 /// Seconds a hand waits for a hold another climber is using before it looks elsewhere.
 const WAIT_LIMIT: f32 = 1.5;
+/// How long a climber queues for holds other climbers keep, in seconds without reaching a
+/// new hold, before it may give up ([`StuckReason::Crowded`]): it gives up only once no
+/// climber at all has reached a new hold for [`NO_PROGRESS_LIMIT`] seconds, so a queue that
+/// moves is waited out, however long.
+pub const QUEUE_LIMIT: f32 = 30.0;
 /// Seconds of climbing (rests aside) without finishing a move or repairing the route after
 /// which the next hop is given up and the route repaired: no climber spends longer than
 /// this without progress.
@@ -77,6 +82,36 @@ pub enum Phase {
     Stuck(StuckReason),
 }
 
+/// How far [`World::new_reporting`] has come.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Progress {
+    /// A stage of the roadmap build begins.
+    Roadmap(planner::BuildStage),
+    /// Placing climber `index` (of `of`) and checking that its body has a route.
+    Climber {
+        /// Which climber, from 0.
+        index: usize,
+        /// How many there are.
+        of: usize,
+    },
+}
+
+impl std::fmt::Display for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Roadmap(stage) => write!(f, "roadmap: {stage}"),
+            Self::Climber { index, of } => {
+                write!(
+                    f,
+                    "checking climber {} of {of} can reach the finish",
+                    index + 1
+                )
+            }
+        }
+    }
+}
+
 /// Why a climber is stuck.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -90,6 +125,13 @@ pub enum StuckReason {
         slippery_holds: u32,
         /// The last move it refused and why.
         last: Option<HopRefusal>,
+    },
+    /// It queued at least [`QUEUE_LIMIT`] seconds for holds other climbers keep, without
+    /// reaching a new hold, and the whole wall stood still for [`NO_PROGRESS_LIMIT`] seconds
+    /// (a jam).
+    Crowded {
+        /// Seconds it waited.
+        waited: f32,
     },
 }
 
@@ -110,6 +152,10 @@ impl std::fmt::Display for StuckReason {
                 }
                 f.write_str(")")
             }
+            Self::Crowded { waited } => write!(
+                f,
+                "waited {waited:.0} s for holds other climbers keep without reaching a new one"
+            ),
         }
     }
 }
@@ -189,6 +235,12 @@ pub struct Agent {
     fall_anchor: Option<usize>,
     rng: Pcg64,
     wait: f32,
+    /// Seconds spent waiting for other climbers' holds since it last reached a new hold.
+    queued: f32,
+    /// The holds its motion in hand and its plan will grip (with exclusive holds).
+    claims: Vec<MilestoneId>,
+    /// Whether it has let the wall have its holds back (once done or stuck).
+    freed: bool,
     residual: f32,
     color: [f32; 3],
     known_slippery: Vec<MilestoneId>,
@@ -398,9 +450,13 @@ pub struct World {
     slippery: Vec<bool>,
     agents: Vec<Agent>,
     ticks: u64,
+    /// The tick on which a climber last reached a new hold.
+    last_arrival: u64,
     accumulator: f32,
     events: Vec<Event>,
     occupancy: Vec<Option<usize>>,
+    /// Which climber has planned to grip each milestone next (with exclusive holds).
+    claims: Vec<Option<usize>>,
     gusts: Vec<f32>,
     tracking: Tracking,
     scratch: Scratch,
@@ -412,6 +468,7 @@ struct Scratch {
     poses: Vec<Vec<f32>>,
     points: Vec<Vec2>,
     let_go: Vec<usize>,
+    claims: Vec<MilestoneId>,
 }
 
 /// This tick's IK for every limb that holds on while its body shifts, solved as batches
@@ -515,6 +572,28 @@ impl World {
     /// pose on its start hold, or one with no route its body can climb (naming the move it
     /// cannot make and why); [`AgentError::Planner`] if the roadmap cannot be built.
     pub fn new(scenario: Scenario, seed: u64) -> Result<Self, AgentError> {
+        Self::new_reporting(scenario, seed, &mut |_| {})
+    }
+
+    /// [`World::new`], telling `report` how far it has come: each stage of the roadmap
+    /// build, then each climber whose route is checked. A large wall or crowd takes
+    /// seconds; `sandbox validate` and `run` show this on stderr.
+    ///
+    /// ```
+    /// use agents::{Progress, Scenario, World};
+    /// let mut seen = Vec::new();
+    /// let world = World::new_reporting(Scenario::crowd(3, true), 1, &mut |p| seen.push(p))?;
+    /// assert_eq!(seen.last(), Some(&Progress::Climber { index: 2, of: 3 }));
+    /// # Ok::<(), agents::AgentError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`World::new`].
+    pub fn new_reporting(
+        scenario: Scenario,
+        seed: u64,
+        report: &mut dyn FnMut(Progress),
+    ) -> Result<Self, AgentError> {
         scenario.validate()?;
         let obstacles = scenario.planner_obstacles()?;
         let r = scenario.roadmap;
@@ -534,7 +613,10 @@ impl World {
             max_edge: r.max_edge,
             extra_edges: r.extra_edges,
         };
-        let roadmap = Roadmap::build(&wall, params).map_err(|e| match e {
+        let roadmap = Roadmap::build_reporting(&wall, params, &mut |s| {
+            report(Progress::Roadmap(s));
+        })
+        .map_err(|e| match e {
             planner::PlannerError::HoldInsideObstacle { hold, obstacle, .. } => {
                 AgentError::Invalid(format!(
                     "hold {hold} lies inside obstacle {obstacle} (margin included)"
@@ -553,16 +635,16 @@ impl World {
                 .ok_or_else(|| AgentError::Invalid("no finish hold".into()))? as u32,
         );
         let mut rng = Pcg64::seed_from_u64(seed ^ 0x5111_9933_A5A5_0F0F);
+        let holds = crate::scenario::HoldIndex::new(&scenario.holds);
         let starts: Vec<usize> = scenario
             .agents
             .iter()
-            .filter_map(|a| {
-                scenario
-                    .holds
-                    .iter()
-                    .position(|h| v(h.pos).distance(v(a.start)) <= 1e-3)
-            })
+            .filter_map(|a| holds.at(a.start))
             .collect();
+        let mut is_start = vec![false; roadmap.id_bound()];
+        for &s in &starts {
+            is_start[s] = true;
+        }
         let mut slippery = vec![false; roadmap.id_bound()];
         for (i, s) in slippery.iter_mut().enumerate() {
             let drawn = rng.random::<f32>() < scenario.slip_probability;
@@ -571,7 +653,7 @@ impl World {
                 .get(i)
                 .is_some_and(|h| h.kind == HoldKind::Slippery);
             let fixed = i == finish.index()
-                || starts.contains(&i)
+                || is_start[i]
                 || scenario
                     .holds
                     .get(i)
@@ -581,7 +663,18 @@ impl World {
         let gusts: Vec<f32> = (0..64).map(|_| rng.random_range(-1.0..1.0)).collect();
         let mut agents = Vec::new();
         let mut memos: Vec<(crate::BodySpec, Solver, HopMemo)> = Vec::new();
+        // With exclusive holds, a climber's feet start on holds no other climber starts on
+        // or already grips, where there are such holds.
+        let mut taken = if scenario.exclusive_holds {
+            is_start
+        } else {
+            vec![false; roadmap.id_bound()]
+        };
         for (index, spec) in scenario.agents.iter().enumerate() {
+            report(Progress::Climber {
+                index,
+                of: scenario.agents.len(),
+            });
             let start = MilestoneId(starts[index] as u32);
             if !roadmap.connected(start, finish) {
                 return Err(AgentError::Invalid(format!(
@@ -609,25 +702,38 @@ impl World {
             };
             let memo = &mut memos[k].2;
             let first_hand = usize::from(agent_rng.random_bool(0.5));
-            let body = gait::start_body(
-                &mut Ctx {
-                    roadmap: &roadmap,
-                    spec: &spec.body,
-                    tuning: &spec.tuning,
-                    solver,
-                    wind: Vec2::ZERO,
-                    rng: &mut agent_rng,
-                    foothold: &|_| true,
-                },
-                start,
-                position,
-            )
-            .map_err(|e| {
+            let free =
+                |h: MilestoneId| h == start || !taken.get(h.index()).copied().unwrap_or(true);
+            let mut place = |foothold: &dyn Fn(MilestoneId) -> bool| {
+                gait::start_body(
+                    &mut Ctx {
+                        roadmap: &roadmap,
+                        spec: &spec.body,
+                        tuning: &spec.tuning,
+                        solver,
+                        wind: Vec2::ZERO,
+                        rng: &mut agent_rng,
+                        foothold,
+                    },
+                    start,
+                    position,
+                )
+            };
+            let body = place(&free).or_else(|_| place(&|_| true)).map_err(|e| {
                 AgentError::Invalid(format!(
                     "agent '{}': no pose on its start hold ({}, {}) clears the obstacles: {e}",
                     spec.name, position.x, position.y
                 ))
             })?;
+            if scenario.exclusive_holds {
+                for limb in &body.limbs {
+                    if let Some(Grip::Hold(h)) = limb.grip
+                        && let Some(t) = taken.get_mut(h.index())
+                    {
+                        *t = true;
+                    }
+                }
+            }
             check_route(&roadmap, spec, solver, memo, start, finish)?;
             let planner = DStarLite::new(&roadmap, start, finish)?;
             agents.push(Agent {
@@ -654,6 +760,9 @@ impl World {
                 fall_anchor: None,
                 rng: agent_rng,
                 wait: 0.0,
+                queued: 0.0,
+                claims: Vec::new(),
+                freed: false,
                 residual: 0.0,
                 color: spec.color.unwrap_or(PALETTE[index % PALETTE.len()]),
                 known_slippery: Vec::new(),
@@ -668,6 +777,7 @@ impl World {
         }
         let mut world = Self {
             occupancy: vec![None; roadmap.id_bound()],
+            claims: vec![None; roadmap.id_bound()],
             tracking: Tracking::default(),
             scratch: Scratch::default(),
             hold_ids: (0..scenario.holds.len() as u32).map(MilestoneId).collect(),
@@ -678,6 +788,7 @@ impl World {
             slippery,
             agents,
             ticks: 0,
+            last_arrival: 0,
             accumulator: 0.0,
             events: Vec::new(),
             gusts,
@@ -972,6 +1083,71 @@ impl World {
             Phase::Fall { remaining, regrip } => self.fall(i, remaining, regrip),
             Phase::Idle | Phase::Limb { .. } | Phase::Shift { .. } => self.drive(i, wind),
         }
+        if self.scenario.exclusive_holds {
+            self.sync_claims(i);
+        }
+    }
+
+    /// Keeps the world's claims in step with what climber `i` is about to grip: the hold
+    /// its motion in hand reaches for, the holds its plan grips, the hop's target and the
+    /// hold a fall lands on. Others
+    /// treat a claimed hold as taken, so climbers that plan at once do not reach for the
+    /// same hold. A climber that is done or stuck lets go of its claims and its holds: it
+    /// has topped out or been lowered off, and holds nobody up.
+    fn sync_claims(&mut self, i: usize) {
+        let a = &self.agents[i];
+        let over = matches!(a.phase, Phase::Done | Phase::Stuck(_));
+        let want = &mut self.scratch.claims;
+        want.clear();
+        if !over {
+            if let Some(Active::Swing {
+                grip: Some(Grip::Hold(h)),
+                ..
+            }) = a.active
+            {
+                want.push(h);
+            }
+            for m in &a.plan {
+                if let Motion::Swing {
+                    grip: Some(Grip::Hold(h)),
+                    ..
+                } = m
+                {
+                    want.push(*h);
+                }
+            }
+            want.extend(a.hop.map(|(_, to)| to));
+            if let Phase::Fall { regrip, .. } = a.phase {
+                want.push(regrip);
+            }
+            want.retain(|&h| h != self.finish);
+        }
+        if *want != a.claims {
+            let a = &mut self.agents[i];
+            for h in a.claims.drain(..) {
+                if let Some(slot) = self.claims.get_mut(h.index())
+                    && *slot == Some(i)
+                {
+                    *slot = None;
+                }
+            }
+            for &h in want.iter() {
+                if let Some(slot) = self.claims.get_mut(h.index())
+                    && slot.is_none()
+                {
+                    *slot = Some(i);
+                }
+            }
+            a.claims.extend_from_slice(want);
+        }
+        if over && !self.agents[i].freed {
+            self.agents[i].freed = true;
+            for slot in &mut self.occupancy {
+                if *slot == Some(i) {
+                    *slot = None;
+                }
+            }
+        }
     }
 
     /// Runs the climber's plan: starts its next motion when none is in hand (planning the
@@ -1096,8 +1272,15 @@ impl World {
             return false;
         }
         let exclusive = self.scenario.exclusive_holds;
-        let busy = |occupancy: &[Option<usize>], h: MilestoneId| {
-            exclusive && occupancy[h.index()].is_some_and(|o| o != i)
+        let busy = |occupancy: &[Option<usize>], claims: &[Option<usize>], h: MilestoneId| {
+            let other = |slots: &[Option<usize>]| {
+                slots
+                    .get(h.index())
+                    .copied()
+                    .flatten()
+                    .is_some_and(|o| o != i)
+            };
+            exclusive && (other(occupancy) || other(claims))
         };
         let Agent {
             spec,
@@ -1111,9 +1294,9 @@ impl World {
             wait,
             ..
         } = &mut self.agents[i];
-        let occupancy = &self.occupancy;
+        let (occupancy, claims) = (&self.occupancy, &self.claims);
         let foothold =
-            |h: MilestoneId| h != finish && !planner.is_blocked(h) && !busy(occupancy, h);
+            |h: MilestoneId| h != finish && !planner.is_blocked(h) && !busy(occupancy, claims, h);
         let mut ctx = Ctx {
             roadmap: &self.roadmap,
             spec: &spec.body,
@@ -1135,18 +1318,28 @@ impl World {
         if next == at {
             return false;
         }
-        // A hold another climber's hand is on: wait a little, then look elsewhere.
-        if next != finish && busy(occupancy, next) {
-            *wait += TICK;
-            if *wait > WAIT_LIMIT {
-                *wait = 0.0;
-                self.avoid(i, next);
-            }
+        // A hold another climber keeps or reaches for: queue a little, then look elsewhere.
+        // Queueing is not the body failing, so it does not count against its progress.
+        if next != finish && busy(occupancy, claims, next) {
+            self.queue_for(i, next);
             return false;
         }
-        *wait = 0.0;
         match gait.plan_hop(&mut ctx, body, at, next) {
             Ok(motions) => {
+                // The hop may grip more holds than its target (a matching hand, a foot):
+                // none of them may be another climber's.
+                let taken = motions.iter().find_map(|m| match m {
+                    Motion::Swing {
+                        grip: Some(Grip::Hold(h)),
+                        ..
+                    } if *h != finish && busy(occupancy, claims, *h) => Some(*h),
+                    _ => None,
+                });
+                if let Some(h) = taken {
+                    self.queue_for(i, h);
+                    return false;
+                }
+                *wait = 0.0;
                 *plan = motions;
                 *hop = Some((at, next));
                 true
@@ -1155,6 +1348,27 @@ impl World {
                 self.refuse(i, at, next, reason);
                 false
             }
+        }
+    }
+
+    /// Climber `i` needs hold `h`, which another climber keeps or reaches for: it queues a
+    /// little, then looks elsewhere. Queueing is not the body failing, so it does not count
+    /// against its progress; only a jam of the whole wall ends it ([`QUEUE_LIMIT`]).
+    fn queue_for(&mut self, i: usize, h: MilestoneId) {
+        let jammed = (self.ticks - self.last_arrival) as f32 * TICK > NO_PROGRESS_LIMIT;
+        let a = &mut self.agents[i];
+        a.wait += TICK;
+        a.queued += TICK;
+        a.since_progress = a.since_progress.saturating_sub(1);
+        if a.queued > QUEUE_LIMIT && jammed {
+            a.phase = Phase::Stuck(StuckReason::Crowded { waited: a.queued });
+            a.plan.clear();
+            a.active = None;
+            a.hop = None;
+            self.emit(i, EventKind::Stuck);
+        } else if a.wait > WAIT_LIMIT {
+            a.wait = 0.0;
+            self.avoid(i, h);
         }
     }
 
@@ -1178,7 +1392,17 @@ impl World {
     /// again, a few times; then the climber is stuck.
     fn no_route(&mut self, i: usize) {
         let a = &mut self.agents[i];
-        if (!a.avoided.is_empty() || !a.refused.is_empty()) && a.retries < FORGIVENESS {
+        if !a.avoided.is_empty() {
+            // Only holds other climbers kept were in the way: queue for them again (the
+            // queue's own limit ends this).
+            for h in std::mem::take(&mut a.avoided) {
+                let _ = a.planner.unblock(&self.roadmap, h);
+            }
+            a.stats.replans += 1;
+            self.emit(i, EventKind::Replan);
+            return;
+        }
+        if !a.refused.is_empty() && a.retries < FORGIVENESS {
             a.retries += 1;
             for h in std::mem::take(&mut a.avoided) {
                 let _ = a.planner.unblock(&self.roadmap, h);
@@ -1471,6 +1695,12 @@ impl World {
                 a.stats.path_length += from.distance(target);
                 a.at = h;
                 a.hop = None;
+                a.queued = 0.0;
+                self.last_arrival = self.ticks;
+                // Holds given up because others kept them were busy only for a while.
+                for h in std::mem::take(&mut a.avoided) {
+                    let _ = a.planner.unblock(&self.roadmap, h);
+                }
                 let left = self
                     .roadmap
                     .position(finish)
@@ -1542,6 +1772,7 @@ impl World {
                     && !self.roadmap.is_covered(m)
                     && self.roadmap.connected(m, self.finish)
                     && self.occupancy[m.index()].is_none_or(|o| o == i)
+                    && self.claims[m.index()].is_none_or(|o| o == i)
             })
             .collect();
         candidates.truncate(8);

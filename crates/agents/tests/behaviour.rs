@@ -373,7 +373,7 @@ fn bad_files_give_their_own_clear_messages() {
         ),
         (
             GOOD.replace("start: (0, -40))", "start: (0, -40), energy: inf)"),
-            "agent 'a': energy inf must be finite",
+            "agent 'a': energy inf must be above 0 and at most 1000000",
         ),
         (
             GOOD.replace(
@@ -530,6 +530,56 @@ fn limits_hold_at_their_edges() {
     };
     assert!(Scenario::from_ron(&c("(0, 1, 0.5)"), "c.ron").is_ok());
     assert!(Scenario::from_ron(&c("(0, 1.001, 0.5)"), "c.ron").is_err());
+    // Energy up to a million; the rest threshold below it.
+    let agent =
+        |extra: &str| GOOD.replace("start: (0, -40))", &format!("start: (0, -40), {extra})"));
+    let ok = |text: String| Scenario::from_ron(&text, "t.ron").is_ok();
+    assert!(ok(agent("energy: 1000000")));
+    assert!(!ok(agent("energy: 1000001")));
+    assert!(ok(agent("energy: 10, tuning: (rest_threshold: 9.99)")));
+    assert!(!ok(agent("energy: 10, tuning: (rest_threshold: 10)")));
+    // Each tuning value at its edge and a hair past (the wall's diagonal is 141.42).
+    let tuning = |field: &str, x: &str| agent(&format!("tuning: ({field}: {x})"));
+    for (field, edge, past) in [
+        ("limb_speed", "60", "60.01"),
+        ("body_speed", "8485", "8486"),
+        ("fall_speed", "8485", "8486"),
+        ("tired_speed", "1", "1.001"),
+        ("recovery", "1000000", "1000001"),
+        ("move_cost", "0.999", "1"),
+        ("slip_drop", "141.4", "141.5"),
+        ("sway", "0", "-0.001"),
+        ("limb_speed", "0.001", "0"),
+    ] {
+        assert!(ok(tuning(field, edge)), "{field}: {edge} refused");
+        let e = Scenario::from_ron(&tuning(field, past), "t.ron").unwrap_err();
+        assert!(
+            e.to_string().contains(&format!("tuning.{field} ")),
+            "{field}: {past}: {e}"
+        );
+    }
+    // Wind from 0 to 100.
+    let wind = |w: &str| {
+        GOOD.replace(
+            "agents: [",
+            &format!("wind: (strength: {w}, gusts: {w}),\n    agents: ["),
+        )
+    };
+    assert!(ok(wind("100")));
+    assert!(!ok(wind("100.01")));
+    // At most 100,000 climbers, each name once.
+    let mut s = Scenario::from_ron(GOOD, "good.ron").unwrap();
+    let a = s.agents[0].clone();
+    s.agents = (0..=agents::scenario::MAX_AGENTS)
+        .map(|i| agents::AgentSpec {
+            name: format!("c{i}"),
+            ..a.clone()
+        })
+        .collect();
+    let e = s.validate().unwrap_err().to_string();
+    assert!(e.contains("100001 agents is more than the 100000"), "{e}");
+    s.agents.pop();
+    assert!(s.validate().is_ok());
 }
 
 #[test]

@@ -58,6 +58,6 @@ pub use dstar_lite::DStarLite;
 pub use error::{PlannerError, Role};
 pub use obstacles::{Obstacle, Obstacles, Shape};
 pub use prm::{
-    Changes, CostFn, Edge, MAX_MILESTONES, MilestoneId, Roadmap, RoadmapParams, Sampling, Wall,
-    length_cost,
+    BuildStage, Changes, CostFn, Edge, MAX_MILESTONES, MilestoneId, Roadmap, RoadmapParams,
+    Sampling, Wall, length_cost,
 };

@@ -162,6 +162,28 @@ pub struct Wall {
     pub sampling: Option<Sampling>,
 }
 
+/// A stage of [`Roadmap::build_reporting`], told as it begins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum BuildStage {
+    /// Sampling milestones in the bounds, clear of the obstacles.
+    Sampling,
+    /// The Delaunay triangulation of the milestones (spade), the longest stage.
+    Triangulating,
+    /// Checking the candidate edges against the obstacles, and the components.
+    Connecting,
+}
+
+impl std::fmt::Display for BuildStage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Sampling => "sampling milestones",
+            Self::Triangulating => "triangulating",
+            Self::Connecting => "connecting edges",
+        })
+    }
+}
+
 /// An edge cost function: the cost of moving from one milestone position to another.
 /// It must return a finite value >= 0; A* stays exact for any such function (its heuristic
 /// is scaled by the smallest cost-to-length ratio on the roadmap).
@@ -615,6 +637,34 @@ impl Roadmap {
     /// [`PlannerError::DuplicateHold`], [`PlannerError::EmptyWall`], and the parameter,
     /// sampling and obstacle errors.
     pub fn build(wall: &Wall, params: RoadmapParams) -> Result<Self, PlannerError> {
+        Self::build_reporting(wall, params, &mut |_| {})
+    }
+
+    /// [`Roadmap::build`], telling `report` as each stage of the build begins, so that a
+    /// caller can show progress on a large wall (the stages of a million-milestone build
+    /// take seconds each).
+    ///
+    /// ```
+    /// use planner::{BuildStage, Roadmap, RoadmapParams, Sampling, Wall};
+    /// use glam::Vec2;
+    /// let wall = Wall {
+    ///     holds: vec![Vec2::ZERO],
+    ///     obstacles: vec![],
+    ///     sampling: Some(Sampling { count: 100, min: Vec2::splat(-10.0), max: Vec2::splat(10.0), min_spacing: 1.0, seed: 1 }),
+    /// };
+    /// let mut stages = Vec::new();
+    /// Roadmap::build_reporting(&wall, RoadmapParams::default(), &mut |s| stages.push(s))?;
+    /// assert_eq!(stages, [BuildStage::Sampling, BuildStage::Triangulating, BuildStage::Connecting]);
+    /// # Ok::<(), planner::PlannerError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`Roadmap::build`].
+    pub fn build_reporting(
+        wall: &Wall,
+        params: RoadmapParams,
+        report: &mut dyn FnMut(BuildStage),
+    ) -> Result<Self, PlannerError> {
         params.validate()?;
         let obstacles = Obstacles::new(wall.obstacles.clone())?;
         for (hold, &h) in wall.holds.iter().enumerate() {
@@ -659,6 +709,7 @@ impl Roadmap {
         }
         if let Some(sampling) = wall.sampling {
             sampling.validate()?;
+            report(BuildStage::Sampling);
             sample(&sampling, &obstacles, &mut positions);
         }
         if positions.is_empty() {
@@ -672,6 +723,7 @@ impl Roadmap {
                 id: MilestoneId(i as u32),
             })
             .collect();
+        report(BuildStage::Triangulating);
         presort_for_spade(&mut vertices);
         // The triangulation is the longest step. The radius index and each milestone's
         // clearance from the obstacles need only the positions, so on a large wall a
@@ -723,6 +775,7 @@ impl Roadmap {
             // live milestones.
             roadmap.rebuild_buckets();
         }
+        report(BuildStage::Connecting);
         roadmap.connect_built(&clearance, parallel)?;
         Ok(roadmap)
     }
