@@ -549,4 +549,31 @@ impl Frame {
     pub fn time(&self) -> f32 {
         self.time
     }
+
+    /// Whether every position, size and colour it would draw is finite. A frame built from
+    /// a sound world always is; the fuzz tests check it on every case.
+    ///
+    /// ```
+    /// use agents::{Scenario, World};
+    /// use render::{DrawOptions, Frame, Particles};
+    /// let world = World::new(Scenario::crowd(3, true), 1)?;
+    /// assert!(Frame::build(&world, &DrawOptions::default(), &Particles::default()).is_finite());
+    /// # Ok::<(), agents::AgentError>(())
+    /// ```
+    #[must_use]
+    pub fn is_finite(&self) -> bool {
+        let all = |xs: &[f32]| xs.iter().all(|x| x.is_finite());
+        all(bytemuck::cast_slice(&self.under))
+            && all(bytemuck::cast_slice(&self.over))
+            && all(bytemuck::cast_slice(&self.parts))
+            && self
+                .particles
+                .iter()
+                .all(|p| all(&p.origin) && p.t0.is_finite() && p.seed.is_finite())
+            && self.time.is_finite()
+            && self.wind.is_finite()
+            && self.bounds.0.is_finite()
+            && self.bounds.1.is_finite()
+            && all(&self.waterfall)
+    }
 }
