@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use sandbox::app::session::Session;
+use sandbox::app::session::{Autosave, Session};
 use sandbox::app::ui::SandboxUi;
 
 fn wall(name: &str) -> PathBuf {
@@ -174,6 +174,9 @@ fn saving_and_reopening_a_wall_keeps_the_edit() {
     });
     h.get_by_label("Open").click();
     h.run();
+    // It asks before the unsaved edit goes.
+    h.get_by_label("Discard edits").click();
+    h.run();
     assert_eq!(h.state().session.world.scenario(), &saved);
     assert!(
         h.state()
@@ -311,7 +314,7 @@ fn an_autosave_is_written_and_can_be_restored() {
     assert_eq!(&saved, session.world.scenario());
     // A new window on the original file offers the autosave back.
     let mut ui = SandboxUi::new(Session::open(&wall("default.ron"), 1).unwrap());
-    ui.autosave_offer = Some(saved.clone());
+    ui.autosave_offer = Autosave::read(&path);
     let mut h = Harness::builder()
         .with_size(egui::Vec2::new(1280.0, 900.0))
         .build_ui_state(|ui, state: &mut SandboxUi| state.show(ui, None), ui);
@@ -395,4 +398,192 @@ fn wind_applies_live_and_restart_settings_wait_for_apply() {
         (h.state().session.world.scenario().wind.strength - 1.25).abs() < 1e-6,
         "the wind survives the restart"
     );
+}
+
+/// A harness on a copy of a shipped wall in a scratch folder (so saves may overwrite it),
+/// with `header` put above the wall.
+fn harness_on_copy(file: &str, copy: &str, header: &str) -> (Harness<'static, SandboxUi>, PathBuf) {
+    let path = scratch(copy);
+    let text = std::fs::read_to_string(wall(file)).unwrap();
+    std::fs::write(&path, format!("{header}{text}")).unwrap();
+    let mut session = Session::open(&path, 1).unwrap();
+    session.playing = false;
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1280.0, 900.0))
+        .build_ui_state(
+            |ui, state: &mut SandboxUi| state.show(ui, None),
+            SandboxUi::new(session),
+        );
+    h.run();
+    (h, path)
+}
+
+fn add_hold(h: &mut Harness<'static, SandboxUi>, pos: (f32, f32)) {
+    h.state_mut().session.edit(|w| {
+        w.add_hold(agents::HoldSpec {
+            pos,
+            kind: agents::HoldKind::Normal,
+        })
+    });
+    h.run();
+}
+
+fn has_hold(h: &Harness<'static, SandboxUi>, pos: (f32, f32)) -> bool {
+    h.state()
+        .session
+        .world
+        .scenario()
+        .holds
+        .iter()
+        .any(|x| x.pos == pos)
+}
+
+#[test]
+fn opening_another_wall_with_unsaved_edits_asks_first() {
+    let (mut h, path) = harness_on_copy("default.ron", "asks.ron", "");
+    add_hold(&mut h, (2.25, 3.5));
+    h.state_mut().path_text = wall("two-arm.ron").display().to_string();
+    h.get_by_label("Open").click();
+    h.run();
+    // Nothing changed yet: the question is on screen.
+    assert!(has_hold(&h, (2.25, 3.5)));
+    let _ = h.get_by_label_contains("edits that are not saved");
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert!(has_hold(&h, (2.25, 3.5)) && h.state().session.is_dirty());
+    assert!(h.state().confirm.is_none());
+    // "Save first" keeps the edit in its file, then opens the other wall.
+    h.get_by_label("Open").click();
+    h.run();
+    h.get_by_label("Save first").click();
+    h.run();
+    assert_eq!(h.state().session.world.scenario().name, "two-arm");
+    let saved = agents::Scenario::load(&path).unwrap();
+    assert!(saved.holds.iter().any(|x| x.pos == (2.25, 3.5)));
+    // A wall without edits opens at once.
+    h.state_mut().path_text = path.display().to_string();
+    h.get_by_label("Open").click();
+    h.run();
+    assert!(h.state().confirm.is_none());
+    assert!(has_hold(&h, (2.25, 3.5)));
+}
+
+#[test]
+fn save_after_a_failed_open_keeps_the_last_good_path() {
+    let (mut h, good) = harness_on_copy("default.ron", "good.ron", "");
+    let broken = scratch("broken-open.ron");
+    let broken_text = "(\n    version: 1,\n    name: \"oops\",\n";
+    std::fs::write(&broken, broken_text).unwrap();
+    h.state_mut().path_text = broken.display().to_string();
+    h.get_by_label("Open").click();
+    h.run();
+    assert!(h.state().session.status.as_ref().unwrap().error);
+    assert_eq!(h.state().path_text, good.display().to_string());
+    add_hold(&mut h, (1.5, -2.5));
+    h.get_by_label("Save").click();
+    h.run();
+    assert_eq!(
+        std::fs::read_to_string(&broken).unwrap(),
+        broken_text,
+        "the broken file is untouched"
+    );
+    let saved = agents::Scenario::load(&good).unwrap();
+    assert!(saved.holds.iter().any(|x| x.pos == (1.5, -2.5)));
+}
+
+#[test]
+fn restoring_an_autosave_saves_to_the_file_the_edits_came_from() {
+    let header = "// My wall, by hand.\n";
+    let (mut h, origin) = harness_on_copy("default.ron", "origin.ron", header);
+    let autosave = scratch("autosave-origin.ron");
+    add_hold(&mut h, (4.5, 5.5));
+    h.state_mut().session.autosave_path = Some(autosave.clone());
+    assert!(h.state_mut().session.autosave(std::time::Instant::now()));
+    // A new window on another wall offers it back; restoring targets the first file.
+    let mut ui = SandboxUi::new(Session::open(&wall("two-arm.ron"), 1).unwrap());
+    ui.session.playing = false;
+    ui.autosave_offer = Autosave::read(&autosave);
+    let offer = ui.autosave_offer.clone().unwrap();
+    assert_eq!(
+        offer.origin.as_deref(),
+        Some(std::path::absolute(&origin).unwrap().as_path())
+    );
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1280.0, 900.0))
+        .build_ui_state(|ui, state: &mut SandboxUi| state.show(ui, None), ui);
+    h.run();
+    h.get_by_label("Restore autosave").click();
+    h.run();
+    assert!(has_hold(&h, (4.5, 5.5)));
+    assert_eq!(
+        h.state().path_text,
+        std::path::absolute(&origin).unwrap().display().to_string()
+    );
+    h.get_by_label("Save").click();
+    h.run();
+    let text = std::fs::read_to_string(&origin).unwrap();
+    assert!(text.starts_with(header), "{text}");
+    assert!(
+        agents::Scenario::load(&origin)
+            .unwrap()
+            .holds
+            .iter()
+            .any(|x| x.pos == (4.5, 5.5))
+    );
+}
+
+#[test]
+fn a_failed_save_leaves_the_old_file_intact() {
+    let (mut h, path) = harness_on_copy("default.ron", "kept.ron", "");
+    let before = std::fs::read_to_string(&path).unwrap();
+    // The temporary file beside it cannot be written: a folder has its name.
+    let mut tmp = path.clone().into_os_string();
+    tmp.push(".tmp");
+    std::fs::create_dir_all(&tmp).unwrap();
+    add_hold(&mut h, (-6.5, 7.5));
+    h.get_by_label("Save").click();
+    h.run();
+    let status = h.state().session.status.clone().unwrap();
+    assert!(
+        status.error && status.text.contains("kept.ron"),
+        "{}",
+        status.text
+    );
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), before);
+    assert!(h.state().session.is_dirty(), "the edit is still unsaved");
+    std::fs::remove_dir(&tmp).unwrap();
+}
+
+#[test]
+fn comments_at_the_head_of_a_file_survive_a_save() {
+    let header = "// Our bouldering wall.\n// Holds set on 2026-12-01.\n";
+    let (mut h, path) = harness_on_copy("two-arm.ron", "commented.ron", header);
+    add_hold(&mut h, (10.5, 0.5));
+    h.get_by_label("Save").click();
+    h.run();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.starts_with(header), "{text}");
+    assert!(!h.state().session.is_dirty());
+}
+
+#[test]
+fn quitting_with_unsaved_edits_asks_first() {
+    let (mut h, _) = harness_on_copy("default.ron", "quit.ron", "");
+    assert!(
+        h.state_mut().request_quit(),
+        "nothing to lose: it may close"
+    );
+    add_hold(&mut h, (3.5, 3.5));
+    assert!(!h.state_mut().request_quit());
+    h.run();
+    let _ = h.get_by_label_contains("Quit and lose them?");
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert!(!h.state().quit_now);
+    assert!(!h.state_mut().request_quit());
+    h.run();
+    h.get_by_label("Discard edits").click();
+    h.run();
+    assert!(h.state().quit_now);
+    assert!(h.state_mut().request_quit());
 }

@@ -558,6 +558,42 @@ fn limits_hold_at_their_edges() {
             "{field}: {past}: {e}"
         );
     }
+    // Samples up to a million; slip probability 0 to 1.
+    let samples = |n: &str| {
+        GOOD.replace(
+            "roadmap: (max_edge: 12)",
+            &format!("roadmap: (max_edge: 12, samples: {n})"),
+        )
+    };
+    assert!(ok(samples("1000000")));
+    assert!(!ok(samples("1000001")));
+    let slips = |p: &str| {
+        GOOD.replace(
+            "agents: [",
+            &format!("slip_probability: {p},\n    agents: ["),
+        )
+    };
+    assert!(ok(slips("1")) && ok(slips("0")));
+    assert!(!ok(slips("1.001")) && !ok(slips("-0.001")));
+    // A two-arm neck and a four-limb body up to the wall's diagonal, 141.42.
+    let two_arm = |neck: &str| {
+        GOOD.replace(
+            "body: Cartwheel(links: [6, 6])",
+            &format!("body: TwoArm(arm: [6, 6], neck_offset: {neck})"),
+        )
+    };
+    assert!(ok(two_arm("141.4")));
+    assert!(!ok(two_arm("141.5")));
+    let four_limb = |body: &str, legs: &str| {
+        GOOD.replace(
+            "body: Cartwheel(links: [6, 6])",
+            &format!("body: FourLimb(arm: [6, 6], leg: [6, 6], body: {body}, neck_offset: 3, leg_offset: ({legs}))"),
+        )
+    };
+    assert!(ok(four_limb("141.4", "3, 3")));
+    assert!(!ok(four_limb("141.5", "3, 3")));
+    assert!(ok(four_limb("10", "141.4, 3")));
+    assert!(!ok(four_limb("10", "3, -141.5")));
     // Wind from 0 to 100.
     let wind = |w: &str| {
         GOOD.replace(

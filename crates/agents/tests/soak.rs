@@ -134,7 +134,7 @@ fn a_thousand_climbers_for_an_hour_stay_sound_flat_and_the_same() {
             let text = String::from_utf8_lossy(&out.stdout);
             let digest = text
                 .lines()
-                .find_map(|l| l.strip_prefix("soak digest "))
+                .find_map(|l| l.split("soak digest ").nth(1))
                 .unwrap_or_else(|| panic!("no digest from the child: {text}"));
             assert_eq!(
                 digest.trim(),
@@ -156,6 +156,6 @@ fn a_thousand_climbers_for_an_hour_stay_sound_flat_and_the_same() {
 #[ignore = "run by the soak as a child process"]
 fn soak_child() {
     if std::env::var_os("SOAK_CHILD").is_some() {
-        println!("soak digest {:016x}", soak().digest);
+        println!("\nsoak digest {:016x}", soak().digest);
     }
 }

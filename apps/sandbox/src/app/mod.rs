@@ -101,6 +101,14 @@ impl eframe::App for SandboxApp {
             self.ui.totals = Default::default();
         }
         let ctx = ui.ctx().clone();
+        // Closing with unsaved edits asks first; the answer "discard" closes for real.
+        if ctx.input(|i| i.viewport().close_requested()) && !self.ui.request_quit() {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+        }
+        if self.ui.quit_now && !self.closing {
+            self.closing = true;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
         if let Some((path, n)) = &self.screenshot {
             if self.frames >= *n && !self.requested {
                 self.requested = true;
@@ -162,9 +170,7 @@ pub fn run(options: &WindowOptions) -> Result<(), String> {
     let mut offer = None;
     if options.screenshot.is_none() {
         let path = session::default_autosave_path();
-        offer = Scenario::load(&path)
-            .ok()
-            .filter(|s| s != session.world.scenario());
+        offer = session::Autosave::read(&path).filter(|a| a.scenario != *session.world.scenario());
         session.autosave_path = Some(path);
     }
     let audio = if options.mute || options.screenshot.is_some() {

@@ -34,10 +34,71 @@ pub struct Status {
     pub error: bool,
 }
 
+/// The first line of an autosave says which file its wall came from.
+const AUTOSAVE_OF: &str = "// stick-solo autosave of ";
+
+/// The comment lines at the head of a wall file (a byte-order mark aside), each ending in
+/// a newline: what a save writes back above the wall.
+///
+/// ```
+/// use sandbox::app::session::head_comments;
+/// assert_eq!(head_comments("// mine\n//\n\n(version: 1)"), "// mine\n//\n");
+/// assert_eq!(head_comments("(version: 1) // not a head"), "");
+/// ```
+#[must_use]
+pub fn head_comments(text: &str) -> String {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut head = String::new();
+    for line in text.lines() {
+        let t = line.trim();
+        if t.starts_with("//") {
+            head.push_str(line.trim_end());
+            head.push('\n');
+        } else if !t.is_empty() {
+            break;
+        }
+    }
+    head
+}
+
+/// An autosave read back: the wall, the file it came from and that file's head comments.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Autosave {
+    /// The autosaved wall.
+    pub scenario: Scenario,
+    /// The file the edits were made to, if the wall had one.
+    pub origin: Option<PathBuf>,
+    /// The head comments of that file, kept for its next save.
+    pub header: String,
+}
+
+impl Autosave {
+    /// Reads an autosave; `None` if there is none or it does not read.
+    #[must_use]
+    pub fn read(path: &Path) -> Option<Self> {
+        let text = std::fs::read_to_string(path).ok()?;
+        let scenario = Scenario::from_ron(&text, &path.display().to_string()).ok()?;
+        let mut header = head_comments(&text);
+        let mut origin = None;
+        if let Some(rest) = header.strip_prefix(AUTOSAVE_OF) {
+            let (line, tail) = rest.split_once('\n').unwrap_or((rest, ""));
+            origin = Some(PathBuf::from(line));
+            header = tail.to_owned();
+        }
+        Some(Self {
+            scenario,
+            origin,
+            header,
+        })
+    }
+}
+
 /// The sandbox's state apart from the UI.
 pub struct Session {
     /// The wall file, if the wall came from one (or was saved to one).
     pub path: Option<PathBuf>,
+    /// The comment lines at the head of that file, written back on save.
+    pub header: String,
     /// The world.
     pub world: World,
     /// Its seed.
@@ -93,6 +154,7 @@ impl Session {
         let world = World::new(scenario.clone(), seed)?;
         Ok(Self {
             path,
+            header: String::new(),
             world,
             seed,
             playing: true,
@@ -115,8 +177,27 @@ impl Session {
     /// The load or build error (the file, line and column for a syntax error); the
     /// current wall stays open.
     pub fn open(path: &Path, seed: u64) -> Result<Self, AgentError> {
-        let scenario = Scenario::load(path)?;
-        Self::new(scenario, Some(path.to_path_buf()), seed)
+        let text = std::fs::read_to_string(path).map_err(|e| AgentError::Io {
+            file: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let scenario = Scenario::from_ron(&text, &path.display().to_string())?;
+        let mut session = Self::new(scenario, Some(path.to_path_buf()), seed)?;
+        session.header = head_comments(&text);
+        Ok(session)
+    }
+
+    /// Takes up an autosave: its wall (as an undoable edit, not yet saved) and, where it
+    /// came from a file, that file as the save target, with its head comments.
+    pub fn restore_autosave(&mut self, autosave: Autosave) -> bool {
+        if !self.rebuild(autosave.scenario) {
+            return false;
+        }
+        if let Some(origin) = autosave.origin {
+            self.path = Some(origin);
+            self.header = autosave.header;
+        }
+        true
     }
 
     /// Opens another wall in this session; on failure the current one stays and the
@@ -157,7 +238,8 @@ impl Session {
         *self.world.scenario() != self.saved
     }
 
-    /// Saves the wall atomically (written to a temporary file, then renamed).
+    /// Saves the wall atomically (written to a temporary file, then renamed), with the
+    /// head comments of the file it came from. A failed save leaves the file as it was.
     ///
     /// # Errors
     /// A message naming the file.
@@ -168,7 +250,7 @@ impl Session {
             .ok_or_else(|| "no file name: type a path to save to".to_owned())?;
         self.world
             .scenario()
-            .save(&path)
+            .save_with_header(&path, &self.header)
             .map_err(|e| e.to_string())?;
         self.saved = self.world.scenario().clone();
         self.path = Some(path.clone());
@@ -332,7 +414,15 @@ impl Session {
         if let Some(dir) = path.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
-        match current.save(&path) {
+        let origin = self
+            .path
+            .as_ref()
+            .map(|p| {
+                let p = std::path::absolute(p).unwrap_or_else(|_| p.clone());
+                format!("{AUTOSAVE_OF}{}\n", p.display())
+            })
+            .unwrap_or_default();
+        match current.save_with_header(&path, &format!("{origin}{}", self.header)) {
             Ok(()) => {
                 self.last_autosave = Some((now, current.clone()));
                 true

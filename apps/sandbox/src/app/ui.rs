@@ -12,7 +12,7 @@ use glam::Vec2;
 use ik::Solver;
 use render::{Camera, DrawOptions, Frame, Models};
 
-use super::session::Session;
+use super::session::{Autosave, Session};
 use super::sound::Audio;
 use super::view::GpuView;
 
@@ -109,7 +109,11 @@ pub struct SandboxUi {
     /// The climber the inspector shows when there are many.
     pub inspect: usize,
     /// An autosaved wall left by an earlier run that differs from the one opened.
-    pub autosave_offer: Option<Scenario>,
+    pub autosave_offer: Option<Autosave>,
+    /// What waits for the user to say whether unsaved edits may go.
+    pub confirm: Option<Discard>,
+    /// Set once the user has agreed to quit: the app closes the window.
+    pub quit_now: bool,
     /// Frame times summed since the start, and the count (for `--screenshot` runs).
     pub totals: (FrameTimes, u32),
 }
@@ -120,6 +124,17 @@ impl std::fmt::Debug for SandboxUi {
             .field("session", &self.session)
             .finish_non_exhaustive()
     }
+}
+
+/// Something that would throw away unsaved edits, waiting for the user's word.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Discard {
+    /// Opening this wall file (Open, or Start race).
+    Open(PathBuf),
+    /// Taking up the autosave offered.
+    RestoreAutosave,
+    /// Closing the window.
+    Quit,
 }
 
 /// Settings that take effect only when the climb restarts ("Apply and restart"): the
@@ -232,6 +247,8 @@ impl SandboxUi {
             trail: Vec::new(),
             inspect: 0,
             autosave_offer: None,
+            confirm: None,
+            quit_now: false,
             totals: (FrameTimes::default(), 0),
         }
     }
@@ -297,6 +314,7 @@ impl SandboxUi {
         if self.help_open {
             self.help(ui);
         }
+        self.confirm_window(ui);
         let total = start.elapsed();
         self.times = FrameTimes {
             simulation: sim.as_secs_f32() * 1e3,
@@ -419,10 +437,119 @@ impl SandboxUi {
                 .say("type the path of a wall file to open", true);
             return;
         }
-        if self.session.open_in_place(std::path::Path::new(&typed)) {
-            self.framed = false;
-            self.selection = Selection::None;
-            self.after_world_change();
+        self.ask_or(Discard::Open(PathBuf::from(typed)));
+    }
+
+    /// Does `action` now when nothing unsaved would be lost, else asks first.
+    fn ask_or(&mut self, action: Discard) {
+        if self.session.is_dirty() {
+            self.confirm = Some(action);
+        } else {
+            self.carry_out(action);
+        }
+    }
+
+    /// Asks before the window closes with unsaved edits; `true` when it may close now.
+    pub fn request_quit(&mut self) -> bool {
+        if self.quit_now || !self.session.is_dirty() {
+            return true;
+        }
+        self.confirm = Some(Discard::Quit);
+        false
+    }
+
+    fn carry_out(&mut self, action: Discard) {
+        match action {
+            Discard::Open(path) => {
+                if self.session.open_in_place(&path) {
+                    self.framed = false;
+                    self.selection = Selection::None;
+                    self.after_world_change();
+                } else {
+                    // Save goes on targeting the wall still open, never the broken file.
+                    self.path_text = self
+                        .session
+                        .path
+                        .as_ref()
+                        .map(|p| p.display().to_string())
+                        .unwrap_or_default();
+                }
+            }
+            Discard::RestoreAutosave => {
+                if let Some(offer) = self.autosave_offer.take()
+                    && self.session.restore_autosave(offer)
+                {
+                    if let Some(p) = &self.session.path {
+                        self.path_text = p.display().to_string();
+                    }
+                    let to = self.path_text.clone();
+                    self.session.say(
+                        if to.is_empty() {
+                            "restored the autosaved wall (type a path and save it to keep it)"
+                                .to_owned()
+                        } else {
+                            format!("restored the autosaved wall; Save writes it to {to}")
+                        },
+                        false,
+                    );
+                    self.after_world_change();
+                }
+            }
+            Discard::Quit => self.quit_now = true,
+        }
+    }
+
+    /// The question before unsaved edits are thrown away.
+    fn confirm_window(&mut self, ui: &egui::Ui) {
+        let Some(action) = self.confirm.clone() else {
+            return;
+        };
+        let what = match &action {
+            Discard::Open(p) => format!("Open {}", p.display()),
+            Discard::RestoreAutosave => "Restore the autosave".to_owned(),
+            Discard::Quit => "Quit".to_owned(),
+        };
+        let mut answer = None;
+        egui::Window::new("Unsaved edits")
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_CENTER, EVec2::ZERO)
+            .show(ui.ctx(), |ui| {
+                ui.label(format!(
+                    "The wall has edits that are not saved. {what} and lose them?"
+                ));
+                ui.horizontal(|ui| {
+                    let target = self.session.path.as_ref().map(|p| p.display().to_string());
+                    if let Some(t) = &target
+                        && ui
+                            .button("Save first")
+                            .on_hover_text(format!("save to {t}, then go on"))
+                            .clicked()
+                    {
+                        answer = Some(1);
+                    }
+                    if ui.button("Discard edits").clicked() {
+                        answer = Some(2);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        answer = Some(0);
+                    }
+                });
+            });
+        match answer {
+            Some(1) => {
+                self.confirm = None;
+                match self.session.save(None) {
+                    Ok(_) => self.carry_out(action),
+                    Err(e) => self.session.say(e, true),
+                }
+            }
+            Some(2) => {
+                self.confirm = None;
+                self.carry_out(action);
+            }
+            Some(_) => self.confirm = None,
+            None => {}
         }
     }
 
@@ -526,7 +653,7 @@ impl SandboxUi {
                 Color32::from_rgb(255, 200, 90),
                 format!(
                     "An autosaved wall \"{}\" from an earlier run is not the one opened.",
-                    offer.name
+                    offer.scenario.name
                 ),
             );
             if ui.button("Restore autosave").clicked() {
@@ -537,15 +664,7 @@ impl SandboxUi {
             }
         });
         match choice {
-            Some(true) => {
-                if let Some(s) = self.autosave_offer.take()
-                    && self.session.rebuild(s)
-                {
-                    self.session
-                        .say("restored the autosaved wall (save it to keep it)", false);
-                    self.after_world_change();
-                }
-            }
+            Some(true) => self.ask_or(Discard::RestoreAutosave),
             Some(false) => self.autosave_offer = None,
             None => {}
         }
