@@ -587,3 +587,141 @@ fn quitting_with_unsaved_edits_asks_first() {
     assert!(h.state().quit_now);
     assert!(h.state_mut().request_quit());
 }
+
+#[test]
+fn a_failure_message_goes_at_the_next_action_that_works_or_after_a_while() {
+    let mut h = harness("default.ron");
+    let finish = h.state().session.world.finish().index();
+    // Removing the finish is refused, with the reason on the status line.
+    h.state_mut().session.edit(|w| w.remove_hold(finish));
+    h.run();
+    let status = h.state().session.status.clone().unwrap();
+    assert!(status.error);
+    let _ = h.get_by_label(&status.text);
+    // The next edit that works clears it.
+    add_hold(&mut h, (7.5, -7.5));
+    assert!(h.state().session.status.is_none());
+    // An old message is no longer shown.
+    h.state_mut().session.say("an old message", false);
+    h.run();
+    let _ = h.get_by_label("an old message");
+    let old = std::time::Instant::now()
+        .checked_sub(std::time::Duration::from_secs(20))
+        .unwrap();
+    h.state_mut().session.status.as_mut().unwrap().at = old;
+    h.run();
+    assert!(h.query_by_label("an old message").is_none());
+}
+
+#[test]
+fn moving_the_finish_says_so_and_errors_print_one_decimal() {
+    let mut h = harness("default.ron");
+    let finish = h.state().session.world.finish().index();
+    let other = (0..h.state().session.world.scenario().holds.len())
+        .find(|&i| i != finish)
+        .unwrap();
+    h.state_mut().selection = sandbox::app::ui::Selection::Hold(other);
+    h.run();
+    h.get_by_label("finish").click();
+    h.run();
+    let text = h.state().session.status.clone().unwrap().text;
+    assert!(
+        text.contains(&format!(
+            "the finish moved from hold {finish} to hold {other}"
+        )),
+        "{text}"
+    );
+    // A refused obstacle names the hold it would cover at one decimal.
+    let hold = h.state().session.world.scenario().holds[other].pos;
+    let covering = agents::ObstacleSpec::Circle {
+        center: (hold.0 + 0.123_456, hold.1),
+        radius: 2.0,
+        margin: 0.0,
+    };
+    h.state_mut().session.edit(|w| w.add_obstacle(covering));
+    let text = h.state().session.status.clone().unwrap().text;
+    assert!(
+        text.contains(&format!("at ({:.1}, {:.1})", hold.0, hold.1)),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_refused_restart_setting_snaps_back_to_the_one_in_force() {
+    let mut h = harness("two-arm.ron");
+    let before = slider_value(&h, "max edge");
+    let slider = egui::accesskit::Role::Slider;
+    // Edges of at most 1 leave no route: refused.
+    h.get_by_role_and_label(slider, "max edge")
+        .set_value_accesskit(1.0);
+    h.run();
+    h.get_by_label("Apply and restart").click();
+    h.run();
+    h.run();
+    assert!(h.state().session.status.as_ref().unwrap().error);
+    let shown = slider_value(&h, "max edge");
+    assert!(
+        (shown - before).abs() < 1e-6,
+        "shows {shown}, in force {before}"
+    );
+}
+
+#[test]
+fn drawn_obstacles_take_the_margin_the_environment_panel_shows() {
+    let mut h = harness("default.ron");
+    let n = h.state().session.world.scenario().obstacles.len();
+    let slider = egui::accesskit::Role::Slider;
+    h.get_by_role_and_label(slider, "obstacle margin")
+        .set_value_accesskit(3.5);
+    h.run();
+    h.run();
+    // Draw a circle in an empty corner of the view.
+    h.state_mut().tool = sandbox::app::ui::Tool::Circle;
+    h.run();
+    let view = h.state().view_rect;
+    let at = view.left_top() + egui::vec2(60.0, 60.0);
+    h.drag_at(at);
+    h.run();
+    h.hover_at(at + egui::vec2(15.0, 0.0));
+    h.run();
+    h.drop_at(at + egui::vec2(15.0, 0.0));
+    h.run();
+    let obstacles = &h.state().session.world.scenario().obstacles;
+    assert_eq!(obstacles.len(), n + 1, "{:?}", h.state().session.status);
+    assert!((obstacles[n].margin() - 3.5).abs() < 1e-6, "{obstacles:?}");
+}
+
+#[test]
+fn a_link_length_can_be_dragged() {
+    let mut h = harness("closed-form-2link.ron");
+    let before = h.state().session.world.agents()[0].spec().body.clone();
+    let spin = egui::accesskit::Role::SpinButton;
+    // The first number field in the inspector (the seed is in the top bar).
+    let value = |h: &Harness<'static, SandboxUi>| {
+        use egui_kittest::kittest::NodeT;
+        let right = h.state().view_rect.right();
+        h.get_all_by_role(spin)
+            .find(|n| n.rect().left() > right)
+            .map(|n| (n.accesskit_node().numeric_value().unwrap(), n.rect()))
+            .unwrap()
+    };
+    let (start, field) = value(&h);
+    h.drag_at(field.center());
+    h.run();
+    for k in 1..=5 {
+        h.hover_at(field.center() + egui::vec2(8.0 * k as f32, 0.0));
+        h.run();
+    }
+    // While dragging, the field shows the new length (not re-read from the body).
+    assert!(value(&h).0 > start, "the field follows the drag");
+    h.drop_at(field.center() + egui::vec2(40.0, 0.0));
+    h.run();
+    let after = h.state().session.world.agents()[0].spec().body.clone();
+    assert_ne!(before, after, "the drag changed the link: {:?}", h.state().session.status);
+}
+
+#[test]
+fn the_configuration_space_plot_says_when_it_needs_a_two_link_climber() {
+    let h = harness("four-limb.ron");
+    let _ = h.get_by_label_contains("shows a climber with 2-link limbs");
+}

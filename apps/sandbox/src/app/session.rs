@@ -32,6 +32,21 @@ pub struct Status {
     pub text: String,
     /// Whether it reports a failure.
     pub error: bool,
+    /// When it was said: the status line shows a message for [`Status::SHOWN`] (a
+    /// failure for twice that), and a failure also goes at the next action that works.
+    pub at: Instant,
+}
+
+impl Status {
+    /// How long the status line shows a message, in seconds.
+    pub const SHOWN: f32 = 5.0;
+
+    /// Whether the status line still shows it at `now`.
+    #[must_use]
+    pub fn shown(&self, now: Instant) -> bool {
+        let keep = if self.error { 2.0 } else { 1.0 } * Self::SHOWN;
+        now.duration_since(self.at).as_secs_f32() < keep
+    }
 }
 
 /// The first line of an autosave says which file its wall came from.
@@ -229,7 +244,15 @@ impl Session {
         self.status = Some(Status {
             text: text.into(),
             error,
+            at: Instant::now(),
         });
+    }
+
+    /// An action worked: a failure still on the status line is out of date.
+    fn succeeded(&mut self) {
+        if self.status.as_ref().is_some_and(|s| s.error) {
+            self.status = None;
+        }
     }
 
     /// Whether the wall differs from the one last saved or opened.
@@ -264,6 +287,7 @@ impl Session {
         let before = self.world.scenario().clone();
         match f(&mut self.world) {
             Ok(v) => {
+                self.succeeded();
                 if *self.world.scenario() != before {
                     self.undo.push(before);
                     if self.undo.len() > UNDO_LIMIT {
@@ -286,6 +310,7 @@ impl Session {
         let before = self.world.scenario().clone();
         match World::new(scenario, self.seed) {
             Ok(w) => {
+                self.succeeded();
                 self.world = w;
                 self.particles.clear();
                 self.series.clear();
@@ -303,6 +328,7 @@ impl Session {
     fn restore(&mut self, scenario: Scenario) -> bool {
         match World::new(scenario, self.seed) {
             Ok(w) => {
+                self.succeeded();
                 self.world = w;
                 self.particles.clear();
                 self.series.clear();

@@ -110,6 +110,8 @@ pub struct SandboxUi {
     pub inspect: usize,
     /// An autosaved wall left by an earlier run that differs from the one opened.
     pub autosave_offer: Option<Autosave>,
+    /// A link length being dragged or typed: the climber and its body as edited so far.
+    link_edit: Option<(usize, BodySpec)>,
     /// What waits for the user to say whether unsaved edits may go.
     pub confirm: Option<Discard>,
     /// Set once the user has agreed to quit: the app closes the window.
@@ -247,6 +249,7 @@ impl SandboxUi {
             trail: Vec::new(),
             inspect: 0,
             autosave_offer: None,
+            link_edit: None,
             confirm: None,
             quit_now: false,
             totals: (FrameTimes::default(), 0),
@@ -685,7 +688,12 @@ impl SandboxUi {
                 "sim {:.1} ms · ui {:.1} ms · render {:.1} ms",
                 self.times.simulation, self.times.ui, self.times.render
             ));
-            if let Some(s) = &self.session.status {
+            if let Some(s) = self
+                .session
+                .status
+                .as_ref()
+                .filter(|s| s.shown(Instant::now()))
+            {
                 ui.separator();
                 let c = if s.error {
                     Color32::from_rgb(255, 110, 90)
@@ -743,7 +751,17 @@ impl SandboxUi {
                         if ui.selectable_label(hold.kind == kind, name).clicked()
                             && hold.kind != kind
                         {
-                            self.session.edit(|w| w.set_hold_kind(i, kind));
+                            let finish = self.session.world.finish().index();
+                            if self.session.edit(|w| w.set_hold_kind(i, kind)).is_some()
+                                && kind == HoldKind::Finish
+                            {
+                                self.session.say(
+                                    format!(
+                                        "the finish moved from hold {finish} to hold {i}; every climber replans"
+                                    ),
+                                    false,
+                                );
+                            }
                         }
                     }
                 });
@@ -801,11 +819,8 @@ impl SandboxUi {
                 ui.group(|ui| {
                     ui.horizontal(|ui| {
                         let (rect, _) = ui.allocate_exact_size(EVec2::splat(12.0), Sense::hover());
-                        ui.painter().rect_filled(
-                            rect,
-                            2.0,
-                            color(self.session.world.agents()[i].color()),
-                        );
+                        // The climber's own colour; the view tints it by energy.
+                        ui.painter().rect_filled(rect, 2.0, color(base));
                         ui.strong(&name);
                         ui.label(format!("{} · {}", body.kind_name(), phase_name(&phase)));
                     });
@@ -818,9 +833,14 @@ impl SandboxUi {
                             }
                         }
                     });
-                    // Link counts and lengths: the body rebuilds live.
-                    let mut edited = body.clone();
+                    // Link counts and lengths: the body rebuilds live. A length being
+                    // dragged or typed lives in `link_edit` until it is let go.
+                    let mut edited = match &self.link_edit {
+                        Some((j, b)) if *j == i => b.clone(),
+                        _ => body.clone(),
+                    };
                     let mut changed = false;
+                    let mut editing = false;
                     for (label, links) in limb_lists(&mut edited) {
                         ui.horizontal(|ui| {
                             ui.label(format!("{label}: {}", links.len()));
@@ -846,12 +866,19 @@ impl SandboxUi {
                                 );
                                 if r.drag_stopped() || r.lost_focus() {
                                     changed = true;
+                                } else if r.dragged() || r.has_focus() {
+                                    editing = true;
                                 }
                             }
                         });
                     }
                     if changed {
+                        self.link_edit = None;
                         self.session.edit(|w| w.set_body(i, edited));
+                    } else if editing {
+                        self.link_edit = Some((i, edited));
+                    } else if self.link_edit.as_ref().is_some_and(|(j, _)| *j == i) {
+                        self.link_edit = None;
                     }
                     // Energy: set it, watch it drain, see the rest.
                     let mut e = energy;
@@ -931,6 +958,21 @@ impl SandboxUi {
         }
     }
 
+    /// The margin the Environment panel shows: the one set there, else the largest of the
+    /// wall's obstacles, else 1. Obstacles drawn with the mouse get it.
+    fn drawing_margin(&self) -> f32 {
+        self.pending.margin.unwrap_or_else(|| {
+            self.session
+                .world
+                .scenario()
+                .obstacles
+                .iter()
+                .map(ObstacleSpec::margin)
+                .reduce(f32::max)
+                .unwrap_or(1.0)
+        })
+    }
+
     fn environment_panel(&mut self, ui: &mut egui::Ui) {
         let wind = self.session.world.scenario().wind;
         let (mut strength, mut direction) = (wind.strength, wind.direction);
@@ -951,20 +993,13 @@ impl SandboxUi {
         ui.add(egui::Slider::new(&mut p.roadmap.samples, 0..=5000).text("samples"));
         ui.add(egui::Slider::new(&mut p.roadmap.min_edge, 0.0..=20.0).text("min edge"));
         ui.add(egui::Slider::new(&mut p.roadmap.max_edge, 1.0..=40.0).text("max edge"));
-        let obstacles = &self.session.world.scenario().obstacles;
-        if !obstacles.is_empty() {
-            let mut margin = p.margin.unwrap_or_else(|| {
-                obstacles
-                    .iter()
-                    .map(ObstacleSpec::margin)
-                    .fold(0.0f32, f32::max)
-            });
-            if ui
-                .add(egui::Slider::new(&mut margin, 0.0..=10.0).text("obstacle margin"))
-                .changed()
-            {
-                p.margin = Some(margin);
-            }
+        let mut margin = self.drawing_margin();
+        if ui
+            .add(egui::Slider::new(&mut margin, 0.0..=10.0).text("obstacle margin"))
+            .on_hover_text("obstacles drawn from now on get it; Apply gives it to all")
+            .changed()
+        {
+            self.pending.margin = Some(margin);
         }
         if ui.button("Apply and restart").clicked() {
             let mut s = self.session.world.scenario().clone();
@@ -977,6 +1012,9 @@ impl SandboxUi {
             }
             if self.session.rebuild(s) {
                 self.after_world_change();
+            } else {
+                // Refused: the fields go back to what is in force.
+                self.pending = Pending::of(self.session.world.scenario());
             }
         }
     }
@@ -1057,6 +1095,8 @@ impl SandboxUi {
                         );
                     }
                 });
+        } else {
+            ui.label("The configuration-space plot (θ₁, θ₂) shows a climber with 2-link limbs; none here has them.");
         }
         let series = &self.session.series;
         time_plot(ui, "energy over time", world, series, |s| &s.energy);
@@ -1350,7 +1390,7 @@ impl SandboxUi {
                     let circle = ObstacleSpec::Circle {
                         center: (center.x, center.y),
                         radius,
-                        margin: 1.0,
+                        margin: self.drawing_margin(),
                     };
                     if radius > 0.5
                         && let Some(i) = self.session.edit(|world| world.add_obstacle(circle))
@@ -1362,7 +1402,7 @@ impl SandboxUi {
                     let segment = ObstacleSpec::Segment {
                         a: (a.x, a.y),
                         b: (b.x, b.y),
-                        margin: 1.0,
+                        margin: self.drawing_margin(),
                     };
                     if a.distance(b) > 0.5
                         && let Some(i) = self.session.edit(|world| world.add_obstacle(segment))

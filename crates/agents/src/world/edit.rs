@@ -304,7 +304,7 @@ impl World {
         for (h, hold) in candidate.holds.iter().enumerate() {
             if planned.contains(v(hold.pos)) {
                 return Err(AgentError::Invalid(format!(
-                    "obstacle {index} would cover hold {h} at ({}, {})",
+                    "obstacle {index} would cover hold {h} at ({:.1}, {:.1})",
                     hold.pos.0, hold.pos.1
                 )));
             }
