@@ -696,14 +696,11 @@ fn a_link_length_can_be_dragged() {
     let mut h = harness("closed-form-2link.ron");
     let before = h.state().session.world.agents()[0].spec().body.clone();
     let spin = egui::accesskit::Role::SpinButton;
-    // The first number field in the inspector (the seed is in the top bar).
+    // The first link's length field.
     let value = |h: &Harness<'static, SandboxUi>| {
         use egui_kittest::kittest::NodeT;
-        let right = h.state().view_rect.right();
-        h.get_all_by_role(spin)
-            .find(|n| n.rect().left() > right)
-            .map(|n| (n.accesskit_node().numeric_value().unwrap(), n.rect()))
-            .unwrap()
+        let n = h.get_by_role_and_label(spin, "0:");
+        (n.accesskit_node().numeric_value().unwrap(), n.rect())
     };
     let (start, field) = value(&h);
     h.drag_at(field.center());
@@ -717,11 +714,118 @@ fn a_link_length_can_be_dragged() {
     h.drop_at(field.center() + egui::vec2(40.0, 0.0));
     h.run();
     let after = h.state().session.world.agents()[0].spec().body.clone();
-    assert_ne!(before, after, "the drag changed the link: {:?}", h.state().session.status);
+    assert_ne!(
+        before,
+        after,
+        "the drag changed the link: {:?}",
+        h.state().session.status
+    );
 }
 
 #[test]
 fn the_configuration_space_plot_says_when_it_needs_a_two_link_climber() {
     let h = harness("four-limb.ron");
     let _ = h.get_by_label_contains("shows a climber with 2-link limbs");
+}
+
+fn harness_sized(file: &str, size: egui::Vec2) -> Harness<'static, SandboxUi> {
+    let mut session = Session::open(&wall(file), 1).unwrap();
+    session.playing = false;
+    let mut h = Harness::builder().with_size(size).build_ui_state(
+        |ui, state: &mut SandboxUi| state.show(ui, None),
+        SandboxUi::new(session),
+    );
+    h.run();
+    h
+}
+
+#[test]
+fn the_panel_holds_still_when_sections_open_or_something_is_selected() {
+    let mut h = harness_sized("two-arm-obstacles.ron", egui::vec2(1280.0, 800.0));
+    let view = h.state().view_rect;
+    let slider = egui::accesskit::Role::Slider;
+    let wind = h.get_by_role_and_label(slider, "wind strength").rect();
+    // Opening a section does not widen the panel or move the wall view.
+    h.get_by_label("Overlays").click();
+    h.run();
+    h.run();
+    assert_eq!(h.state().view_rect, view);
+    // Selecting a hold, then an obstacle, does not move the controls below.
+    h.state_mut().selection = sandbox::app::ui::Selection::Hold(0);
+    h.run();
+    h.run();
+    assert_eq!(
+        h.get_by_role_and_label(slider, "wind strength").rect(),
+        wind
+    );
+    h.state_mut().selection = sandbox::app::ui::Selection::Obstacle(0);
+    h.run();
+    h.run();
+    assert_eq!(
+        h.get_by_role_and_label(slider, "wind strength").rect(),
+        wind
+    );
+    h.state_mut().selection = sandbox::app::ui::Selection::None;
+    h.run();
+    h.run();
+    assert_eq!(
+        h.get_by_role_and_label(slider, "wind strength").rect(),
+        wind
+    );
+}
+
+#[test]
+fn the_wheel_over_a_plot_scrolls_the_panel_unless_the_plots_are_unlocked() {
+    let mut h = harness_sized("four-limb.ron", egui::vec2(1280.0, 800.0));
+    let label = |h: &Harness<'static, SandboxUi>| h.get_by_label("energy over time").rect();
+    let wheel = |h: &mut Harness<'static, SandboxUi>, at: egui::Pos2| {
+        h.hover_at(at);
+        h.run();
+        h.event(egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Point,
+            delta: egui::vec2(0.0, -120.0),
+            phase: egui::TouchPhase::Move,
+            source: egui::MouseWheelSource::Wheel,
+            modifiers: egui::Modifiers::NONE,
+        });
+        for _ in 0..4 {
+            h.run();
+        }
+    };
+    // Bring the plot into view, wheeling over the top of the panel.
+    let top = h.get_by_label("Wall").rect().center();
+    while label(&h).bottom() > 600.0 {
+        let y = label(&h).top();
+        wheel(&mut h, top);
+        assert!(label(&h).top() < y, "the panel does not scroll");
+    }
+    let bounds = |h: &Harness<'static, SandboxUi>| {
+        egui_plot::PlotMemory::load(&h.ctx, egui::Id::new("energy over time")).map(|m| *m.bounds())
+    };
+    let (before, shown) = (label(&h), bounds(&h));
+    wheel(&mut h, before.center_bottom() + egui::vec2(0.0, 40.0));
+    let after = label(&h);
+    assert!(
+        after.top() < before.top() - 20.0,
+        "the panel scrolled: {before:?} -> {after:?}"
+    );
+    assert_eq!(bounds(&h), shown, "the plot did not pan");
+    // Unlocked, the plot under the pointer takes the wheel.
+    h.state_mut().plots_zoom = true;
+    h.run();
+    let (before, shown) = (label(&h), bounds(&h));
+    wheel(&mut h, before.center_bottom() + egui::vec2(0.0, 40.0));
+    assert_ne!(bounds(&h), shown, "the unlocked plot pans");
+}
+
+#[test]
+fn the_top_bar_stays_one_row_at_1024_by_640() {
+    let h = harness_sized("default.ron", egui::vec2(1024.0, 640.0));
+    let open = h.get_by_label("Open").rect();
+    let help = h.get_by_label("Help").rect();
+    assert!(
+        (help.top() - open.top()).abs() < 2.0,
+        "wrapped: Open {open:?}, Help {help:?}"
+    );
+    assert!(help.right() <= 1024.0, "Help is cut off: {help:?}");
 }

@@ -110,6 +110,8 @@ pub struct SandboxUi {
     pub inspect: usize,
     /// An autosaved wall left by an earlier run that differs from the one opened.
     pub autosave_offer: Option<Autosave>,
+    /// Whether the plots take the wheel and drags (off: the panel scrolls over them).
+    pub plots_zoom: bool,
     /// A link length being dragged or typed: the climber and its body as edited so far.
     link_edit: Option<(usize, BodySpec)>,
     /// What waits for the user to say whether unsaved edits may go.
@@ -127,6 +129,12 @@ impl std::fmt::Debug for SandboxUi {
             .finish_non_exhaustive()
     }
 }
+
+/// The inspector's width: fixed, so opening a section never moves the wall view.
+pub const INSPECTOR_WIDTH: f32 = 340.0;
+/// The height kept for the selection in the Wall section, so selecting something never
+/// moves the controls below it.
+const SELECTION_HEIGHT: f32 = 84.0;
 
 /// Something that would throw away unsaved edits, waiting for the user's word.
 #[derive(Debug, Clone, PartialEq)]
@@ -249,6 +257,7 @@ impl SandboxUi {
             trail: Vec::new(),
             inspect: 0,
             autosave_offer: None,
+            plots_zoom: false,
             link_edit: None,
             confirm: None,
             quit_now: false,
@@ -307,10 +316,13 @@ impl SandboxUi {
         });
         egui::Panel::bottom("status").show(ui, |ui| self.status_line(ui));
         egui::Panel::right("inspector")
-            .resizable(true)
-            .default_size(330.0)
+            .resizable(false)
+            .exact_size(INSPECTOR_WIDTH)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.inspector(ui));
+                // Both ways, so content wider than the panel scrolls instead of widening it.
+                egui::ScrollArea::both()
+                    .auto_shrink([false, false])
+                    .show(ui, |ui| self.inspector(ui));
             });
         let mut render_time = std::time::Duration::ZERO;
         egui::CentralPanel::no_frame().show(ui, |ui| render_time = self.view(ui, gpu));
@@ -574,12 +586,15 @@ impl SandboxUi {
     }
 
     fn toolbar(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal_wrapped(|ui| {
+        // One row at any width from 1024: the path field and the speed slider give way.
+        ui.horizontal(|ui| {
+            let narrow = ui.available_width() < 1200.0;
+            ui.spacing_mut().slider_width = if narrow { 90.0 } else { 150.0 };
             let dirty = if self.session.is_dirty() { " *" } else { "" };
             ui.label(format!("wall{dirty}"));
             ui.add(
                 egui::TextEdit::singleline(&mut self.path_text)
-                    .desired_width(220.0)
+                    .desired_width(if narrow { 150.0 } else { 220.0 })
                     .hint_text("path/to/wall.ron"),
             );
             if ui.button("Open").clicked() {
@@ -674,6 +689,20 @@ impl SandboxUi {
     }
 
     fn status_line(&mut self, ui: &mut egui::Ui) {
+        // The message first, on its own row, so it is never cut off.
+        if let Some(s) = self
+            .session
+            .status
+            .as_ref()
+            .filter(|s| s.shown(Instant::now()))
+        {
+            let c = if s.error {
+                Color32::from_rgb(255, 110, 90)
+            } else {
+                ui.visuals().text_color()
+            };
+            ui.add(egui::Label::new(egui::RichText::new(&s.text).color(c)).wrap());
+        }
         ui.horizontal(|ui| {
             let w = &self.session.world;
             ui.label(format!("t = {:.1} s", w.time()));
@@ -688,20 +717,6 @@ impl SandboxUi {
                 "sim {:.1} ms · ui {:.1} ms · render {:.1} ms",
                 self.times.simulation, self.times.ui, self.times.render
             ));
-            if let Some(s) = self
-                .session
-                .status
-                .as_ref()
-                .filter(|s| s.shown(Instant::now()))
-            {
-                ui.separator();
-                let c = if s.error {
-                    Color32::from_rgb(255, 110, 90)
-                } else {
-                    ui.visuals().text_color()
-                };
-                ui.colored_label(c, &s.text);
-            }
         });
     }
 
@@ -733,6 +748,15 @@ impl SandboxUi {
             }
         });
         ui.label("Right-click a hold or obstacle to delete it; Delete removes the selection.");
+        let width = ui.available_width();
+        ui.allocate_ui(EVec2::new(width, SELECTION_HEIGHT), |ui| {
+            ui.set_min_size(EVec2::new(width, SELECTION_HEIGHT));
+            self.selection_box(ui);
+        });
+    }
+
+    /// The selected hold or obstacle, in the fixed area the Wall section keeps for it.
+    fn selection_box(&mut self, ui: &mut egui::Ui) {
         match self.selection {
             Selection::Hold(i) => {
                 let Some(hold) = self.session.world.scenario().holds.get(i).copied() else {
@@ -1029,7 +1053,7 @@ impl SandboxUi {
         ui.checkbox(&mut d.particles, "particles");
         ui.checkbox(&mut d.waterfall, "waterfall");
         ui.checkbox(&mut d.reveal_slippery, "reveal slippery holds");
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.label("follow");
             let names: Vec<String> = self
                 .session
@@ -1059,6 +1083,9 @@ impl SandboxUi {
 
     fn plots(&mut self, ui: &mut egui::Ui) {
         use egui_plot::{Line, Plot, PlotPoints, Points};
+        ui.checkbox(&mut self.plots_zoom, "pan and zoom the plots")
+            .on_hover_text("off: the wheel scrolls the panel, and the plots fit their data");
+        let zoom = self.plots_zoom;
         let world = &self.session.world;
         if let Some((i, (now, goal))) = world
             .agents()
@@ -1081,6 +1108,10 @@ impl SandboxUi {
             Plot::new("cspace")
                 .height(160.0)
                 .data_aspect(1.0)
+                .allow_zoom(zoom)
+                .allow_scroll(zoom)
+                .allow_drag(zoom)
+                .allow_boxed_zoom(zoom)
                 .show(ui, |plot| {
                     plot.line(Line::new("path", PlotPoints::from(trail)));
                     plot.points(Points::new("now", PlotPoints::from(vec![p])).radius(4.0));
@@ -1099,8 +1130,11 @@ impl SandboxUi {
             ui.label("The configuration-space plot (θ₁, θ₂) shows a climber with 2-link limbs; none here has them.");
         }
         let series = &self.session.series;
-        time_plot(ui, "energy over time", world, series, |s| &s.energy);
-        time_plot(ui, "IK residual over time", world, series, |s| &s.residual);
+        let zoom = self.plots_zoom;
+        time_plot(ui, "energy over time", world, series, zoom, |s| &s.energy);
+        time_plot(ui, "IK residual over time", world, series, zoom, |s| {
+            &s.residual
+        });
     }
 
     fn race_panel(&mut self, ui: &mut egui::Ui) {
@@ -1521,11 +1555,19 @@ fn time_plot(
     title: &str,
     world: &agents::World,
     series: &[super::session::Sample],
+    zoom: bool,
     values: impl Fn(&super::session::Sample) -> &[f32],
 ) {
     use egui_plot::{Line, Plot, PlotPoints};
     ui.label(title);
-    Plot::new(title).height(110.0).show(ui, |plot| {
+    let plot = Plot::new(title)
+        .id(egui::Id::new(title))
+        .height(110.0)
+        .allow_zoom(zoom)
+        .allow_scroll(zoom)
+        .allow_drag(zoom)
+        .allow_boxed_zoom(zoom);
+    plot.show(ui, |plot| {
         for (k, a) in world.agents().iter().enumerate().take(8) {
             let pts: Vec<[f64; 2]> = series
                 .iter()
