@@ -800,7 +800,8 @@ fn the_wheel_over_a_plot_scrolls_the_panel_unless_the_plots_are_unlocked() {
         assert!(label(&h).top() < y, "the panel does not scroll");
     }
     let bounds = |h: &Harness<'static, SandboxUi>| {
-        egui_plot::PlotMemory::load(&h.ctx, egui::Id::new("energy over time")).map(|m| *m.bounds())
+        egui_plot::PlotMemory::load(&h.ctx, egui::Id::unique("energy over time"))
+            .map(|m| *m.bounds())
     };
     let (before, shown) = (label(&h), bounds(&h));
     wheel(&mut h, before.center_bottom() + egui::vec2(0.0, 40.0));

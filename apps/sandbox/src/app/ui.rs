@@ -1561,7 +1561,7 @@ fn time_plot(
     use egui_plot::{Line, Plot, PlotPoints};
     ui.label(title);
     let plot = Plot::new(title)
-        .id(egui::Id::new(title))
+        .id(egui::Id::unique(title))
         .height(110.0)
         .allow_zoom(zoom)
         .allow_scroll(zoom)
