@@ -69,19 +69,32 @@ impl RenderOptions {
     }
 }
 
-/// The models folder: `dir` if given, else `assets/models` in the working directory, else
-/// the one shipped with the workspace.
+/// The assets folder, by one rule: `$STICK_SOLO_ASSETS` if set, else `assets` in the
+/// working directory if it is there, else the workspace's own (where the sandbox was
+/// built). Walls are in its `walls`, models in its `models`.
+///
+/// ```
+/// let assets = sandbox::shots::assets_dir();
+/// assert!(assets.join("walls/default.ron").is_file());
+/// ```
+#[must_use]
+pub fn assets_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("STICK_SOLO_ASSETS") {
+        return PathBuf::from(d);
+    }
+    let here = PathBuf::from("assets");
+    if here.join("walls").is_dir() {
+        return here;
+    }
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    // `crates/../..` spelled out is hard to read in a message: tidy it where it exists.
+    built.canonicalize().unwrap_or(built)
+}
+
+/// The models folder: `dir` if given, else [`assets_dir`]`/models`.
 #[must_use]
 pub fn models_dir(dir: Option<&Path>) -> PathBuf {
-    if let Some(d) = dir {
-        return d.to_path_buf();
-    }
-    let here = PathBuf::from("assets/models");
-    if here.is_dir() {
-        here
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/models")
-    }
+    dir.map_or_else(|| assets_dir().join("models"), Path::to_path_buf)
 }
 
 /// A camera framing the whole wall.

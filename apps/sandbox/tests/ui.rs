@@ -830,3 +830,75 @@ fn the_top_bar_stays_one_row_at_1024_by_640() {
     );
     assert!(help.right() <= 1024.0, "Help is cut off: {help:?}");
 }
+
+#[test]
+fn the_race_opens_its_wall_by_a_plain_path() {
+    let mut h = harness("default.ron");
+    for open in ["Wall", "Agents", "Environment", "Plots"] {
+        h.get_by_label(open).click();
+        h.run();
+    }
+    h.get_by_label("Race").click();
+    h.run();
+    h.get_by_label("Start race").click();
+    h.run();
+    let path = h.state().path_text.clone();
+    assert!(path.ends_with("race.ron"), "{path}");
+    assert!(
+        std::path::Path::new(&path)
+            .components()
+            .all(|c| c != std::path::Component::ParentDir),
+        "{path}"
+    );
+    assert_eq!(h.state().session.world.scenario().name, "race");
+}
+
+#[test]
+fn two_quick_key_presses_in_one_frame_both_count() {
+    let mut h = harness("default.ron");
+    let t0 = h.state().session.world.ticks();
+    h.key_press(egui::Key::Period);
+    h.key_press(egui::Key::Period);
+    h.run();
+    assert_eq!(h.state().session.world.ticks(), t0 + 2, "two steps");
+    let speed = h.state().session.speed;
+    h.key_press(egui::Key::Plus);
+    h.key_press(egui::Key::Plus);
+    h.run();
+    assert!((h.state().session.speed - 4.0 * speed).abs() < 1e-6);
+}
+
+#[test]
+fn the_status_line_shows_the_frame_rate_and_says_when_the_climb_falls_behind() {
+    let mut session = Session::open(&wall("default.ron"), 1).unwrap();
+    session.playing = true;
+    // Two frames a second: a quarter second of climbing each, half real time.
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1280.0, 800.0))
+        .with_step_dt(0.5)
+        .build_ui_state(
+            |ui, state: &mut SandboxUi| state.show(ui, None),
+            SandboxUi::new(session),
+        );
+    for _ in 0..100 {
+        h.step();
+    }
+    let fps = h.state().fps;
+    assert!((fps - 2.0).abs() < 0.1, "{fps} fps");
+    let _ = h.get_by_label_contains("2.0 fps");
+    let _ = h.get_by_label_contains("behind: 0.50x real time");
+    // At 30 frames a second it keeps up and says nothing.
+    let mut session = Session::open(&wall("default.ron"), 1).unwrap();
+    session.playing = true;
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1280.0, 800.0))
+        .with_step_dt(1.0 / 30.0)
+        .build_ui_state(
+            |ui, state: &mut SandboxUi| state.show(ui, None),
+            SandboxUi::new(session),
+        );
+    for _ in 0..60 {
+        h.step();
+    }
+    assert!(h.query_by_label_contains("behind:").is_none());
+}

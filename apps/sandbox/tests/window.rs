@@ -27,6 +27,10 @@ fn the_window_runs_under_xvfb_and_its_screenshot_is_not_blank() {
     );
     assert!(status.status.success(), "sandbox failed:\n{log}");
     assert!(log.contains("screenshot after"), "{log}");
+    // On a software adapter the window picks its fast mode by itself.
+    if log.contains("(Cpu)") {
+        assert!(log.contains("fast mode"), "{log}");
+    }
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size().unwrap()];

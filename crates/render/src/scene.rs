@@ -261,6 +261,7 @@ fn placed(c: Vec2, size: f32, angle: f32, color: [f32; 4]) -> PartInstance {
 const LINK_THICKNESS: f32 = 1.7;
 const HOLD_SIZE: (f32, f32) = (3.4, 2.4);
 const FINISH_GREEN: [f32; 3] = [0.15, 0.85, 0.25];
+const HOLD_OUTLINE: [f32; 3] = [0.06, 0.05, 0.04];
 const SLIPPERY_BLUE: [f32; 3] = [0.45, 0.75, 1.0];
 
 impl Frame {
@@ -393,10 +394,21 @@ impl Frame {
                 FINISH_GREEN
             } else if slippery {
                 SLIPPERY_BLUE
+            } else if authored.is_some() {
+                // Hand-placed holds in a climbing-gym orange, so they stand out.
+                let g = 0.1 * hash(m.0 ^ 0xABCD);
+                [0.95 - g, 0.55 + g, 0.15]
             } else {
                 let g = 0.5 + 0.15 * hash(m.0 ^ 0xABCD);
                 [g + 0.08, g, g - 0.07]
             };
+            // A dark contrast ring sets each hand-placed hold off the rock (the sampled
+            // ones are the rock's own features).
+            if authored.is_some() {
+                frame
+                    .under
+                    .push(ring(p, size * 0.66, 0.5, rgba(HOLD_OUTLINE, 0.85)));
+            }
             groups[Part::Hold.index()].push(placed(
                 p,
                 size,

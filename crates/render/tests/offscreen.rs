@@ -356,3 +356,34 @@ fn bad_sizes_are_refused() {
         );
     }
 }
+
+#[test]
+fn an_added_hold_stands_out_from_the_rock() {
+    let mut off = offscreen();
+    let mut world = wall("default.ron");
+    let p = (-60.0, 60.0);
+    world
+        .add_hold(agents::HoldSpec {
+            pos: p,
+            kind: agents::HoldKind::Normal,
+        })
+        .unwrap();
+    let image = shot(&mut off, &world, still());
+    let cam = camera(&world);
+    let [r, g, b, _] = at(&image, &cam, Vec2::from(p));
+    assert!(
+        r > g + 40 && g > b + 40,
+        "the hold is ({r}, {g}, {b}), not orange"
+    );
+    // Its dark ring, just outside it, is darker than the rock further out.
+    let luma = |[r, g, b, _]: [i32; 4]| r + g + b;
+    let ring = (0..8)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / 8.0;
+            luma(at(&image, &cam, Vec2::from(p) + 2.2 * Vec2::from_angle(a)))
+        })
+        .min()
+        .unwrap();
+    let rock = luma(at(&image, &cam, Vec2::from(p) + Vec2::new(6.0, 0.0)));
+    assert!(ring + 60 < rock, "ring {ring}, rock {rock}");
+}

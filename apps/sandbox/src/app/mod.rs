@@ -137,6 +137,19 @@ impl eframe::App for SandboxApp {
                             t.render / n,
                             self.ui.session.world.agents().len()
                         );
+                        if let Some(state) = frame.wgpu_render_state() {
+                            let info = state.adapter.get_info();
+                            println!(
+                                "view on {} ({:?}): {}",
+                                info.name,
+                                info.device_type,
+                                if self.ui.fast {
+                                    "fast mode, half resolution and no particles"
+                                } else {
+                                    "full quality"
+                                }
+                            );
+                        }
                     }
                     Err(e) => eprintln!("{e}"),
                 }
@@ -218,12 +231,7 @@ pub fn run(options: &WindowOptions) -> Result<(), String> {
 /// The wall the window opens when none is given.
 #[must_use]
 pub fn default_wall() -> PathBuf {
-    let here = PathBuf::from("assets/walls/default.ron");
-    if here.is_file() {
-        here
-    } else {
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/walls/default.ron")
-    }
+    crate::shots::assets_dir().join("walls/default.ron")
 }
 
 /// A scenario's session for tests and tools (no autosave, no sound).

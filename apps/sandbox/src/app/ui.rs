@@ -110,6 +110,15 @@ pub struct SandboxUi {
     pub inspect: usize,
     /// An autosaved wall left by an earlier run that differs from the one opened.
     pub autosave_offer: Option<Autosave>,
+    /// Frames a second, smoothed.
+    pub fps: f32,
+    last_time: Option<f64>,
+    /// Simulated seconds per real second, smoothed (the speed, unless frames are slow).
+    pub real_time: f32,
+    /// Draw the view at half resolution without particles: picked by itself on a software
+    /// adapter (lavapipe, llvmpipe), switched in Overlays.
+    pub fast: bool,
+    fast_said: bool,
     /// Whether the plots take the wheel and drags (off: the panel scrolls over them).
     pub plots_zoom: bool,
     /// A link length being dragged or typed: the climber and its body as edited so far.
@@ -219,7 +228,7 @@ impl SandboxUi {
             .as_ref()
             .map(|p| p.display().to_string())
             .unwrap_or_default();
-        let walls_dir = crate::shots::models_dir(None).join("../walls");
+        let walls_dir = crate::shots::assets_dir().join("walls");
         let mut race_walls: Vec<PathBuf> = std::fs::read_dir(&walls_dir)
             .map(|d| {
                 d.filter_map(|e| e.ok().map(|e| e.path()))
@@ -257,6 +266,11 @@ impl SandboxUi {
             trail: Vec::new(),
             inspect: 0,
             autosave_offer: None,
+            fps: 0.0,
+            last_time: None,
+            real_time: 1.0,
+            fast: false,
+            fast_said: false,
             plots_zoom: false,
             link_edit: None,
             confirm: None,
@@ -298,8 +312,31 @@ impl SandboxUi {
     /// Shows the window's contents for one frame. `gpu` is eframe's wgpu state, if any.
     pub fn show(&mut self, ui: &mut egui::Ui, gpu: Option<&egui_wgpu::RenderState>) {
         let start = Instant::now();
-        let dt = ui.input(|i| i.stable_dt).min(0.1);
+        // A slow frame (software rendering) still advances its real time, up to a
+        // quarter second, so speed 1 stays real time down to 4 frames a second.
+        // The clock's own step between frames (egui's `stable_dt` smooths slow frames
+        // away, which would hide them).
+        let now = ui.input(|i| i.time);
+        let measured = self.last_time.map(|t| (now - t) as f32);
+        let real = measured.unwrap_or_else(|| ui.input(|i| i.stable_dt));
+        self.last_time = Some(now);
+        let dt = real.min(0.25);
+        let before = self.session.world.time();
         self.session.advance(dt);
+        if let Some(real) = measured.filter(|r| r.is_finite() && *r > 0.0) {
+            let k = 0.2;
+            self.fps = if self.fps > 0.0 {
+                (1.0 - k) * self.fps + k / real
+            } else {
+                1.0 / real
+            };
+            if self.session.playing {
+                let factor = (self.session.world.time() - before) / real;
+                self.real_time = (1.0 - k) * self.real_time + k * factor;
+            } else {
+                self.real_time = self.session.speed;
+            }
+        }
         self.audio.play(&self.session.events);
         let _ = self.session.autosave(Instant::now());
         if !self.audio_said {
@@ -367,21 +404,23 @@ impl SandboxUi {
             save,
             follow,
         ) = ui.input_mut(|i| {
+            // Counted, not merged: at a few frames a second, two quick presses arrive in
+            // one frame and both count.
+            let mut n = |m, k| i.count_and_consume_key(m, k);
             (
-                i.consume_key(Modifiers::NONE, Key::Space),
-                i.consume_key(Modifiers::NONE, Key::Period),
-                i.consume_key(Modifiers::NONE, Key::R),
-                i.consume_key(Modifiers::NONE, Key::M),
-                i.consume_key(Modifiers::NONE, Key::F1) || i.consume_key(Modifiers::NONE, Key::H),
-                i.consume_key(Modifiers::NONE, Key::Plus)
-                    || i.consume_key(Modifiers::NONE, Key::Equals),
-                i.consume_key(Modifiers::NONE, Key::Minus),
-                i.consume_key(Modifiers::NONE, Key::Delete),
-                i.consume_key(Modifiers::COMMAND, Key::Z),
-                i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z),
-                i.consume_key(Modifiers::COMMAND, Key::Y),
-                i.consume_key(Modifiers::COMMAND, Key::S),
-                i.consume_key(Modifiers::NONE, Key::F),
+                n(Modifiers::NONE, Key::Space) % 2 == 1,
+                n(Modifiers::NONE, Key::Period),
+                n(Modifiers::NONE, Key::R) > 0,
+                n(Modifiers::NONE, Key::M) % 2 == 1,
+                (n(Modifiers::NONE, Key::F1) + n(Modifiers::NONE, Key::H)) % 2 == 1,
+                n(Modifiers::NONE, Key::Plus) + n(Modifiers::NONE, Key::Equals),
+                n(Modifiers::NONE, Key::Minus),
+                n(Modifiers::NONE, Key::Delete) > 0,
+                n(Modifiers::COMMAND, Key::Z),
+                n(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z),
+                n(Modifiers::COMMAND, Key::Y),
+                n(Modifiers::COMMAND, Key::S) > 0,
+                n(Modifiers::NONE, Key::F) % 2 == 1,
             )
         });
         let tools = ui.input_mut(|i| {
@@ -390,9 +429,11 @@ impl SandboxUi {
         if space {
             self.session.playing = !self.session.playing;
         }
-        if step {
+        if step > 0 {
             self.session.playing = false;
-            self.session.single_step();
+            for _ in 0..step {
+                self.session.single_step();
+            }
         }
         if restart {
             self.session.restart();
@@ -404,20 +445,22 @@ impl SandboxUi {
         if help {
             self.help_open = !self.help_open;
         }
-        if faster {
+        for _ in 0..faster {
             self.session.speed = (self.session.speed * 2.0).min(10.0);
         }
-        if slower {
+        for _ in 0..slower {
             self.session.speed = (self.session.speed / 2.0).max(0.1);
         }
         if del {
             self.delete_selection();
         }
-        if redo || redo2 {
-            self.session.redo();
-            self.after_world_change();
-        } else if undo {
+        for _ in 0..undo {
             self.session.undo();
+        }
+        for _ in 0..redo + redo2 {
+            self.session.redo();
+        }
+        if undo + redo + redo2 > 0 {
             self.after_world_change();
         }
         if save {
@@ -713,8 +756,19 @@ impl SandboxUi {
                 w.roadmap().edge_count()
             ));
             ui.separator();
+            ui.label(format!("{:.1} fps", self.fps));
+            if self.session.playing && self.real_time < 0.9 * self.session.speed {
+                ui.colored_label(
+                    Color32::from_rgb(255, 200, 90),
+                    format!(
+                        "behind: {:.2}x real time (speed {:.2}); frames are too slow",
+                        self.real_time, self.session.speed
+                    ),
+                );
+            }
+            ui.separator();
             ui.label(format!(
-                "sim {:.1} ms · ui {:.1} ms · render {:.1} ms",
+                "CPU: sim {:.1} ms · ui {:.1} ms · render {:.1} ms",
                 self.times.simulation, self.times.ui, self.times.render
             ));
         });
@@ -1044,6 +1098,8 @@ impl SandboxUi {
     }
 
     fn overlays_panel(&mut self, ui: &mut egui::Ui) {
+        ui.checkbox(&mut self.fast, "fast mode")
+            .on_hover_text("half resolution, no particles: for software rendering");
         let d = &mut self.draw;
         ui.checkbox(&mut d.roadmap, "roadmap");
         ui.checkbox(&mut d.paths, "planned paths");
@@ -1282,6 +1338,20 @@ impl SandboxUi {
             && !self.gpu_failed
         {
             if self.gpu.is_none() {
+                if !self.fast_said {
+                    self.fast_said = true;
+                    let info = state.adapter.get_info();
+                    if info.device_type == render::wgpu::DeviceType::Cpu {
+                        self.fast = true;
+                        self.session.say(
+                            format!(
+                                "software renderer ({}): fast mode, half resolution and no particles; untick \"fast mode\" in Overlays for full quality",
+                                info.name
+                            ),
+                            false,
+                        );
+                    }
+                }
                 match GpuView::new(state, models) {
                     Ok(v) => self.gpu = Some(v),
                     Err(e) => {
@@ -1292,9 +1362,13 @@ impl SandboxUi {
                 }
             }
             if let Some(view) = self.gpu.as_mut() {
-                let ppp = ui.ctx().pixels_per_point();
+                let ppp = ui.ctx().pixels_per_point() * if self.fast { 0.5 } else { 1.0 };
                 let px = [(size[0] * ppp) as u32, (size[1] * ppp) as u32];
-                let frame = Frame::build(&self.session.world, &self.draw, &self.session.particles);
+                let draw = DrawOptions {
+                    particles: self.draw.particles && !self.fast,
+                    ..self.draw
+                };
+                let frame = Frame::build(&self.session.world, &draw, &self.session.particles);
                 let id = view.paint(state, &frame, &self.camera, px);
                 painter.image(
                     id,
@@ -1477,10 +1551,18 @@ impl SandboxUi {
                 let finish = m == w.finish();
                 let c = if finish {
                     Color32::from_rgb(40, 215, 60)
+                } else if w.hold_at(m).is_some() {
+                    Color32::from_rgb(240, 145, 40)
                 } else {
                     Color32::from_gray(150)
                 };
-                painter.circle_filled(self.to_screen(p), (1.2 * k).max(1.5), c);
+                let r = (1.2 * k).max(1.5);
+                painter.circle(
+                    self.to_screen(p),
+                    r,
+                    c,
+                    Stroke::new(1.0, Color32::from_gray(15)),
+                );
             }
         }
         for a in w.agents() {
