@@ -8,7 +8,7 @@
 //! sandbox suite [--walls N] [--first I] [--seeds S] [--reach R] [--json]
 //! sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
 //!     [--size WxH] [--seed N] [--fps F] [--seconds T] [--roadmap] [--margins]
-//!     [--stick] [--no-particles] [--reveal-slippery] [--models DIR]
+//!     [--stick] [--no-particles] [--reveal-slippery] [--models DIR] [--follow NAME] [--zoom Z]
 //! ```
 //!
 //! Exit status: 0 when every climber reached the finish, 1 when some did not, 2 for bad
@@ -35,7 +35,7 @@ const USAGE: &str = "usage:
   sandbox suite [--walls N] [--first I] [--seeds S] [--reach R] [--json]
   sandbox render WALL (--out FILE.png | --frames DIR | --gif FILE) [--at SECONDS]
       [--size WxH] [--seed N] [--fps F] [--seconds T] [--roadmap] [--margins]
-      [--stick] [--no-particles] [--reveal-slippery] [--models DIR]";
+      [--stick] [--no-particles] [--reveal-slippery] [--models DIR] [--follow NAME] [--zoom Z]";
 
 /// Options of `sandbox run`.
 #[derive(Debug, Clone, PartialEq)]
@@ -192,9 +192,17 @@ fn parse_render(mut it: std::slice::Iter<'_, String>) -> Result<Command, String>
                 o.seed = seed(value_of(&mut it, "--seed")?)?;
             }
             "--fps" => {
-                o.fps = number("--fps", value_of(&mut it, "--fps")?)?;
-                if !(o.fps > 0.0 && o.fps <= 120.0) {
+                let fps = number("--fps", value_of(&mut it, "--fps")?)?;
+                if !(fps > 0.0 && fps <= 120.0) {
                     return Err("`--fps` must be above 0 and at most 120".into());
+                }
+                o.fps = Some(fps);
+            }
+            "--follow" => o.follow = Some(value_of(&mut it, "--follow")?.to_owned()),
+            "--zoom" => {
+                o.zoom = number("--zoom", value_of(&mut it, "--zoom")?)?;
+                if !(1.0..=100.0).contains(&o.zoom) {
+                    return Err("`--zoom` must be from 1 (the whole wall) to 100".into());
                 }
             }
             "--seconds" => {
@@ -658,6 +666,9 @@ pub fn main(args: &[String]) -> i32 {
                     r.last_time,
                     r.adapter
                 );
+                if options.follow.is_none() && matches!(options.output, Output::Png(_)) {
+                    println!("(the whole wall; `--follow NAME --zoom 3` frames one climber)");
+                }
                 0
             }
             Err(message) => {

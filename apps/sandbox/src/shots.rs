@@ -30,8 +30,13 @@ pub struct RenderOptions {
     pub size: Option<[u32; 2]>,
     /// The world's seed.
     pub seed: u64,
-    /// Frames per second of a sequence.
-    pub fps: f32,
+    /// Frames per second of a sequence; `None` picks 30 for PNG frames, 15 for a GIF.
+    pub fps: Option<f32>,
+    /// The climber to frame, by name; `None` frames the whole wall (a PNG, or a wall
+    /// with several climbers) or its one climber (a sequence of a single climber).
+    pub follow: Option<String>,
+    /// How much closer than the whole wall a followed climber is framed (default 3).
+    pub zoom: f32,
     /// Simulated span of a sequence, in seconds: frames at `at`, `at + 1/fps`, ... up to
     /// `at + seconds`, or up to a second after the climb is over if that comes first.
     pub seconds: f32,
@@ -52,11 +57,22 @@ impl RenderOptions {
             at: 0.0,
             size: None,
             seed: 1,
-            fps: 30.0,
+            fps: None,
+            follow: None,
+            zoom: 3.0,
             seconds: 60.0,
             draw: DrawOptions::default(),
             models: None,
         }
+    }
+
+    /// Frames per second: the one asked for, else 30 (15 for a GIF, which suits the web).
+    #[must_use]
+    pub fn frame_rate(&self) -> f32 {
+        self.fps.unwrap_or(match self.output {
+            Output::Gif(_) => 15.0,
+            _ => 30.0,
+        })
     }
 
     /// The image size used.
@@ -95,6 +111,74 @@ pub fn assets_dir() -> PathBuf {
 #[must_use]
 pub fn models_dir(dir: Option<&Path>) -> PathBuf {
     dir.map_or_else(|| assets_dir().join("models"), Path::to_path_buf)
+}
+
+/// Where a render that follows climber `i` looks: its neck, or the pivot of a serial
+/// body.
+fn climber_center(world: &World, i: usize) -> glam::Vec2 {
+    let b = world.agents()[i].body();
+    if b.limbs.len() > 1 {
+        b.neck
+    } else {
+        b.limbs.first().map_or(b.neck, |l| l.chain.base())
+    }
+}
+
+/// Moves the camera only when `target` leaves the middle half of the picture, and then
+/// only as far as brings it back in: between such moves the background stands still, so
+/// a GIF stores little but the climber.
+fn pan_to_keep(camera: &mut Camera, target: glam::Vec2, size: [u32; 2], world: &World) {
+    let view = glam::Vec2::new(
+        camera.half_height * size[0] as f32 / size[1] as f32,
+        camera.half_height,
+    );
+    let d = target - camera.center;
+    camera.center += d - d.clamp(-0.5 * view, 0.5 * view);
+    // Show the wall rather than the dark beyond it, where the wall is larger than the view.
+    let b = &world.scenario().bounds;
+    let (lo, hi) = (
+        glam::Vec2::from(b.min) + view,
+        glam::Vec2::from(b.max) - view,
+    );
+    for k in 0..2 {
+        if lo[k] <= hi[k] {
+            camera.center[k] = camera.center[k].clamp(lo[k], hi[k]);
+        }
+    }
+}
+
+/// Colour difference (summed over R, G, B) under which a pixel counts as unchanged.
+const GIF_UNCHANGED: i32 = 0;
+
+/// One GIF frame of `rgba`, `shown` being what the GIF shows so far (empty at the first
+/// frame): pixels that have not changed from it are left transparent, so each frame
+/// stores only what moved and LZW packs the rest into long runs. The palette is
+/// quantized per frame (NeuQuant) from the pixels that changed.
+fn gif_frame(
+    rgba: &mut [u8],
+    shown: &mut Vec<u8>,
+    size: [u32; 2],
+    fps: f32,
+) -> gif::Frame<'static> {
+    if shown.len() == rgba.len() {
+        for (px, old) in rgba.chunks_exact_mut(4).zip(shown.chunks_exact_mut(4)) {
+            let d: i32 = (0..3)
+                .map(|k| (i32::from(px[k]) - i32::from(old[k])).abs())
+                .sum();
+            if d <= GIF_UNCHANGED {
+                px[3] = 0;
+            } else {
+                old.copy_from_slice(px);
+            }
+        }
+    } else {
+        shown.clear();
+        shown.extend_from_slice(rgba);
+    }
+    let mut f = gif::Frame::from_rgba_speed(size[0] as u16, size[1] as u16, rgba, 10);
+    f.delay = (100.0 / fps).round().max(1.0) as u16;
+    f.dispose = gif::DisposalMethod::Keep;
+    f
 }
 
 /// A camera framing the whole wall.
@@ -180,18 +264,43 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
         offscreen.gpu().info.name,
         offscreen.gpu().info.backend
     );
-    let camera = wall_camera(&world, size);
+    let whole = wall_camera(&world, size);
+    let sequence = !matches!(options.output, Output::Png(_));
+    let followed = match &options.follow {
+        Some(name) => Some(
+            world
+                .agents()
+                .iter()
+                .position(|a| a.name() == name)
+                .ok_or_else(|| {
+                    let names: Vec<&str> = world.agents().iter().map(agents::Agent::name).collect();
+                    format!(
+                        "{wall}: no climber named '{name}' (there are: {})",
+                        names.join(", ")
+                    )
+                })?,
+        ),
+        None if sequence && world.agents().len() == 1 && options.zoom > 1.0 => Some(0),
+        None => None,
+    };
     let mut particles = Particles::default();
     advance(&mut world, &mut particles, options.at);
-    let mut shoot = |world: &World, particles: &Particles| {
+    let mut camera = whole;
+    if let Some(i) = followed {
+        camera.half_height = whole.half_height / options.zoom.max(1.0);
+        camera.center = climber_center(&world, i);
+        let c = camera.center;
+        pan_to_keep(&mut camera, c, size, &world);
+    }
+    let mut shoot = |world: &World, particles: &Particles, camera: &Camera| {
         let frame = Frame::build(world, &options.draw, particles);
         offscreen
-            .render(&frame, &camera, size)
+            .render(&frame, camera, size)
             .map_err(|e| e.to_string())
     };
     match &options.output {
         Output::Png(path) => {
-            let image = shoot(&world, &particles)?;
+            let image = shoot(&world, &particles, &camera)?;
             write_png(path, &image)?;
             Ok(Rendered {
                 frames: 1,
@@ -221,23 +330,22 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
                 None
             };
             let start = world.time();
+            let fps = options.frame_rate();
             let mut frames = 0usize;
             let mut over_at: Option<f32> = None;
+            let mut shown: Vec<u8> = Vec::new();
             loop {
-                let t = start + frames as f32 / options.fps;
+                let t = start + frames as f32 / fps;
                 if frames > 0 && t > start + options.seconds + 1e-4 {
                     break;
                 }
                 advance(&mut world, &mut particles, t);
-                let mut image = shoot(&world, &particles)?;
+                if let Some(i) = followed {
+                    pan_to_keep(&mut camera, climber_center(&world, i), size, &world);
+                }
+                let mut image = shoot(&world, &particles, &camera)?;
                 if let Some(enc) = encoder.as_mut() {
-                    let mut f = gif::Frame::from_rgba_speed(
-                        size[0] as u16,
-                        size[1] as u16,
-                        &mut image.rgba,
-                        20,
-                    );
-                    f.delay = (100.0 / options.fps).round().max(1.0) as u16;
+                    let f = gif_frame(&mut image.rgba, &mut shown, size, fps);
                     enc.write_frame(&f)
                         .map_err(|e| format!("{}: {e}", dir.display()))?;
                 } else {

@@ -433,3 +433,135 @@ fn validate_reports_each_stage_of_the_build_on_stderr() {
     assert_eq!(code, 0);
     assert!(err.is_empty(), "{err}");
 }
+
+/// The frames of a GIF as the viewer shows them: each frame drawn over the last, its
+/// transparent pixels letting the last show through.
+fn decode_gif(path: &Path) -> Vec<Vec<u8>> {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options
+        .read_info(std::io::BufReader::new(std::fs::File::open(path).unwrap()))
+        .unwrap();
+    let (w, h) = (usize::from(decoder.width()), usize::from(decoder.height()));
+    let mut canvas = vec![0u8; w * h * 4];
+    let mut shown = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        let (fw, fl, ft) = (
+            usize::from(frame.width),
+            usize::from(frame.left),
+            usize::from(frame.top),
+        );
+        for (k, px) in frame.buffer.chunks_exact(4).enumerate() {
+            if px[3] > 0 {
+                let at = ((ft + k / fw) * w + fl + k % fw) * 4;
+                canvas[at..at + 4].copy_from_slice(px);
+            }
+        }
+        shown.push(canvas.clone());
+    }
+    shown
+}
+
+#[test]
+fn a_gif_stores_what_moves_and_looks_like_the_frames() {
+    let w = wall("worm.ron");
+    let dir = scratch("worm-frames");
+    let gif = scratch("worm.gif");
+    let common = ["--seconds", "2", "--size", "320x200", "--fps", "10"];
+    let mut args = vec![
+        "render",
+        w.to_str().unwrap(),
+        "--frames",
+        dir.to_str().unwrap(),
+    ];
+    args.extend(common);
+    let (code, _, stderr) = sandbox(&args);
+    assert_eq!(code, 0, "{stderr}");
+    let mut args = vec![
+        "render",
+        w.to_str().unwrap(),
+        "--gif",
+        gif.to_str().unwrap(),
+    ];
+    args.extend(common);
+    let (code, _, stderr) = sandbox(&args);
+    assert_eq!(code, 0, "{stderr}");
+    let shown = decode_gif(&gif);
+    assert_eq!(shown.len(), 21);
+    for (k, frame) in shown.iter().enumerate() {
+        let (_, _, png) = decode_png(&dir.join(format!("frame-{k:05}.png")));
+        let diff: u64 = frame
+            .chunks_exact(4)
+            .zip(png.chunks_exact(4))
+            .map(|(a, b)| (0..3).map(|c| u64::from(a[c].abs_diff(b[c]))).sum::<u64>())
+            .sum();
+        let mean = diff as f64 / (320.0 * 200.0 * 3.0);
+        assert!(
+            mean < 4.0,
+            "frame {k} differs by {mean:.2} a channel on average"
+        );
+    }
+    // Far smaller than a frame's pixels: the still rock is stored once.
+    let bytes = std::fs::metadata(&gif).unwrap().len();
+    let per_pixel = bytes as f64 / (320.0 * 200.0 * 21.0);
+    assert!(
+        per_pixel < 0.15,
+        "{per_pixel:.3} bytes a pixel ({bytes} bytes)"
+    );
+}
+
+#[test]
+fn render_follows_a_climber_by_name() {
+    let w = wall("race.ron");
+    let whole = scratch("race-whole.png");
+    let near = scratch("race-left.png");
+    let (code, stdout, _) = sandbox(&[
+        "render",
+        w.to_str().unwrap(),
+        "--out",
+        whole.to_str().unwrap(),
+        "--size",
+        "160x100",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        stdout.contains("--follow"),
+        "a PNG of a wall says how to frame a climber: {stdout}"
+    );
+    let (code, _, stderr) = sandbox(&[
+        "render",
+        w.to_str().unwrap(),
+        "--out",
+        near.to_str().unwrap(),
+        "--size",
+        "160x100",
+        "--follow",
+        "left",
+        "--zoom",
+        "4",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_ne!(decode_png(&whole).2, decode_png(&near).2);
+    let (code, _, stderr) = sandbox(&[
+        "render",
+        w.to_str().unwrap(),
+        "--out",
+        near.to_str().unwrap(),
+        "--follow",
+        "nobody",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("no climber named 'nobody' (there are: left, right)"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = sandbox(&[
+        "render",
+        w.to_str().unwrap(),
+        "--out",
+        near.to_str().unwrap(),
+        "--zoom",
+        "0.5",
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+}
