@@ -902,3 +902,51 @@ fn the_status_line_shows_the_frame_rate_and_says_when_the_climb_falls_behind() {
     }
     assert!(h.query_by_label_contains("behind:").is_none());
 }
+
+#[test]
+fn adding_a_climber_says_the_climb_restarted() {
+    let mut h = harness("default.ron");
+    h.get_by_label("Add agent").click();
+    h.run();
+    let text = h.state().session.status.clone().unwrap().text;
+    assert!(
+        text.contains("added climber 2") && text.contains("the climb restarted"),
+        "{text}"
+    );
+    assert_eq!(h.state().session.world.agents().len(), 2);
+}
+
+#[test]
+fn the_colour_sliders_set_a_climbers_colour_and_no_text_lacks_a_glyph() {
+    use egui_kittest::kittest::NodeT;
+    let mut h = harness("two-arm.ron");
+    // The swatch is left of its "colour" label.
+    let label = h.get_by_label("colour").rect();
+    click_in_view(&mut h, label.left_center() - egui::vec2(20.0, 0.0));
+    h.run();
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "red")
+        .set_value_accesskit(0.25);
+    h.run();
+    h.run();
+    let c = h.state().session.world.scenario().agents[0].color.unwrap();
+    assert!((c[0] - 0.25).abs() < 1e-6, "{c:?}");
+    // Every piece of text on screen, in every section, has its glyphs in the fonts.
+    for open in ["Overlays", "Race"] {
+        h.get_by_label(open).click();
+        h.run();
+    }
+    h.state_mut().help_open = true;
+    h.run();
+    let mut texts = Vec::new();
+    for node in h.root().children_recursive() {
+        let n = node.accesskit_node();
+        texts.extend(n.label());
+        texts.extend(n.value());
+    }
+    assert!(texts.len() > 50, "{} texts", texts.len());
+    let font = egui::FontId::proportional(14.0);
+    for t in texts {
+        let ok = h.ctx.fonts_mut(|f| f.has_glyphs(&font, &t));
+        assert!(ok, "a glyph of {t:?} is missing from the fonts");
+    }
+}

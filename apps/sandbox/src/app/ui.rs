@@ -121,6 +121,8 @@ pub struct SandboxUi {
     fast_said: bool,
     /// Whether the plots take the wheel and drags (off: the panel scrolls over them).
     pub plots_zoom: bool,
+    /// The climber whose colour sliders are open.
+    colour_edit: Option<usize>,
     /// A link length being dragged or typed: the climber and its body as edited so far.
     link_edit: Option<(usize, BodySpec)>,
     /// What waits for the user to say whether unsaved edits may go.
@@ -272,6 +274,7 @@ impl SandboxUi {
             fast: false,
             fast_said: false,
             plots_zoom: false,
+            colour_edit: None,
             link_edit: None,
             confirm: None,
             quit_now: false,
@@ -972,9 +975,17 @@ impl SandboxUi {
                         },
                     ));
                     ui.horizontal(|ui| {
-                        let mut c = base;
-                        if ui.color_edit_button_rgb(&mut c).changed() {
-                            self.session.edit(|w| w.set_color(i, c));
+                        // A swatch that opens three sliders (egui's own picker has a
+                        // clipboard button whose glyph the default fonts lack).
+                        let (rect, swatch) =
+                            ui.allocate_exact_size(EVec2::new(28.0, 16.0), Sense::click());
+                        ui.painter().rect_filled(rect, 3.0, color(base));
+                        if swatch.on_hover_text("edit the colour").clicked() {
+                            self.colour_edit = if self.colour_edit == Some(i) {
+                                None
+                            } else {
+                                Some(i)
+                            };
                         }
                         ui.label("colour");
                         if ui.button("Follow").clicked() {
@@ -984,14 +995,27 @@ impl SandboxUi {
                             remove = Some(i);
                         }
                     });
+                    if self.colour_edit == Some(i) {
+                        let mut c = base;
+                        let mut done = false;
+                        for (k, name) in ["red", "green", "blue"].iter().enumerate() {
+                            let r = ui.add(egui::Slider::new(&mut c[k], 0.0..=1.0).text(*name));
+                            done |= r.changed();
+                        }
+                        if done {
+                            self.session.edit(|w| w.set_color(i, c));
+                        }
+                    }
                 });
             });
         }
         if let Some(i) = remove {
             let mut s = self.session.world.scenario().clone();
-            s.agents.remove(i);
+            let gone = s.agents.remove(i).name;
             if self.session.rebuild(s) {
                 self.follow = None;
+                self.session
+                    .say(format!("removed {gone}; the climb restarted"), false);
                 self.after_world_change();
             }
         }
@@ -1022,8 +1046,9 @@ impl SandboxUi {
                 .say("add a normal hold for the new climber to start on", true);
             return;
         };
+        let name = format!("climber {}", s.agents.len() + 1);
         s.agents.push(AgentSpec {
-            name: format!("climber {}", s.agents.len() + 1),
+            name: name.clone(),
             body: body_of(self.new_body),
             solver: "jacobian_transpose".into(),
             start,
@@ -1032,6 +1057,13 @@ impl SandboxUi {
             tuning: Tuning::default(),
         });
         if self.session.rebuild(s) {
+            self.session.say(
+                format!(
+                    "added {name} on the lowest hold ({:.1}, {:.1}); the climb restarted",
+                    start.0, start.1
+                ),
+                false,
+            );
             self.after_world_change();
         }
     }
