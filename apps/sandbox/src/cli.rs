@@ -1,7 +1,7 @@
 //! The command line.
 //!
 //! ```text
-//! sandbox [WALL] [--seed N] [--screenshot FILE --frames N] [--mute] [--crowd N]
+//! sandbox [WALL] [--seed N] [--screenshot FILE --frames N] [--mute] [--crowd N] [--full-quality]
 //! sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
 //! sandbox validate WALL
 //! sandbox generate --kind K --direction D [--seed N] [--reach R] --out FILE
@@ -26,7 +26,7 @@ use agents::{Scenario, World};
 use crate::shots::{self, Output, RenderOptions};
 
 const USAGE: &str = "usage:
-  sandbox [WALL] [--seed N] [--screenshot FILE [--frames N]] [--mute] [--crowd N]   (the window)
+  sandbox [WALL] [--seed N] [--screenshot FILE [--frames N]] [--mute] [--crowd N] [--full-quality]   (the window)
   sandbox run WALL [--seed N] [--max-seconds T] [--json] [--trace FILE]
   sandbox validate WALL
   sandbox generate --kind K --direction D [--seed N] [--reach R] --out FILE
@@ -116,6 +116,7 @@ fn parse_window(args: &[String]) -> Result<Command, String> {
                     .ok_or_else(|| "`--frames` takes a whole number of at least 1".to_owned())?;
             }
             "--mute" => o.mute = true,
+            "--full-quality" => o.full_quality = true,
             "--crowd" => {
                 o.crowd = Some(
                     value_of(&mut it, "--crowd")?

@@ -33,6 +33,8 @@ pub struct WindowOptions {
     pub size: [f32; 2],
     /// Instead of a wall file: `Scenario::crowd` with this many climbers (for timing).
     pub crowd: Option<usize>,
+    /// Full quality even on a software adapter (no fast mode by itself).
+    pub full_quality: bool,
 }
 
 impl WindowOptions {
@@ -46,6 +48,7 @@ impl WindowOptions {
             frames: 60,
             crowd: None,
             mute: false,
+            full_quality: false,
             size: [1280.0, 800.0],
         }
     }
@@ -192,6 +195,9 @@ pub fn run(options: &WindowOptions) -> Result<(), String> {
         Audio::open()
     };
     let mut ui = SandboxUi::new(session).with_gpu(models).with_audio(audio);
+    if options.full_quality {
+        ui.keep_full_quality();
+    }
     ui.autosave_offer = offer;
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()

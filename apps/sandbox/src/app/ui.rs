@@ -289,6 +289,12 @@ impl SandboxUi {
         self
     }
 
+    /// Keeps full quality on a software adapter too (no fast mode by itself).
+    pub fn keep_full_quality(&mut self) {
+        self.fast = false;
+        self.fast_said = true;
+    }
+
     /// Plays sounds on this output (says once if there is none).
     #[must_use]
     pub fn with_audio(mut self, audio: Audio) -> Self {
