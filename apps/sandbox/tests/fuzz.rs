@@ -8,12 +8,13 @@
 //! CI runs the short form (the first 3,000 cases). The long form is ignored:
 //!
 //! ```text
-//! cargo test --release --test fuzz -- --ignored --nocapture
-//! FUZZ_FIRST=1000000 FUZZ_CASES=500000 cargo test --release --test fuzz -- --ignored --nocapture
+//! cargo test --release -p sandbox --test fuzz -- --ignored --nocapture
+//! FUZZ_FIRST=500000 FUZZ_CASES=500000 cargo test --release -p sandbox --test fuzz -- --ignored --nocapture
 //! ```
 //!
 //! A failing case is written to `target/fuzz-failures/case-N.ron`; once fixed it belongs
-//! in `tests/fuzz/` beside the regressions it found before, which every run replays.
+//! in the workspace's `tests/fuzz/` beside the regressions found before, which every run
+//! replays.
 
 #![allow(clippy::unwrap_used)]
 
@@ -23,15 +24,16 @@ use std::time::{Duration, Instant};
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
-use stick_solo::agents::{Scenario, World};
+use agents::{Scenario, World};
 
 /// Ticks of the short run (1.5 s).
 const TICKS: u32 = 90;
 /// The longest one case may take before the watchdog calls it a hang.
 const HANG: Duration = Duration::from_mins(1);
 
+/// The workspace's root (the harness lives with the sandbox, which depends on every crate).
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// The shipped walls, by name, in a fixed order.
