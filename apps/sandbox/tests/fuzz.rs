@@ -22,9 +22,9 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
+use agents::{Scenario, World};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
-use agents::{Scenario, World};
 
 /// Ticks of the short run (1.5 s).
 const TICKS: u32 = 90;
@@ -247,6 +247,7 @@ fn check(bytes: &[u8], seed: u64) -> Result<Reached, String> {
         particles: true,
         waterfall: true,
         reveal_slippery: true,
+        stones: true,
     };
     let frame = render::Frame::build(&world, &options, &particles);
     if !frame.is_finite() {

@@ -37,6 +37,10 @@ pub struct DrawOptions {
     pub waterfall: bool,
     /// Show slippery holds nobody has found yet (climbers only learn by slipping).
     pub reveal_slippery: bool,
+    /// The sampled milestones as stones on the rock (off: only the holds placed by hand,
+    /// the finish and the slippery holds shown; a software adapter draws far fewer
+    /// triangles).
+    pub stones: bool,
 }
 
 impl Default for DrawOptions {
@@ -50,6 +54,7 @@ impl Default for DrawOptions {
             particles: true,
             waterfall: true,
             reveal_slippery: false,
+            stones: true,
         }
     }
 }
@@ -390,6 +395,9 @@ impl Frame {
             } * (0.85 + 0.3 * h);
             let finish = authored.is_some_and(|h| h.kind == HoldKind::Finish);
             let slippery = found[m.index()] || (options.reveal_slippery && world.is_slippery(m));
+            if !options.stones && authored.is_none() && !slippery {
+                continue;
+            }
             let color = if finish {
                 FINISH_GREEN
             } else if slippery {

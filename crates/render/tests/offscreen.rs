@@ -387,3 +387,20 @@ fn an_added_hold_stands_out_from_the_rock() {
     let rock = luma(at(&image, &cam, Vec2::from(p) + Vec2::new(6.0, 0.0)));
     assert!(ring + 60 < rock, "ring {ring}, rock {rock}");
 }
+
+#[test]
+fn without_stones_only_the_holds_placed_by_hand_are_drawn() {
+    let world = wall("default.ron");
+    let with = Frame::build(&world, &still(), &Particles::default()).counts();
+    let without = Frame::build(
+        &world,
+        &DrawOptions {
+            stones: false,
+            ..still()
+        },
+        &Particles::default(),
+    )
+    .counts();
+    let sampled = world.roadmap().milestone_count() - world.scenario().holds.len();
+    assert_eq!(with.parts - without.parts, sampled);
+}

@@ -147,7 +147,7 @@ impl eframe::App for SandboxApp {
                                 info.name,
                                 info.device_type,
                                 if self.ui.fast {
-                                    "fast mode, half resolution and no particles"
+                                    "fast mode, half resolution, no particles or sampled stones"
                                 } else {
                                     "full quality"
                                 }

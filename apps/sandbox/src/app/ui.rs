@@ -1136,8 +1136,9 @@ impl SandboxUi {
     }
 
     fn overlays_panel(&mut self, ui: &mut egui::Ui) {
-        ui.checkbox(&mut self.fast, "fast mode")
-            .on_hover_text("half resolution, no particles: for software rendering");
+        ui.checkbox(&mut self.fast, "fast mode").on_hover_text(
+            "half resolution, no particles, no sampled stones: for software rendering",
+        );
         let d = &mut self.draw;
         ui.checkbox(&mut d.roadmap, "roadmap");
         ui.checkbox(&mut d.paths, "planned paths");
@@ -1383,7 +1384,7 @@ impl SandboxUi {
                         self.fast = true;
                         self.session.say(
                             format!(
-                                "software renderer ({}): fast mode, half resolution and no particles; untick \"fast mode\" in Overlays for full quality",
+                                "software renderer ({}): fast mode, half resolution, no particles or sampled stones; untick \"fast mode\" in Overlays for full quality",
                                 info.name
                             ),
                             false,
@@ -1404,6 +1405,7 @@ impl SandboxUi {
                 let px = [(size[0] * ppp) as u32, (size[1] * ppp) as u32];
                 let draw = DrawOptions {
                     particles: self.draw.particles && !self.fast,
+                    stones: self.draw.stones && !self.fast,
                     ..self.draw
                 };
                 let frame = Frame::build(&self.session.world, &draw, &self.session.particles);
