@@ -15,17 +15,27 @@ fn wall(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn harness(file: &str) -> Harness<'static, SandboxUi> {
-    let mut session = Session::open(&wall(file), 1).unwrap();
-    session.playing = false;
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1280.0, 900.0))
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| state.show(ui, None),
-            SandboxUi::new(session),
-        );
+/// The window's contents in a harness of `size` points, one frame run; `step_dt` is the
+/// harness clock's step (kittest's default when `None`).
+fn window(ui: SandboxUi, size: egui::Vec2, step_dt: Option<f32>) -> Harness<'static, SandboxUi> {
+    let mut builder = Harness::builder().with_size(size);
+    if let Some(dt) = step_dt {
+        builder = builder.with_step_dt(dt);
+    }
+    let mut h = builder.build_ui_state(|ui, state: &mut SandboxUi| state.show(ui, None), ui);
     h.run();
     h
+}
+
+/// A paused session on a wall file.
+fn paused(path: &Path) -> Session {
+    let mut session = Session::open(path, 1).unwrap();
+    session.playing = false;
+    session
+}
+
+fn harness(file: &str) -> Harness<'static, SandboxUi> {
+    harness_sized(file, egui::Vec2::new(1280.0, 900.0))
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -315,10 +325,7 @@ fn an_autosave_is_written_and_can_be_restored() {
     // A new window on the original file offers the autosave back.
     let mut ui = SandboxUi::new(Session::open(&wall("default.ron"), 1).unwrap());
     ui.autosave_offer = Autosave::read(&path);
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1280.0, 900.0))
-        .build_ui_state(|ui, state: &mut SandboxUi| state.show(ui, None), ui);
-    h.run();
+    let mut h = window(ui, egui::Vec2::new(1280.0, 900.0), None);
     h.get_by_label("Restore autosave").click();
     h.run();
     assert_eq!(h.state().session.world.scenario(), &saved);
@@ -332,10 +339,7 @@ fn without_an_audio_device_it_says_so_once() {
     let ui = SandboxUi::new(session).with_audio(sandbox::app::sound::Audio::silent(
         "no audio device (test); running silently",
     ));
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1280.0, 900.0))
-        .build_ui_state(|ui, state: &mut SandboxUi| state.show(ui, None), ui);
-    h.run();
+    let mut h = window(ui, egui::Vec2::new(1280.0, 900.0), None);
     let status = h.state().session.status.clone().unwrap();
     assert!(status.text.contains("no audio device"), "{}", status.text);
     assert!(!h.state().audio.is_audible());
@@ -406,15 +410,11 @@ fn harness_on_copy(file: &str, copy: &str, header: &str) -> (Harness<'static, Sa
     let path = scratch(copy);
     let text = std::fs::read_to_string(wall(file)).unwrap();
     std::fs::write(&path, format!("{header}{text}")).unwrap();
-    let mut session = Session::open(&path, 1).unwrap();
-    session.playing = false;
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1280.0, 900.0))
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| state.show(ui, None),
-            SandboxUi::new(session),
-        );
-    h.run();
+    let h = window(
+        SandboxUi::new(paused(&path)),
+        egui::Vec2::new(1280.0, 900.0),
+        None,
+    );
     (h, path)
 }
 
@@ -508,10 +508,7 @@ fn restoring_an_autosave_saves_to_the_file_the_edits_came_from() {
         offer.origin.as_deref(),
         Some(std::path::absolute(&origin).unwrap().as_path())
     );
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1280.0, 900.0))
-        .build_ui_state(|ui, state: &mut SandboxUi| state.show(ui, None), ui);
-    h.run();
+    let mut h = window(ui, egui::Vec2::new(1280.0, 900.0), None);
     h.get_by_label("Restore autosave").click();
     h.run();
     assert!(has_hold(&h, (4.5, 5.5)));
@@ -729,14 +726,7 @@ fn the_configuration_space_plot_says_when_it_needs_a_two_link_climber() {
 }
 
 fn harness_sized(file: &str, size: egui::Vec2) -> Harness<'static, SandboxUi> {
-    let mut session = Session::open(&wall(file), 1).unwrap();
-    session.playing = false;
-    let mut h = Harness::builder().with_size(size).build_ui_state(
-        |ui, state: &mut SandboxUi| state.show(ui, None),
-        SandboxUi::new(session),
-    );
-    h.run();
-    h
+    window(SandboxUi::new(paused(&wall(file))), size, None)
 }
 
 #[test]
@@ -870,16 +860,10 @@ fn two_quick_key_presses_in_one_frame_both_count() {
 
 #[test]
 fn the_status_line_shows_the_frame_rate_and_says_when_the_climb_falls_behind() {
-    let mut session = Session::open(&wall("default.ron"), 1).unwrap();
-    session.playing = true;
+    let playing = || Session::open(&wall("default.ron"), 1).unwrap();
     // Two frames a second: a quarter second of climbing each, half real time.
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1280.0, 800.0))
-        .with_step_dt(0.5)
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| state.show(ui, None),
-            SandboxUi::new(session),
-        );
+    let size = egui::Vec2::new(1280.0, 800.0);
+    let mut h = window(SandboxUi::new(playing()), size, Some(0.5));
     for _ in 0..100 {
         h.step();
     }
@@ -888,15 +872,7 @@ fn the_status_line_shows_the_frame_rate_and_says_when_the_climb_falls_behind() {
     let _ = h.get_by_label_contains("2.0 fps");
     let _ = h.get_by_label_contains("behind: 0.50x real time");
     // At 30 frames a second it keeps up and says nothing.
-    let mut session = Session::open(&wall("default.ron"), 1).unwrap();
-    session.playing = true;
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1280.0, 800.0))
-        .with_step_dt(1.0 / 30.0)
-        .build_ui_state(
-            |ui, state: &mut SandboxUi| state.show(ui, None),
-            SandboxUi::new(session),
-        );
+    let mut h = window(SandboxUi::new(playing()), size, Some(1.0 / 30.0));
     for _ in 0..60 {
         h.step();
     }
