@@ -1771,8 +1771,18 @@ impl World {
                     && !a.planner.is_blocked(m)
                     && !self.roadmap.is_covered(m)
                     && self.roadmap.connected(m, self.finish)
-                    && self.occupancy[m.index()].is_none_or(|o| o == i)
-                    && self.claims[m.index()].is_none_or(|o| o == i)
+                    && self
+                        .occupancy
+                        .get(m.index())
+                        .copied()
+                        .flatten()
+                        .is_none_or(|o| o == i)
+                    && self
+                        .claims
+                        .get(m.index())
+                        .copied()
+                        .flatten()
+                        .is_none_or(|o| o == i)
             })
             .collect();
         candidates.truncate(8);

@@ -196,3 +196,29 @@ fn a_thousand_climbers_all_finish_with_exclusive_holds() {
     assert_eq!(done, 1000);
     assert_eq!(shared, 0);
 }
+
+#[test]
+fn a_crowd_climbs_on_while_the_wall_is_edited() {
+    // Holds added and removed under a crowd with slips: the per-hold tables grow with the
+    // roadmap and every climber still finishes.
+    let mut s = Scenario::crowd(30, true);
+    s.slip_probability = 0.1;
+    let mut world = World::new(s, 3).unwrap();
+    let mut added = Vec::new();
+    while !world.is_over() && world.time() < 1800.0 {
+        world.tick();
+        let t = world.ticks();
+        if t % 120 == 0 && t < 120 * 20 {
+            let k = (t / 120) as f32;
+            let pos = (-60.0 + 6.1 * k, -80.0 + 1.3 * k);
+            if let Ok(i) = world.add_hold(HoldSpec {
+                pos,
+                kind: HoldKind::Normal,
+            }) {
+                added.push(i);
+            }
+        }
+    }
+    assert!(added.len() > 10, "{} holds added", added.len());
+    assert!(world.agents().iter().all(agents::Agent::finished));
+}

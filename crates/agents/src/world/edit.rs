@@ -50,6 +50,7 @@ impl World {
         let bound = self.roadmap.id_bound();
         self.slippery.resize(bound, false);
         self.occupancy.resize(bound, None);
+        self.claims.resize(bound, None);
         self.replan_each(|a, roadmap, _| Ok(a.planner.apply(roadmap, changes)?))
     }
 
@@ -75,6 +76,11 @@ impl World {
             if matches!(a.phase, Phase::Stuck(_)) && self.roadmap.connected(a.at, self.finish) {
                 a.phase = Phase::Idle;
                 a.retries = 0;
+                // Back on the wall: its holds are its own again.
+                a.queued = 0.0;
+                if std::mem::take(&mut a.freed) {
+                    self.occupy_grips(i);
+                }
             }
             self.emit(i, EventKind::Replan);
         }
