@@ -208,7 +208,7 @@ fn a_crowd_climbs_on_while_the_wall_is_edited() {
     while !world.is_over() && world.time() < 1800.0 {
         world.tick();
         let t = world.ticks();
-        if t % 120 == 0 && t < 120 * 20 {
+        if t.is_multiple_of(120) && t < 120 * 20 {
             let k = (t / 120) as f32;
             let pos = (-60.0 + 6.1 * k, -80.0 + 1.3 * k);
             if let Ok(i) = world.add_hold(HoldSpec {
