@@ -299,8 +299,8 @@ fn bench_two_link(c: &mut Criterion) {
             b.iter(|| limbs.solve_parallel(params.elbow));
         });
         // The same limbs with every target moved out along its line to 1.1-2 times the
-        // reach: a stretched limb takes other branches (and, until the eleventh day, a
-        // subnormal float).
+        // reach: a stretched limb takes other branches (and, with a floor of half the least
+        // normal float, computed with a subnormal).
         let mut rng = Pcg64::seed_from_u64(14);
         let mut stretched = TwoLinkBatch::with_capacity(chains);
         for (chain, target) in &set {

@@ -1740,10 +1740,10 @@ impl Arcs {
 ///
 /// Without any prefetch, once a batch outgrows the caches (100,000 3-link chains are
 /// 18 MB), a block's first iteration waited on the memory, one joint's arcs after another.
-/// Asked all at once before each block (until the tenth day), a 3-link block's 66 lines
-/// outnumbered the core's line-fill buffers, and the requests that found none held up the
-/// work behind them: at 100,000 chains and 10 iterations, spreading them over the
-/// iterations took every solver 15% to 20% faster (see BENCHMARKS.md, the tenth day).
+/// Asked all at once before each block, a 3-link block's 66 lines would outnumber the
+/// core's line-fill buffers, and the requests that found none would hold up the work
+/// behind them; spreading them over the iterations is what BENCHMARKS.md measured as
+/// faster ("Batched IK", the prefetch).
 pub(crate) struct Ahead {
     /// The block's first field, as bytes; dangling where nothing is to be asked for (then
     /// `fields` is zero).
@@ -1843,8 +1843,8 @@ fn prefetch_line(at: *const u8) {
 /// The least argument the two-link kernels take the height's reciprocal square root of,
 /// where the height's square is zero or below (a target out of reach or too near).
 ///
-/// The estimate's Newton step halves its argument, and half the least normal float (the
-/// floor until the eleventh day) is subnormal: an Intel core computes with subnormals in
+/// The estimate's Newton step halves its argument, and half the least normal float (an
+/// earlier floor) is subnormal: an Intel core computes with subnormals in
 /// microcode, so every limb out of reach cost a hundred cycles or more, and a batch of
 /// them ran four times slower than one in reach. A height whose square lies under this
 /// floor comes out as its square times 10¹⁵, under 10⁻¹⁵ where the exact root is under
