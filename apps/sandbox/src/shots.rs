@@ -230,6 +230,51 @@ pub fn write_png(path: &Path, image: &Image) -> Result<(), String> {
     std::fs::rename(&tmp, path).map_err(|e| fail(&e))
 }
 
+/// Reads a PNG as 8-bit RGBA (grey, RGB, palette and 16-bit images are converted), the
+/// one PNG reader of the app and its tests.
+///
+/// ```
+/// let path = std::env::temp_dir().join("stick-solo-doc-read.png");
+/// let image = render::Image { width: 2, height: 1, rgba: vec![255, 0, 0, 255, 0, 0, 255, 255] };
+/// sandbox::shots::write_png(&path, &image)?;
+/// assert_eq!(sandbox::shots::read_png(&path)?, image);
+/// # Ok::<(), String>(())
+/// ```
+///
+/// # Errors
+/// A message naming the file.
+pub fn read_png(path: &Path) -> Result<Image, String> {
+    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let file = std::fs::File::open(path).map_err(|e| fail(&e))?;
+    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = decoder.read_info().map_err(|e| fail(&e))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| fail(&"too large to read"))?;
+    let mut buf = vec![0; size];
+    let info = reader.next_frame(&mut buf).map_err(|e| fail(&e))?;
+    buf.truncate(info.buffer_size());
+    let rgba = match info.color_type {
+        png::ColorType::Rgba => buf,
+        png::ColorType::Rgb => buf
+            .chunks_exact(3)
+            .flat_map(|p| [p[0], p[1], p[2], 255])
+            .collect(),
+        png::ColorType::GrayscaleAlpha => buf
+            .chunks_exact(2)
+            .flat_map(|p| [p[0], p[0], p[0], p[1]])
+            .collect(),
+        png::ColorType::Grayscale => buf.iter().flat_map(|&g| [g, g, g, 255]).collect(),
+        png::ColorType::Indexed => return Err(fail(&"an unexpanded palette")),
+    };
+    Ok(Image {
+        width: info.width,
+        height: info.height,
+        rgba,
+    })
+}
+
 /// What `render` wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rendered {

@@ -140,12 +140,8 @@ fn validate_accepts_every_shipped_wall() {
 }
 
 fn decode_png(path: &Path) -> (u32, u32, Vec<u8>) {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    buf.truncate(info.buffer_size());
-    (info.width, info.height, buf)
+    let image = sandbox::shots::read_png(path).unwrap();
+    (image.width, image.height, image.rgba)
 }
 
 #[test]

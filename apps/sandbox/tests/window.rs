@@ -31,18 +31,15 @@ fn the_window_runs_under_xvfb_and_its_screenshot_is_not_blank() {
     if log.contains("(Cpu)") {
         assert!(log.contains("fast mode"), "{log}");
     }
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    buf.truncate(info.buffer_size());
+    let info = sandbox::shots::read_png(&out).unwrap();
+    let buf = &info.rgba;
     assert!(
         info.width >= 640 && info.height >= 400,
         "{}x{}",
         info.width,
         info.height
     );
-    let px = info.color_type.samples();
+    let px = 4;
     let mut colours: Vec<&[u8]> = buf.chunks_exact(px).collect();
     colours.sort_unstable();
     colours.dedup();
