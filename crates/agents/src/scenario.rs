@@ -245,6 +245,44 @@ pub enum BodySpec {
 }
 
 impl BodySpec {
+    /// Every kind of body, by [`BodySpec::kind_name`], in the order an inspector lists
+    /// them.
+    pub const KINDS: [&'static str; 4] = ["cartwheel", "worm", "two_arm", "four_limb"];
+
+    /// A body of a kind (one of [`BodySpec::KINDS`]) with sizes that climb the shipped
+    /// walls; `None` for an unknown kind.
+    ///
+    /// ```
+    /// use agents::BodySpec;
+    /// for kind in BodySpec::KINDS {
+    ///     assert_eq!(BodySpec::example(kind).unwrap().kind_name(), kind);
+    /// }
+    /// assert!(BodySpec::example("octopus").is_none());
+    /// ```
+    #[must_use]
+    pub fn example(kind: &str) -> Option<Self> {
+        Some(match kind {
+            "cartwheel" => Self::Cartwheel {
+                links: vec![8.0, 8.0],
+            },
+            "worm" => Self::Worm {
+                links: vec![4.0; 5],
+            },
+            "two_arm" => Self::TwoArm {
+                arm: vec![10.0, 10.0],
+                neck_offset: 10.0,
+            },
+            "four_limb" => Self::FourLimb {
+                arm: vec![10.0, 10.0],
+                leg: vec![10.0, 10.0],
+                body: 10.0,
+                neck_offset: 8.0,
+                leg_offset: (5.0, 5.0),
+            },
+            _ => return None,
+        })
+    }
+
     /// A short name: `cartwheel`, `worm`, `two_arm`, `four_limb`.
     #[must_use]
     pub fn kind_name(&self) -> &'static str {

@@ -178,30 +178,6 @@ impl Pending {
     }
 }
 
-const BODY_KINDS: [&str; 4] = ["Cartwheel", "Worm", "TwoArm", "FourLimb"];
-
-fn body_of(kind: usize) -> BodySpec {
-    match kind {
-        0 => BodySpec::Cartwheel {
-            links: vec![8.0, 8.0],
-        },
-        1 => BodySpec::Worm {
-            links: vec![4.0; 5],
-        },
-        2 => BodySpec::TwoArm {
-            arm: vec![10.0, 10.0],
-            neck_offset: 10.0,
-        },
-        _ => BodySpec::FourLimb {
-            arm: vec![10.0, 10.0],
-            leg: vec![10.0, 10.0],
-            body: 10.0,
-            neck_offset: 8.0,
-            leg_offset: (5.0, 5.0),
-        },
-    }
-}
-
 fn color(c: [f32; 3]) -> Color32 {
     Color32::from_rgb(
         (c[0] * 255.0) as u8,
@@ -1027,9 +1003,9 @@ impl SandboxUi {
         }
         ui.horizontal(|ui| {
             egui::ComboBox::new("new body", "body kind")
-                .selected_text(BODY_KINDS[self.new_body])
+                .selected_text(BodySpec::KINDS[self.new_body])
                 .show_ui(ui, |ui| {
-                    for (k, name) in BODY_KINDS.iter().enumerate() {
+                    for (k, name) in BodySpec::KINDS.iter().enumerate() {
                         ui.selectable_value(&mut self.new_body, k, *name);
                     }
                 });
@@ -1052,10 +1028,14 @@ impl SandboxUi {
                 .say("add a normal hold for the new climber to start on", true);
             return;
         };
+        let kind = BodySpec::KINDS[self.new_body.min(BodySpec::KINDS.len() - 1)];
+        let Some(body) = BodySpec::example(kind) else {
+            return;
+        };
         let name = format!("climber {}", s.agents.len() + 1);
         s.agents.push(AgentSpec {
             name: name.clone(),
-            body: body_of(self.new_body),
+            body,
             solver: "jacobian_transpose".into(),
             start,
             energy: 100.0,
