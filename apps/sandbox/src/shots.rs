@@ -113,17 +113,6 @@ pub fn models_dir(dir: Option<&Path>) -> PathBuf {
     dir.map_or_else(|| assets_dir().join("models"), Path::to_path_buf)
 }
 
-/// Where a render that follows climber `i` looks: its neck, or the pivot of a serial
-/// body.
-fn climber_center(world: &World, i: usize) -> glam::Vec2 {
-    let b = world.agents()[i].body();
-    if b.limbs.len() > 1 {
-        b.neck
-    } else {
-        b.limbs.first().map_or(b.neck, |l| l.chain.base())
-    }
-}
-
 /// Moves the camera only when `target` leaves the middle half of the picture, and then
 /// only as far as brings it back in: between such moves the background stands still, so
 /// a GIF stores little but the climber.
@@ -333,7 +322,7 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
     let mut camera = whole;
     if let Some(i) = followed {
         camera.half_height = whole.half_height / options.zoom.max(1.0);
-        camera.center = climber_center(&world, i);
+        camera.center = world.agents()[i].body().focus();
         let c = camera.center;
         pan_to_keep(&mut camera, c, size, &world);
     }
@@ -386,7 +375,7 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
                 }
                 advance(&mut world, &mut particles, t);
                 if let Some(i) = followed {
-                    pan_to_keep(&mut camera, climber_center(&world, i), size, &world);
+                    pan_to_keep(&mut camera, world.agents()[i].body().focus(), size, &world);
                 }
                 let mut image = shoot(&world, &particles, &camera)?;
                 if let Some(enc) = encoder.as_mut() {

@@ -161,13 +161,7 @@ fn adding_a_hold_with_the_mouse_grows_the_roadmap_and_undo_takes_it_back() {
 fn saving_and_reopening_a_wall_keeps_the_edit() {
     let mut h = harness("default.ron");
     let path = scratch("saved.ron");
-    h.state_mut().session.edit(|w| {
-        w.add_hold(agents::HoldSpec {
-            pos: (1.25, 2.5),
-            kind: agents::HoldKind::Normal,
-        })
-    });
-    h.run();
+    add_hold(&mut h, (1.25, 2.5));
     assert!(h.state().session.is_dirty());
     h.state_mut().path_text = path.display().to_string();
     h.get_by_label("Save").click();
@@ -176,27 +170,14 @@ fn saving_and_reopening_a_wall_keeps_the_edit() {
     let saved = agents::Scenario::load(&path).unwrap();
     assert_eq!(&saved, h.state().session.world.scenario());
     // Edit again, then reopen the saved file: the unsaved edit is gone, the saved one kept.
-    h.state_mut().session.edit(|w| {
-        w.add_hold(agents::HoldSpec {
-            pos: (-3.0, 4.0),
-            kind: agents::HoldKind::Normal,
-        })
-    });
+    add_hold(&mut h, (-3.0, 4.0));
     h.get_by_label("Open").click();
     h.run();
     // It asks before the unsaved edit goes.
     h.get_by_label("Discard edits").click();
     h.run();
     assert_eq!(h.state().session.world.scenario(), &saved);
-    assert!(
-        h.state()
-            .session
-            .world
-            .scenario()
-            .holds
-            .iter()
-            .any(|x| x.pos == (1.25, 2.5))
-    );
+    assert!(has_hold(&h, (1.25, 2.5)));
 }
 
 #[test]

@@ -123,6 +123,16 @@ impl Body {
         Some(self.neck + up * HEAD)
     }
 
+    /// Where a camera following the climber looks: the neck of a two-arm or four-limb
+    /// body, the pivot (the first limb's base) of a serial one.
+    #[must_use]
+    pub fn focus(&self) -> Vec2 {
+        match self.limbs.as_slice() {
+            [serial] => serial.chain.base(),
+            _ => self.neck,
+        }
+    }
+
     /// Moves the whole body rigidly.
     ///
     /// # Errors

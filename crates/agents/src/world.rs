@@ -260,6 +260,13 @@ pub struct Agent {
 }
 
 impl Agent {
+    /// Forgives the holds it routed round because other climbers kept them.
+    fn forgive_avoided(&mut self, roadmap: &Roadmap) {
+        for h in std::mem::take(&mut self.avoided) {
+            let _ = self.planner.unblock(roadmap, h);
+        }
+    }
+
     /// The agent's scenario entry.
     #[must_use]
     pub fn spec(&self) -> &AgentSpec {
@@ -1052,6 +1059,15 @@ impl World {
         self.roadmap.position(id)
     }
 
+    /// Gives back every hold climber `i` occupies.
+    fn free_holds(&mut self, i: usize) {
+        for slot in &mut self.occupancy {
+            if *slot == Some(i) {
+                *slot = None;
+            }
+        }
+    }
+
     /// Marks the holds climber `i` grips as its own.
     fn occupy_grips(&mut self, i: usize) {
         for limb in 0..self.agents[i].body.limbs.len() {
@@ -1090,9 +1106,8 @@ impl World {
 
     /// Keeps the world's claims in step with what climber `i` is about to grip: the hold
     /// its motion in hand reaches for, the holds its plan grips, the hop's target and the
-    /// hold a fall lands on. Others
-    /// treat a claimed hold as taken, so climbers that plan at once do not reach for the
-    /// same hold. A climber that is done or stuck lets go of its claims and its holds: it
+    /// hold a fall lands on. Others treat a claimed hold as taken, so climbers that plan at
+    /// once do not reach for the same hold. A climber that is done or stuck lets go of its claims and its holds: it
     /// has topped out or been lowered off, and holds nobody up.
     fn sync_claims(&mut self, i: usize) {
         let a = &self.agents[i];
@@ -1142,11 +1157,7 @@ impl World {
         }
         if over && !self.agents[i].freed {
             self.agents[i].freed = true;
-            for slot in &mut self.occupancy {
-                if *slot == Some(i) {
-                    *slot = None;
-                }
-            }
+            self.free_holds(i);
         }
     }
 
@@ -1273,14 +1284,7 @@ impl World {
         }
         let exclusive = self.scenario.exclusive_holds;
         let busy = |occupancy: &[Option<usize>], claims: &[Option<usize>], h: MilestoneId| {
-            let other = |slots: &[Option<usize>]| {
-                slots
-                    .get(h.index())
-                    .copied()
-                    .flatten()
-                    .is_some_and(|o| o != i)
-            };
-            exclusive && (other(occupancy) || other(claims))
+            exclusive && (kept_by_other(occupancy, h, i) || kept_by_other(claims, h, i))
         };
         let Agent {
             spec,
@@ -1395,18 +1399,13 @@ impl World {
         if !a.avoided.is_empty() {
             // Only holds other climbers kept were in the way: queue for them again (the
             // queue's own limit ends this).
-            for h in std::mem::take(&mut a.avoided) {
-                let _ = a.planner.unblock(&self.roadmap, h);
-            }
+            a.forgive_avoided(&self.roadmap);
             a.stats.replans += 1;
             self.emit(i, EventKind::Replan);
             return;
         }
         if !a.refused.is_empty() && a.retries < FORGIVENESS {
             a.retries += 1;
-            for h in std::mem::take(&mut a.avoided) {
-                let _ = a.planner.unblock(&self.roadmap, h);
-            }
             for (x, y) in std::mem::take(&mut a.refused) {
                 let _ = a.planner.unblock_edge(&self.roadmap, x, y);
             }
@@ -1698,9 +1697,7 @@ impl World {
                 a.queued = 0.0;
                 self.last_arrival = self.ticks;
                 // Holds given up because others kept them were busy only for a while.
-                for h in std::mem::take(&mut a.avoided) {
-                    let _ = a.planner.unblock(&self.roadmap, h);
-                }
+                a.forgive_avoided(&self.roadmap);
                 let left = self
                     .roadmap
                     .position(finish)
@@ -1771,18 +1768,8 @@ impl World {
                     && !a.planner.is_blocked(m)
                     && !self.roadmap.is_covered(m)
                     && self.roadmap.connected(m, self.finish)
-                    && self
-                        .occupancy
-                        .get(m.index())
-                        .copied()
-                        .flatten()
-                        .is_none_or(|o| o == i)
-                    && self
-                        .claims
-                        .get(m.index())
-                        .copied()
-                        .flatten()
-                        .is_none_or(|o| o == i)
+                    && !kept_by_other(&self.occupancy, m, i)
+                    && !kept_by_other(&self.claims, m, i)
             })
             .collect();
         candidates.truncate(8);
@@ -1792,11 +1779,7 @@ impl World {
             };
             let d = p - anchor;
             if translation_clear(&scene, &a.body, len, d) {
-                for slot in &mut self.occupancy {
-                    if *slot == Some(i) {
-                        *slot = None;
-                    }
-                }
+                self.free_holds(i);
                 let a = &mut self.agents[i];
                 for l in &mut a.body.limbs {
                     l.grip = None;
@@ -1859,6 +1842,16 @@ impl World {
             },
         );
     }
+}
+
+/// Whether `slots` (the occupancy or the claims) gives milestone `h` to a climber other
+/// than `i`.
+fn kept_by_other(slots: &[Option<usize>], h: MilestoneId, i: usize) -> bool {
+    slots
+        .get(h.index())
+        .copied()
+        .flatten()
+        .is_some_and(|o| o != i)
 }
 
 /// Checks that a climber's body has a route it can climb from `start` to `finish`: a lazy

@@ -5,14 +5,8 @@
 
 use agents::{AgentError, EventKind, Phase, Scenario, World};
 
-fn wall(file: &str) -> Scenario {
-    Scenario::load(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../assets/walls")
-            .join(file),
-    )
-    .unwrap()
-}
+mod common;
+use common::wall;
 
 fn run(mut world: World, limit: f32) -> (World, Vec<agents::Event>, String) {
     let mut events = Vec::new();

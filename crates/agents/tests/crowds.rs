@@ -9,14 +9,8 @@ use agents::{
     AgentSpec, Grip, HoldKind, HoldSpec, Phase, QUEUE_LIMIT, Scenario, StuckReason, World,
 };
 
-fn wall(file: &str) -> Scenario {
-    Scenario::load(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../assets/walls")
-            .join(file),
-    )
-    .unwrap()
-}
+mod common;
+use common::wall;
 
 /// Runs to the end (or `limit`), counting the ticks on which two climbers still on the
 /// wall grip one hold other than a start or the finish.

@@ -1345,10 +1345,8 @@ impl SandboxUi {
         if let Some(i) = self.follow
             && let Some(a) = self.session.world.agents().get(i)
         {
-            let b = a.body();
-            let c = b.limbs.first().map_or(b.neck, |l| l.chain.base());
-            let target = if b.limbs.len() > 1 { b.neck } else { c };
-            self.camera.follow(target, ui.input(|i| i.stable_dt));
+            self.camera
+                .follow(a.body().focus(), ui.input(|i| i.stable_dt));
         }
         let started = Instant::now();
         let painter = ui.painter_at(rect);

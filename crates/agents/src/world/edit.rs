@@ -398,11 +398,7 @@ impl World {
             ))
         })?;
         self.scenario = candidate;
-        for slot in &mut self.occupancy {
-            if *slot == Some(agent) {
-                *slot = None;
-            }
-        }
+        self.free_holds(agent);
         let a = &mut self.agents[agent];
         let first_hand = usize::from(a.rng.random_bool(0.5));
         a.gait = crate::gait::Gait::of(&body, first_hand);
