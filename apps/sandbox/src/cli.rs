@@ -384,6 +384,8 @@ pub fn parse(args: &[String]) -> Result<Command, String> {
 pub struct RunOutcome {
     /// The world at the end.
     pub world: World,
+    /// How human each climber's poses were, tick by tick.
+    pub pose: agents::pose::PoseMeter,
 }
 
 /// Tells stderr how a long build is going: nothing for the first second, then a line at
@@ -450,8 +452,10 @@ pub fn simulate(
     if let Some(t) = trace.as_mut() {
         t.write(&world)?;
     }
+    let mut pose = agents::pose::PoseMeter::new(&world);
     while !world.is_over() && world.time() < options.max_seconds {
         world.tick();
+        pose.observe(&world);
         if let Some(t) = trace.as_mut() {
             t.write(&world)?;
         }
@@ -462,7 +466,7 @@ pub fn simulate(
     if let Some(t) = trace {
         t.finish()?;
     }
-    Ok(RunOutcome { world })
+    Ok(RunOutcome { world, pose })
 }
 
 /// A trace file written tick by tick through a buffer.
@@ -505,15 +509,30 @@ impl<'a> TraceFile<'a> {
     }
 }
 
-/// The JSON summary of a run.
+/// The JSON summary of a run, with each climber's pose figures where `pose` watched it
+/// (`null` for serial bodies).
 #[must_use]
-pub fn summary_json(world: &World) -> serde_json::Value {
+pub fn summary_json(world: &World, pose: Option<&agents::pose::PoseMeter>) -> serde_json::Value {
     use serde_json::json;
     let agents: Vec<serde_json::Value> = world
         .agents()
         .iter()
-        .map(|a| {
+        .enumerate()
+        .map(|(i, a)| {
             let s = a.stats();
+            let pose = pose.and_then(|m| m.stats(i)).map(|p| {
+                json!({
+                    "ticks": p.ticks,
+                    "crossing": p.fraction(p.crossing),
+                    "bent_inwards": p.fraction(p.inward),
+                    "hands_together": p.fraction(p.hands_together),
+                    "foot_above_hips": p.fraction(p.foot_above_hips),
+                    "max_joint_step": p.max_joint_step,
+                    "jumps": p.jumps,
+                    "rms_jerk": p.rms_jerk,
+                    "relaxed": p.fraction(p.relaxed),
+                })
+            });
             json!({
                 "name": a.name(),
                 "body": a.spec().body.kind_name(),
@@ -532,6 +551,8 @@ pub fn summary_json(world: &World) -> serde_json::Value {
                 "min_energy": s.min_energy,
                 "path_length": s.path_length,
                 "energy": a.energy(),
+                "relaxed_hops": s.relaxed_hops,
+                "pose": pose,
             })
         })
         .collect();
@@ -697,7 +718,7 @@ pub fn main(args: &[String]) -> i32 {
                 }
             };
             if options.json {
-                println!("{}", summary_json(&outcome.world));
+                println!("{}", summary_json(&outcome.world, Some(&outcome.pose)));
             } else {
                 print!("{}", summary_text(&outcome.world));
             }

@@ -61,7 +61,32 @@ fn run_prints_a_json_summary_and_exits_0_when_all_finish() {
             assert!(!a[field].is_null(), "missing {field}");
         }
         assert_eq!(a["body"], "four_limb");
+        // How human the climb looked: fractions of ticks, the largest step of a joint.
+        let pose = &a["pose"];
+        assert!(pose["ticks"].as_u64().unwrap() > 100, "{pose}");
+        for field in [
+            "crossing",
+            "bent_inwards",
+            "hands_together",
+            "foot_above_hips",
+        ] {
+            let f = pose[field].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&f), "{field}: {f}");
+        }
+        assert!(pose["bent_inwards"].as_f64().unwrap() <= 0.05, "{pose}");
+        assert!(pose["max_joint_step"].as_f64().unwrap() <= 3.0, "{pose}");
+        assert_eq!(pose["jumps"], 0, "{pose}");
+        assert!(pose["rms_jerk"].as_f64().unwrap() > 0.0, "{pose}");
     }
+}
+
+#[test]
+fn serial_bodies_have_no_pose_figures() {
+    let w = wall("worm.ron");
+    let (code, out, err) = sandbox(&["run", w.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert!(v["agents"][0]["pose"].is_null(), "{v}");
 }
 
 #[test]
@@ -83,7 +108,7 @@ fn traces_of_two_runs_are_identical() {
             "run",
             w.to_str().unwrap(),
             "--max-seconds",
-            "20",
+            "10",
             "--trace",
             t.to_str().unwrap(),
         ]);

@@ -1,9 +1,72 @@
 //! Bodies: the limbs of a climber, and what each body kind's parts are.
 
-use glam::Vec2;
-use ik::{Chain, IkError};
+use std::f32::consts::{FRAC_PI_2, PI};
 
+use glam::Vec2;
+use ik::{Chain, IkError, JointLimit};
+
+use crate::gait::{LimbRole, Side};
 use crate::scenario::BodySpec;
+
+/// How far an elbow or knee folds from straight, in radians (about 150 degrees).
+pub const MAX_FOLD: f32 = 2.6;
+
+/// The joint ranges of a human limb in the plane of the wall, for a limb of `links`
+/// links in `role`: the shoulder or hip (the first joint) free, and every later joint (the
+/// elbow or knee) bending one way only, from straight to [`MAX_FOLD`], so that the elbow or
+/// knee points away from the body's midline: out to the left for the left arm and leg, out
+/// to the right for the right ones. A serial chain's joints are all free.
+///
+/// A joint angle is the turn from the link before, counter-clockwise positive: a left
+/// arm reaching up bends its elbow out to the left by turning its forearm clockwise
+/// (negative), a left leg hanging down by turning its shin counter-clockwise (positive).
+///
+/// ```
+/// use agents::{LimbRole, Side, anatomical_limits};
+/// let left_arm = anatomical_limits(LimbRole::Arm(Side::Left), 2);
+/// assert!(left_arm[0].unwrap().contains(std::f32::consts::PI)); // out to the left
+/// let elbow = left_arm[1].unwrap();
+/// assert_eq!((elbow.min, elbow.max), (-agents::MAX_FOLD, 0.0));
+/// let right_knee = anatomical_limits(LimbRole::Leg(Side::Right), 2)[1].unwrap();
+/// assert_eq!((right_knee.min, right_knee.max), (-agents::MAX_FOLD, 0.0));
+/// assert!(anatomical_limits(LimbRole::Chain, 3).iter().all(Option::is_none));
+/// ```
+#[must_use]
+pub fn anatomical_limits(role: LimbRole, links: usize) -> Vec<Option<JointLimit>> {
+    let sign = match role {
+        LimbRole::Chain => return vec![None; links],
+        LimbRole::Arm(side) => side.sign(),
+        LimbRole::Leg(side) => -side.sign(),
+    };
+    let bend = if sign > 0.0 {
+        JointLimit {
+            min: 0.0,
+            max: MAX_FOLD,
+        }
+    } else {
+        JointLimit {
+            min: -MAX_FOLD,
+            max: 0.0,
+        }
+    };
+    // The first joint, in the wall's frame for an upright body: the right limb's range
+    // (from a little across the body below, round the outside, to above), mirrored for
+    // the left.
+    let (min, max) = match role {
+        LimbRole::Arm(_) => (-FRAC_PI_2 - 0.5, FRAC_PI_2 + 0.9),
+        _ => (-FRAC_PI_2 - 0.4, 0.9),
+    };
+    let first = match role {
+        LimbRole::Arm(Side::Right) | LimbRole::Leg(Side::Right) => JointLimit { min, max },
+        _ => JointLimit {
+            min: PI - max,
+            max: PI - min,
+        },
+    };
+    (0..links)
+        .map(|j| Some(if j == 0 { first } else { bend }))
+        .collect()
+}
 
 /// How far above the neck the head is drawn (and kept clear of the rock).
 pub(crate) const HEAD: f32 = 3.0;
@@ -25,6 +88,11 @@ pub struct Limb {
     pub chain: Chain,
     /// What the free end holds, if anything.
     pub grip: Option<Grip>,
+    /// The limb's human joint ranges ([`anatomical_limits`]; free joints for a serial
+    /// body). The chain carries them as its limits, except while the climber makes a move
+    /// no pose inside them can make (see [`Body::relaxed`]): then the chain is free until
+    /// its pose is back inside.
+    pub anatomy: Vec<Option<JointLimit>>,
 }
 
 /// The parts of a climber at one instant.
@@ -56,6 +124,7 @@ impl Body {
                 limbs: vec![Limb {
                     chain: hanging(at, links, std::f32::consts::FRAC_PI_2)?,
                     grip: None,
+                    anatomy: vec![None; links.len()],
                 }],
                 neck: at,
                 tail: at,
@@ -79,15 +148,26 @@ impl Body {
                 let neck = at - Vec2::new(0.0, *neck_offset);
                 let tail = neck - Vec2::new(0.0, *body);
                 let mut limbs = arms(neck, arm, hold, at)?;
-                for side in [-1.0, 1.0] {
+                for (side, role) in [
+                    (-1.0, LimbRole::Leg(Side::Left)),
+                    (1.0, LimbRole::Leg(Side::Right)),
+                ] {
                     let foot = tail + Vec2::new(side * leg_offset.0, -leg_offset.1);
                     let mut chain = hanging(tail, leg, down + 0.3 * side)?;
+                    let mut bent = chain.angles().to_vec();
+                    for a in bent.iter_mut().skip(1) {
+                        *a = 0.3 * side;
+                    }
+                    chain.set_angles(&bent)?;
+                    let anatomy = anatomical_limits(role, leg.len());
+                    chain.set_limits(&anatomy)?;
                     let _ =
                         ik::Solver::Fabrik.solve(&mut chain, foot, &ik::SolveParams::default())?;
                     let end = chain.end_effector();
                     limbs.push(Limb {
                         chain,
                         grip: Some(Grip::Point(end)),
+                        anatomy,
                     });
                 }
                 Self { limbs, neck, tail }
@@ -133,6 +213,44 @@ impl Body {
         }
     }
 
+    /// A copy whose limbs all move freely, beyond their [`Limb::anatomy`]: for a move
+    /// that no human pose can make (the rock leaves no other way).
+    #[must_use]
+    pub fn relaxed(&self) -> Self {
+        let mut out = self.clone();
+        for l in &mut out.limbs {
+            let free = vec![None; l.chain.len()];
+            // Never fails: as many limits as links, and free ones are valid.
+            let _ = l.chain.set_limits(&free);
+        }
+        out
+    }
+
+    /// Whether some limb moves beyond its [`Limb::anatomy`] (see [`relaxed`](Self::relaxed)).
+    #[must_use]
+    pub fn is_relaxed(&self) -> bool {
+        self.limbs
+            .iter()
+            .any(|l| l.chain.limits() != l.anatomy.as_slice())
+    }
+
+    /// Gives every limb whose pose lies inside its [`Limb::anatomy`] its limits back; a
+    /// limb still outside them stays free (taking the limits now would move it).
+    pub fn restore_anatomy(&mut self) {
+        for l in &mut self.limbs {
+            let inside = l
+                .chain
+                .angles()
+                .iter()
+                .zip(&l.anatomy)
+                .all(|(&a, limit)| limit.is_none_or(|lim| lim.contains(a)));
+            if inside && l.chain.limits() != l.anatomy.as_slice() {
+                // Inside, the limits move no joint (beyond their 1e-5 tolerance).
+                let _ = l.chain.set_limits(&l.anatomy);
+            }
+        }
+    }
+
     /// Moves the whole body rigidly.
     ///
     /// # Errors
@@ -156,14 +274,23 @@ fn arms(
     at: Vec2,
 ) -> Result<Vec<Limb>, IkError> {
     let mut limbs = Vec::new();
-    for side in [-1.0, 1.0] {
+    for (side, role) in [
+        (-1.0, LimbRole::Arm(Side::Left)),
+        (1.0, LimbRole::Arm(Side::Right)),
+    ] {
         let mut angles = vec![0.0; arm.len()];
         angles[0] = std::f32::consts::FRAC_PI_2 - 0.3 * side;
-        let mut chain = Chain::new(neck, arm, &angles)?;
+        // Bent out a little, so that the solver starts on the elbow's side.
+        for a in angles.iter_mut().skip(1) {
+            *a = -0.3 * side;
+        }
+        let anatomy = anatomical_limits(role, arm.len());
+        let mut chain = Chain::new(neck, arm, &angles)?.with_limits(&anatomy)?;
         let _ = ik::Solver::Fabrik.solve(&mut chain, at, &ik::SolveParams::default())?;
         limbs.push(Limb {
             chain,
             grip: Some(Grip::Hold(hold)),
+            anatomy,
         });
     }
     Ok(limbs)
@@ -189,6 +316,56 @@ pub fn reversed(chain: &Chain) -> Result<Chain, IkError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn four_limb() -> Body {
+        let spec = BodySpec::example("four_limb").unwrap();
+        Body::new(&spec, planner::MilestoneId(0), Vec2::new(0.0, 10.0)).unwrap()
+    }
+
+    #[test]
+    fn a_new_climber_has_its_elbows_and_knees_out() {
+        let body = four_limb();
+        let sides = [-1.0, 1.0, -1.0, 1.0];
+        for (k, (limb, side)) in body.limbs.iter().zip(sides).enumerate() {
+            let p = limb.chain.joint_positions();
+            // The elbow or knee lies out on its own side of the line to the hand or foot.
+            let chord = p[2] - p[0];
+            let off = p[1] - p[0] - chord * ((p[1] - p[0]).dot(chord) / chord.length_squared());
+            assert!(off.x * side > 0.0, "limb {k}: {p:?}");
+            assert_eq!(limb.chain.limits(), limb.anatomy.as_slice());
+        }
+        assert!(!body.is_relaxed());
+    }
+
+    #[test]
+    fn a_relaxed_body_takes_its_limits_back_once_inside_them() {
+        let body = four_limb();
+        let mut loose = body.relaxed();
+        assert!(loose.is_relaxed());
+        assert!(
+            loose
+                .limbs
+                .iter()
+                .all(|l| l.chain.limits().iter().all(Option::is_none))
+        );
+        // The left knee bent the wrong way stays free; everything else is limited again.
+        let knee = loose.limbs[2].chain.angles().to_vec();
+        loose.limbs[2].chain.set_angles(&[knee[0], -1.0]).unwrap();
+        loose.restore_anatomy();
+        assert!(loose.is_relaxed());
+        assert!(loose.limbs[2].chain.limits().iter().all(Option::is_none));
+        assert_eq!(
+            loose.limbs[0].chain.limits(),
+            loose.limbs[0].anatomy.as_slice()
+        );
+        assert!(
+            (loose.limbs[2].chain.angles()[1] + 1.0).abs() < 1e-6,
+            "taking limits moved no joint"
+        );
+        loose.limbs[2].chain.set_angles(&knee).unwrap();
+        loose.restore_anatomy();
+        assert!(!loose.is_relaxed());
+    }
 
     #[test]
     fn reversing_keeps_the_shape() {

@@ -268,6 +268,10 @@ pub(crate) struct Ctx<'a> {
     /// Whether a milestone may take a foot (not the finish, not known slippery, not
     /// another climber's).
     pub(crate) foothold: &'a dyn Fn(MilestoneId) -> bool,
+    /// Whether no limb may cross another or the torso, in any pose the plan passes
+    /// through (the first try of every hop; a hop that cannot be made so is planned again
+    /// without).
+    pub(crate) strict: bool,
 }
 
 impl Ctx<'_> {
@@ -283,6 +287,10 @@ impl Ctx<'_> {
 /// The farthest a holding hand is planned from its shoulder, as a fraction of the reach:
 /// a little slack, so that tracking never needs a fully straight arm.
 const COMFORT: f32 = 0.95;
+/// The nearest a holding hand is planned to its shoulder, as a fraction of the arm's
+/// reach: nearer, an arm of equal links is folded flat, the hand on the shoulder, where
+/// the arm's direction is undefined and tracking spins it.
+const NEAREST_HAND: f32 = 0.1;
 /// How finely a shift is checked, in units of neck or hip travel.
 const SHIFT_STEP: f32 = 0.15;
 /// Torso positions evaluated fully per hop before it is refused.
@@ -295,9 +303,34 @@ const TORSO_SEARCH: usize = 4000;
 /// through: all the way round, hips over the head, where the rock leaves nothing else.
 const MAX_TILT: f32 = std::f32::consts::PI;
 
+/// The nearest a limb's free end comes to its base within its joint limits: a two-link
+/// limb whose elbow or knee folds only so far stays that far out (the law of cosines);
+/// otherwise the chain's own inner reach, which ignores limits.
+pub(crate) fn folded_reach(chain: &Chain) -> f32 {
+    let free = chain.inner_reach();
+    match (chain.lengths(), chain.limits()) {
+        ([l1, l2], [_, Some(limit)]) => {
+            let fold = limit
+                .min
+                .abs()
+                .max(limit.max.abs())
+                .min(std::f32::consts::PI);
+            let d2 = l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * fold.cos();
+            free.max(d2.max(0.0).sqrt())
+        }
+        _ => free,
+    }
+}
+
 /// A limb's pose that reaches `target` from its base, keeping its current bend: the closed
 /// form for two links (the same elbow), else `solver` from the current pose.
 pub(crate) fn hold_pose(chain: &Chain, target: Vec2, solver: Solver) -> Option<Vec<f32>> {
+    // Nearer than the limb folds, or farther than it stretches: no pose, and no solve
+    // spent finding that out.
+    let d = chain.base().distance(target);
+    if d > chain.reach() * (1.0 + 1e-4) || d + 1e-4 * chain.reach() < folded_reach(chain) {
+        return None;
+    }
     let mut trial = chain.clone();
     let report = if chain.len() == 2 {
         let elbow = if chain.angles()[1] < 0.0 {
@@ -305,14 +338,29 @@ pub(crate) fn hold_pose(chain: &Chain, target: Vec2, solver: Solver) -> Option<V
         } else {
             Elbow::Positive
         };
-        Solver::ClosedForm.solve(
+        // The one pose with this bend, solved free and then held to the limits: outside
+        // them the limb cannot hold on this way (the other bend would flip the elbow or
+        // knee through the body in one tick, and no refinement reaches the hold).
+        let limits = chain.limits().to_vec();
+        trial.set_limits(&[None, None]).ok()?;
+        let report = Solver::ClosedForm.solve(
             &mut trial,
             target,
             &SolveParams {
                 elbow,
                 ..SolveParams::default()
             },
-        )
+        );
+        let inside = trial
+            .angles()
+            .iter()
+            .zip(&limits)
+            .all(|(&a, l)| l.is_none_or(|l| l.contains(a)));
+        if !inside {
+            return None;
+        }
+        trial.set_limits(&limits).ok()?;
+        report
     } else {
         solver.solve(&mut trial, target, &crate::world::tracking_params())
     };
@@ -570,21 +618,57 @@ fn plan_worm(
     Err(last)
 }
 
-/// The hands of a two-arm or four-limb body: which one stays (on `at`) and which moves.
+/// How far to one side of the hand that stays the next hold must be, as a fraction of an
+/// arm's reach, before only the hand on that side may take it without crossing.
+const CROSS_SIDE: f32 = 0.15;
+
+/// The body's right, across its axis (the hips up through the neck; upright without hips).
+fn right_of(body: &Body) -> Vec2 {
+    let up = (body.neck - body.tail).try_normalize().unwrap_or(Vec2::Y);
+    Vec2::new(up.y, -up.x)
+}
+
+/// The side of hand `k` (0 left, 1 right): -1 or +1.
+fn hand_side(k: usize) -> f32 {
+    if k == 0 { -1.0 } else { 1.0 }
+}
+
+/// Which hand of a two-arm or four-limb body stays (on `at`, at `from`) and which moves
+/// to `to`, and whether the moving one would cross the other to get there.
+///
+/// With both hands on `at`, the hand on the side of the next hold moves (`next_hand`
+/// when the hold is straight above or below). With one hand on `at`, the other moves; it
+/// crosses when the next hold lies beyond the staying hand on that hand's side.
 fn hands(
     body: &Body,
-    roadmap: &Roadmap,
     at: MilestoneId,
+    (from, to): (Vec2, Vec2),
     next_hand: usize,
-) -> Option<(usize, usize)> {
+) -> Option<(usize, usize, bool)> {
     let on = |k: usize| body.limbs[k].grip == Some(Grip::Hold(at));
-    let _ = roadmap;
-    match (on(0), on(1)) {
-        (true, true) => Some((1 - next_hand, next_hand)),
-        (true, false) => Some((0, 1)),
-        (false, true) => Some((1, 0)),
-        (false, false) => None,
+    if !on(0) && !on(1) {
+        return None;
     }
+    let lateral = (to - from).dot(right_of(body));
+    let margin = CROSS_SIDE * body.limbs[0].chain.reach();
+    // The hand on the side the next hold lies, if it lies clearly to one side.
+    let side = if lateral < -margin {
+        Some(0)
+    } else if lateral > margin {
+        Some(1)
+    } else {
+        None
+    };
+    let (lead, trail) = match (on(0), on(1)) {
+        (true, true) => {
+            let trail = side.unwrap_or(next_hand);
+            (1 - trail, trail)
+        }
+        (true, false) => (0, 1),
+        (false, true) => (1, 0),
+        (false, false) => return None,
+    };
+    Some((lead, trail, side == Some(lead)))
 }
 
 /// Projects `p` into the intersection of discs (alternating projections, which converge
@@ -628,6 +712,9 @@ struct TorsoQuery {
     sway: Vec2,
     /// Rock in reach: search a grid over the whole reach.
     dense: bool,
+    /// The side of the hand on `a` and of the hand on `b` (-1 left, +1 right), when each
+    /// hand should stay on its own side of the neck; `None` for a match.
+    sides: Option<(f32, f32)>,
 }
 
 /// Torso candidates for hands on `a` and `b`, the most comfortable first: the neck within
@@ -646,8 +733,18 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
         hips,
         sway,
         dense,
+        sides,
     } = *q;
     let r = COMFORT * reach;
+    // A hand on the far side of the neck crosses the other arm: such spots come after
+    // every other, nearest first.
+    let crossed = |p: Vec2| match sides {
+        Some((sa, sb)) => [(a, sa), (b, sb)]
+            .iter()
+            .map(|&(h, s)| (-(h.x - p.x) * s).max(0.0))
+            .sum::<f32>(),
+        None => 0.0,
+    };
     let discs = [(a, r), (b, r)];
     let ideal = (a + b) * 0.5 - Vec2::Y * hang + sway;
     let centre = into_discs(ideal, &discs);
@@ -661,10 +758,10 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
     let fits = |p: Vec2| {
         discs.iter().all(|&(c, r)| {
             let d = p.distance(c);
-            d <= r + 1e-4 && d >= inner + 0.05 * reach
+            d <= r + 1e-4 && d >= (inner + 0.05 * reach).max(NEAREST_HAND * reach)
         })
     };
-    if !dense && fits(centre) {
+    if !dense && fits(centre) && crossed(centre) == 0.0 {
         // Without rock in reach nothing can be in the way: the most comfortable spot does.
         return vec![Torso {
             neck: centre,
@@ -677,9 +774,15 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
             return;
         }
         for &tilt in tilts {
+            let wrong = crossed(p);
             let cost = p.distance_squared(centre)
                 + 0.1 * p.distance_squared(now.neck)
-                + (0.4 * reach * tilt).powi(2);
+                + (0.4 * reach * tilt).powi(2)
+                + if wrong > 0.0 {
+                    100.0 * reach * reach + wrong * wrong
+                } else {
+                    0.0
+                };
             out.push((cost, Torso { neck: p, tilt }));
         }
     };
@@ -730,6 +833,8 @@ struct Shift<'a> {
     turn: bool,
     solver: Solver,
     roles: &'a [LimbRole],
+    /// Whether limbs may not cross each other or the torso (see [`Ctx::strict`]).
+    strict: bool,
 }
 
 impl Shift<'_> {
@@ -749,7 +854,9 @@ impl Shift<'_> {
             turn,
             solver,
             roles,
+            strict,
         } = *self;
+        let mut limb_points: Vec<Vec<Vec2>> = vec![Vec::new(); body.limbs.len()];
         let mut points = Vec::new();
         let mut from = start;
         // Every limb's joints at the last sample.
@@ -832,7 +939,7 @@ impl Shift<'_> {
                             return None;
                         }
                         poses[i] = hold_pose(&chain, target, solver)?;
-                        let inner = chain.inner_reach();
+                        let inner = folded_reach(&chain);
                         if scene.is_empty() && inner > 0.0 {
                             let (a, b) = if roles[i].is_leg() {
                                 (from.tail(torso_len), to.tail(torso_len))
@@ -860,6 +967,12 @@ impl Shift<'_> {
                         }
                         last_points[i].clone_from(&points);
                     }
+                    if strict {
+                        motion::joints(base, limb.chain.lengths(), &poses[i], &mut limb_points[i]);
+                    }
+                }
+                if strict && crate::pose::limbs_cross(&limb_points, Some((torso.neck, tail))) {
+                    return None;
                 }
             }
             from = to;
@@ -1052,6 +1165,34 @@ impl Shift<'_> {
     }
 }
 
+/// The links of every limb but `except`, each at its pose in `poses` on the torso `torso`,
+/// and the torso itself: what a moving limb may not cross.
+fn body_segments(
+    body: &Body,
+    roles: &[LimbRole],
+    torso: Torso,
+    torso_len: f32,
+    poses: &[Vec<f32>],
+    except: usize,
+) -> Vec<(Vec2, Vec2)> {
+    let tail = torso.tail(torso_len);
+    let mut out = Vec::new();
+    if torso_len > 0.0 {
+        out.push((torso.neck, tail));
+    }
+    let mut points = Vec::new();
+    for (k, limb) in body.limbs.iter().enumerate() {
+        if k == except {
+            continue;
+        }
+        let base = if roles[k].is_leg() { tail } else { torso.neck };
+        let pose = poses.get(k).map_or(limb.chain.angles(), Vec::as_slice);
+        motion::joints(base, limb.chain.lengths(), pose, &mut points);
+        out.extend(points.windows(2).map(|w| (w[0], w[1])));
+    }
+    out
+}
+
 /// Ways for the torso from `now` to `to`: straight; turning the hips first; moving first
 /// and turning last; and upright through both ends.
 fn shift_paths(now: Torso, to: Torso, hips: bool) -> Vec<Vec<Torso>> {
@@ -1103,33 +1244,48 @@ fn tucked(
             if through[i] != Through::Carried {
                 return None;
             }
-            let (base, dir) = if roles[i].is_leg() {
-                (tail, down)
-            } else {
-                (to.neck, -down)
+            // Drawn up as a climber does: the knee (or elbow) out to its own side, the
+            // shin (or forearm) folded back under it, the way the joint bends. The most
+            // natural clear pose wins; where no anatomical one is clear, any fold will do.
+            let (base, dir, side) = match roles[i] {
+                LimbRole::Leg(side) => (tail, down, side.sign()),
+                LimbRole::Arm(side) => (to.neck, -down, side.sign()),
+                LimbRole::Chain => (to.neck, -down, 1.0),
+            };
+            let out = Vec2::new(-down.y, down.x) * side;
+            let bend = match roles[i] {
+                LimbRole::Leg(_) => -side,
+                _ => side,
             };
             let n = limb.chain.len();
-            let mut best: Option<(f32, Vec<f32>)> = None;
-            for turn in [0.0_f32, 0.5, -0.5, 1.0, -1.0] {
-                for fold in [2.7_f32, -2.7] {
-                    let mut angles = vec![0.0; n];
-                    angles[0] = dir.to_angle() + turn;
-                    for a in angles.iter_mut().skip(1) {
-                        *a = fold;
-                    }
-                    let mut chain = limb.chain.clone();
-                    if chain.set_angles(&angles).is_err() {
-                        continue;
-                    }
-                    let angles = chain.angles().to_vec();
-                    motion::joints(base, chain.lengths(), &angles, &mut points);
-                    let d = scene.polyline_distance(&points);
-                    if d > POSE_CLEARANCE && best.as_ref().is_none_or(|b| d > b.0) {
-                        best = Some((d, angles));
-                    }
+            let natural = [1.2_f32, 0.9, 1.5, 0.6, 1.8, 0.3]
+                .into_iter()
+                .flat_map(move |a| {
+                    let first = (dir * a.cos() + out * a.sin()).to_angle();
+                    [1.4, 2.2, 0.7].map(|fold| (first, bend * fold))
+                });
+            let any = [0.0_f32, 0.5, -0.5, 1.0, -1.0]
+                .into_iter()
+                .flat_map(move |turn| {
+                    [(dir.to_angle() + turn, 2.7), (dir.to_angle() + turn, -2.7)]
+                });
+            for (first, fold) in natural.chain(any) {
+                let mut angles = vec![0.0; n];
+                angles[0] = first;
+                for a in angles.iter_mut().skip(1) {
+                    *a = fold;
+                }
+                let mut chain = limb.chain.clone();
+                if chain.set_angles(&angles).is_err() {
+                    continue;
+                }
+                let angles = chain.angles().to_vec();
+                motion::joints(base, chain.lengths(), &angles, &mut points);
+                if scene.polyline_distance(&points) > POSE_CLEARANCE {
+                    return Some(angles);
                 }
             }
-            best.map(|b| b.1)
+            None
         })
         .collect()
 }
@@ -1143,7 +1299,19 @@ fn plan_hands(
     next: MilestoneId,
     next_hand: usize,
 ) -> Result<VecDeque<Motion>, HopRefusal> {
-    let Some((lead, trail)) = hands(body, ctx.roadmap, at, next_hand) else {
+    // Neither hand on the climber's hold (a hand that moved on from it was stopped short):
+    // the hop starts from a hand's own hold, the one nearer the next hold.
+    let (at, from) = if hands(body, at, (from, to), next_hand).is_some() {
+        (at, from)
+    } else {
+        let held = (0..2).filter_map(|k| match body.limbs[k].grip {
+            Some(Grip::Hold(h)) => ctx.position(h).map(|p| (h, p)),
+            _ => None,
+        });
+        held.min_by(|a, b| a.1.distance(to).total_cmp(&b.1.distance(to)))
+            .ok_or(HopRefusal::NoSupport)?
+    };
+    let Some((lead, trail, crosses)) = hands(body, at, (from, to), next_hand) else {
         return Err(HopRefusal::NoSupport);
     };
     let reach = body.limbs[trail].chain.reach();
@@ -1161,6 +1329,11 @@ fn plan_hands(
         (from + to) * 0.5,
         hop * 0.5 + reach + torso_len + leg_reach + HEAD + 1.0,
     );
+    if crosses
+        && let Some(uncrossed) = uncross(ctx, &scene, body, (lead, trail), at, from, (to, next))
+    {
+        return Ok(uncrossed);
+    }
     let first = hand_hop(ctx, &scene, body, (lead, trail), from, to, next);
     let Err(refusal) = first else {
         return first;
@@ -1189,6 +1362,66 @@ fn plan_hands(
         }
     }
     Err(refusal)
+}
+
+/// Ways round a hop whose moving hand (`trail`) would cross the hand that stays on `at`
+/// (`lead`), in the order a climber tries them:
+/// 1. the other hand moves instead: `lead` goes on from `at` to the next hold while
+///    `trail` keeps its own hold, where that is within reach and does not cross;
+/// 2. `trail` follows to a hold beside `at` on its own side (the hop is then planned
+///    again from there, and goes by 1);
+/// 3. `trail` matches on `at` (both hands on one hold: the hand on the next hold's side
+///    moves from there).
+///
+/// `None` when none of them can be made: the hand crosses.
+fn uncross(
+    ctx: &mut Ctx<'_>,
+    scene: &Scene,
+    body: &Body,
+    (lead, trail): (usize, usize),
+    at: MilestoneId,
+    from: Vec2,
+    (to, next): (Vec2, MilestoneId),
+) -> Option<VecDeque<Motion>> {
+    let right = right_of(body);
+    let reach = body.limbs[lead].chain.reach();
+    let margin = CROSS_SIDE * reach;
+    if let Some(Grip::Hold(other)) = body.limbs[trail].grip
+        && let Some(kept) = ctx.position(other)
+        && kept.distance(to) <= 2.0 * COMFORT * reach
+        && (to - kept).dot(right) * hand_side(lead) >= -margin
+        && let Ok(m) = hand_hop(ctx, scene, body, (trail, lead), kept, to, next)
+    {
+        return Some(m);
+    }
+    let beside = from + right * (hand_side(trail) * 1.5 * margin);
+    let is_beside = |p: Vec2| {
+        p.distance(from) <= 0.5 * reach && (p - from).dot(right) * hand_side(trail) >= margin
+    };
+    // A hand already beside `at` followed before, and the other hand could not go on
+    // from there: it matches instead (following again would go round in circles).
+    let followed = match body.limbs[trail].grip {
+        Some(Grip::Hold(h)) => ctx.position(h).is_some_and(is_beside),
+        _ => false,
+    };
+    let mut follows: Vec<(f32, MilestoneId, Vec2)> = ctx
+        .roadmap
+        .within(from, 0.5 * reach)
+        .into_iter()
+        .filter(|&h| !followed && h != at && h != next && (ctx.foothold)(h))
+        .filter_map(|h| {
+            let p = ctx.position(h)?;
+            (is_beside(p) && p.distance(to) <= 2.0 * COMFORT * reach)
+                .then(|| (p.distance(beside), h, p))
+        })
+        .collect();
+    follows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, h, p) in follows.into_iter().take(3) {
+        if let Ok(m) = hand_hop(ctx, scene, body, (lead, trail), from, p, h) {
+            return Some(m);
+        }
+    }
+    hand_hop(ctx, scene, body, (lead, trail), from, from, at).ok()
 }
 
 /// The body with its legs drawn up (folded, clear of the rock, free) and the swings that
@@ -1314,12 +1547,13 @@ fn hand_hop(
         a: from,
         b: to,
         reach,
-        inner: arm.inner_reach(),
+        inner: folded_reach(arm),
         hang,
         now,
         hips: torso_len > 0.0,
         sway: ctx.wind * ctx.tuning.sway,
         dense: !scene.is_empty(),
+        sides: Some((hand_side(lead), hand_side(trail))),
     });
     let grips: Vec<Option<Vec2>> = body
         .limbs
@@ -1383,7 +1617,12 @@ fn hand_hop(
                     (now.neck, torso.neck)
                 };
                 let r = COMFORT * body.limbs[k].chain.reach();
-                if g.distance(b0) <= r && g.distance(b1) <= r {
+                // A foot stays only where it stays below the hips on its own side.
+                let placed = match roles[k] {
+                    LimbRole::Leg(side) => foot_spot(torso.neck, tail, side.sign(), g),
+                    _ => true,
+                };
+                if g.distance(b0) <= r && g.distance(b1) <= r && placed {
                     Through::Holds(g)
                 } else {
                     Through::Carried
@@ -1415,6 +1654,7 @@ fn hand_hop(
                         turn: false,
                         solver: ctx.solver,
                         roles,
+                        strict: ctx.strict,
                     };
                     if let Some(poses) = shift.check(
                         now,
@@ -1449,7 +1689,10 @@ fn hand_hop(
         {
             continue;
         }
-        let mut checker = Checker::new(scene, &trail_chain);
+        let mut checker = Checker::new(scene, &trail_chain).preferring(&body.limbs[trail].anatomy);
+        if ctx.strict {
+            checker = checker.avoiding(body_segments(body, roles, torso, torso_len, &poses, trail));
+        }
         match motion::plan_swing(&trail_chain, to, ctx.solver, &mut checker, ctx.rng) {
             Ok(waypoints) => {
                 let mut motions = VecDeque::new();
@@ -1490,7 +1733,9 @@ fn hand_hop(
     // No straight way to any: the climber hangs on the staying hand alone while a search
     // over its whole body (the torso and every other limb's joints) finds a way to one of
     // the first few torso positions from which the moving hand can reach the next hold.
-    if search_goals.is_empty() {
+    // The search is the expensive last resort: a hop planned without crossings does
+    // without it, and the plan without that rule (tried next) has it.
+    if search_goals.is_empty() || ctx.strict {
         return Err(last);
     }
     let only_lead: Vec<Through> = (0..body.limbs.len())
@@ -1511,6 +1756,7 @@ fn hand_hop(
         turn: false,
         solver: ctx.solver,
         roles,
+        strict: ctx.strict,
     };
     let discs = [(from, COMFORT * body.limbs[lead].chain.reach())];
     // Each goal: the torso there, the staying hand on its hold, the other limbs drawn up,
@@ -1546,7 +1792,10 @@ fn hand_hop(
         if chain.set_base(torso.neck).is_err() || chain.set_angles(&poses[trail]).is_err() {
             continue;
         }
-        let mut checker = Checker::new(scene, &chain);
+        let mut checker = Checker::new(scene, &chain).preferring(&body.limbs[trail].anatomy);
+        if ctx.strict {
+            checker = checker.avoiding(body_segments(body, roles, torso, torso_len, &poses, trail));
+        }
         if let Ok(w) = motion::plan_swing(&chain, to, ctx.solver, &mut checker, ctx.rng) {
             goals.push((torso, poses));
             swings.push(w);
@@ -1585,6 +1834,15 @@ fn hand_hop(
     Ok(motions)
 }
 
+/// Whether `p` is a place for the foot on side `sign` (-1 left, +1 right): below the hips
+/// and on its own side of them, along the body's axis.
+fn foot_spot(neck: Vec2, tail: Vec2, sign: f32, p: Vec2) -> bool {
+    let up = (neck - tail).try_normalize().unwrap_or(Vec2::Y);
+    let right = Vec2::new(up.y, -up.x);
+    let d = p - tail;
+    d.dot(up) < -1.0 && d.dot(right) * sign >= 0.0
+}
+
 /// A swing of a free foot onto a foothold within reach below the hips, or onto bare rock.
 fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
     let BodySpec::FourLimb { leg_offset, .. } = ctx.spec else {
@@ -1600,7 +1858,7 @@ fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
     };
     let tilt = Torso::of(body).tilt;
     let mut ideal = Vec2::new(sign * leg_offset.0, -leg_offset.1);
-    let lo = chain.inner_reach() + 0.1 * reach;
+    let lo = folded_reach(chain) + 0.1 * reach;
     let hi = 0.9 * reach;
     ideal = ideal.clamp_length(lo.min(hi), hi);
     let ideal = hips + Vec2::from_angle(tilt).rotate(ideal);
@@ -1608,7 +1866,7 @@ fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
     let mut candidates: Vec<(f32, Grip, Vec2)> = Vec::new();
     for h in ctx.roadmap.within(hips, hi) {
         let Some(p) = ctx.position(h) else { continue };
-        if p.y < hips.y - 1.0 && p.distance(hips) >= lo && (ctx.foothold)(h) {
+        if foot_spot(body.neck, body.tail, sign, p) && p.distance(hips) >= lo && (ctx.foothold)(h) {
             candidates.push((p.distance(ideal) - 1.5, Grip::Hold(h), p));
         }
     }
@@ -1621,8 +1879,28 @@ fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
         }
     }
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let others = if ctx.strict {
+        let poses: Vec<Vec<f32>> = body
+            .limbs
+            .iter()
+            .map(|l| l.chain.angles().to_vec())
+            .collect();
+        let torso_len = ctx.spec.torso_length();
+        body_segments(
+            body,
+            ctx.spec.roles(),
+            Torso::of(body),
+            torso_len,
+            &poses,
+            leg,
+        )
+    } else {
+        Vec::new()
+    };
     for (_, grip, target) in candidates.into_iter().take(8) {
-        let mut checker = Checker::new(&scene, chain);
+        let mut checker = Checker::new(&scene, chain)
+            .preferring(&body.limbs[leg].anatomy)
+            .avoiding(others.clone());
         if let Ok(waypoints) = motion::plan_swing(chain, target, ctx.solver, &mut checker, ctx.rng)
         {
             return Some(Motion::Swing {
@@ -1689,7 +1967,7 @@ pub(crate) fn start_body(
         }
         BodySpec::TwoArm { arm, .. } | BodySpec::FourLimb { arm, .. } => {
             let reach: f32 = arm.iter().sum();
-            let inner = body.limbs[0].chain.inner_reach();
+            let inner = folded_reach(&body.limbs[0].chain);
             let hang = match spec {
                 BodySpec::TwoArm { neck_offset, .. } | BodySpec::FourLimb { neck_offset, .. } => {
                     neck_offset.min(COMFORT * reach)
@@ -1708,6 +1986,7 @@ pub(crate) fn start_body(
                 hips: torso_len > 0.0,
                 sway: Vec2::ZERO,
                 dense: true,
+                sides: None,
             }) {
                 if torso_segments(torso, torso_len)
                     .iter()
@@ -1869,6 +2148,7 @@ pub(crate) fn hop_feasible(
                 hips: torso_len > 0.0,
                 sway: Vec2::ZERO,
                 dense: !scene.is_empty(),
+                sides: None,
             }) {
                 if scene.is_empty() {
                     return Ok(());

@@ -39,11 +39,12 @@ mod events;
 mod gait;
 pub mod generate;
 mod motion;
+pub mod pose;
 pub mod scenario;
 pub mod suite;
 mod world;
 
-pub use body::{Body, Grip, Limb, reversed};
+pub use body::{Body, Grip, Limb, MAX_FOLD, anatomical_limits, reversed};
 pub use error::AgentError;
 pub use events::{Event, EventKind};
 pub use gait::{HopRefusal, LimbRole, Side};
@@ -52,6 +53,6 @@ pub use scenario::{
     WindSpec,
 };
 pub use world::{
-    Agent, AgentStats, NO_PROGRESS_LIMIT, Phase, Progress, QUEUE_LIMIT, StuckReason, TICK, World,
-    energy_color,
+    Agent, AgentStats, MAX_JOINT_STEP, NO_PROGRESS_LIMIT, Phase, Progress, QUEUE_LIMIT,
+    StuckReason, TICK, World, energy_color,
 };

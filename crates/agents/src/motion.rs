@@ -26,6 +26,9 @@ use rand_pcg::Pcg64;
 pub(crate) const POSE_CLEARANCE: f32 = 0.1;
 /// Least distance every pose between two planned ones keeps (see the module docs).
 pub(crate) const SWEEP_CLEARANCE: f32 = 0.04;
+/// How finely a path is looked at for crossing the rest of the body: the farthest a point
+/// of the limb moves between two looks.
+const BODY_STEP: f32 = 0.5;
 
 /// The obstacles near one climber, copied once per plan so that its many checks look at a
 /// handful of shapes, not the whole wall.
@@ -142,6 +145,12 @@ pub(crate) struct Checker<'a> {
     chain: &'a Chain,
     levers: Vec<f32>,
     points: Vec<Vec2>,
+    /// The joint ranges goal poses should lie in where they can (the chain's own limits
+    /// unless told otherwise: see [`Checker::preferring`]).
+    prefer: Vec<Option<ik::JointLimit>>,
+    /// The rest of the body (the other limbs' links and the torso), which no pose or path
+    /// may cross (see [`Checker::avoiding`]); empty: anything goes.
+    others: Vec<(Vec2, Vec2)>,
 }
 
 impl<'a> Checker<'a> {
@@ -151,7 +160,71 @@ impl<'a> Checker<'a> {
             chain,
             levers: lever_arms(chain.lengths()),
             points: Vec::with_capacity(chain.len() + 1),
+            prefer: chain.limits().to_vec(),
+            others: Vec::new(),
         }
+    }
+
+    /// The checker, with poses and paths that cross any of `others` (the rest of the
+    /// body's links) refused as if they touched the rock.
+    pub(crate) fn avoiding(mut self, others: Vec<(Vec2, Vec2)>) -> Self {
+        self.others = others;
+        self
+    }
+
+    /// Whether the chain at `angles` crosses the rest of the body.
+    fn crosses_body(&mut self, angles: &[f32]) -> bool {
+        if self.others.is_empty() {
+            return false;
+        }
+        joints(
+            self.chain.base(),
+            self.chain.lengths(),
+            angles,
+            &mut self.points,
+        );
+        let others = &self.others;
+        self.points.windows(2).any(|w| {
+            others
+                .iter()
+                .any(|&(p, q)| crate::pose::cross(w[0], w[1], p, q))
+        })
+    }
+
+    /// Whether the straight joint-space path from `a` to `b` stays clear of the rest of
+    /// the body, looked at every [`BODY_STEP`] of the farthest point's travel.
+    fn body_path_clear(&mut self, a: &[f32], b: &[f32]) -> bool {
+        if self.others.is_empty() {
+            return true;
+        }
+        let total = sweep_length(self.chain, &self.levers, a, b);
+        let steps = ((total / BODY_STEP).ceil() as usize).clamp(1, 400);
+        let mut pose = a.to_vec();
+        for k in 1..=steps {
+            interpolate_into(self.chain, a, b, k as f32 / steps as f32, &mut pose);
+            if self.crosses_body(&pose) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The checker, with goal poses inside `ranges` (a limb's anatomy) put first, for a
+    /// chain that moves beyond them for a while.
+    pub(crate) fn preferring(mut self, ranges: &[Option<ik::JointLimit>]) -> Self {
+        if ranges.len() == self.prefer.len() {
+            self.prefer = ranges.to_vec();
+        }
+        self
+    }
+
+    /// How far `angles` lie outside the preferred ranges, in radians summed over joints.
+    fn outside(&self, angles: &[f32]) -> f32 {
+        angles
+            .iter()
+            .zip(&self.prefer)
+            .map(|(&a, l)| l.map_or(0.0, |l| wrap_angle(l.clamp(a) - a).abs()))
+            .sum()
     }
 
     /// The pose's distance to the nearest obstacle.
@@ -168,14 +241,17 @@ impl<'a> Checker<'a> {
         self.scene.polyline_distance(&self.points)
     }
 
-    /// Whether the pose keeps [`POSE_CLEARANCE`].
+    /// Whether the pose keeps [`POSE_CLEARANCE`] (and crosses no other limb, where told).
     pub(crate) fn pose_clear(&mut self, angles: &[f32]) -> bool {
-        self.distance(angles) > POSE_CLEARANCE
+        self.distance(angles) > POSE_CLEARANCE && !self.crosses_body(angles)
     }
 
     /// Whether every pose on the straight joint-space path from `a` to `b` keeps
     /// [`SWEEP_CLEARANCE`], and `b` keeps [`POSE_CLEARANCE`] (see the module docs).
     pub(crate) fn path_clear(&mut self, a: &[f32], b: &[f32]) -> bool {
+        if !self.body_path_clear(a, b) {
+            return false;
+        }
         if self.scene.is_empty() {
             return true;
         }
@@ -327,13 +403,17 @@ pub(crate) fn goal_poses(
         });
     }
     let levers = lever_arms(chain.lengths());
+    // Inside the preferred ranges first (any pose is, for a chain inside its limits), then
+    // the nearest.
+    let key = |p: &Vec<f32>| {
+        (
+            checker.outside(p) > 1e-3,
+            sweep_length(chain, &levers, chain.angles(), p),
+        )
+    };
     found.sort_by(|a, b| {
-        sweep_length(chain, &levers, chain.angles(), a).total_cmp(&sweep_length(
-            chain,
-            &levers,
-            chain.angles(),
-            b,
-        ))
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
     });
     Ok(found)
 }

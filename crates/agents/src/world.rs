@@ -43,6 +43,11 @@ pub const NO_PROGRESS_LIMIT: f32 = 8.0;
 /// How many times a climber with no route left forgives the moves and holds it gave up
 /// on (other than slippery holds) before it is stuck.
 const FORGIVENESS: u32 = 3;
+/// The farthest any joint of a limb that holds on may move in one tick while the torso
+/// shifts (a move takes several ticks; more than this is a teleport).
+pub const MAX_JOINT_STEP: f32 = 2.0;
+/// Hops a climber with no route left may plan beyond its limbs' human ranges.
+const LOOSE_HOPS: u32 = 3;
 /// Least distance every link keeps from the rock in every tick.
 const TICK_CLEARANCE: f32 = 1e-3;
 
@@ -188,6 +193,9 @@ pub struct AgentStats {
     /// The longest the climber went, in simulated seconds of climbing (rests aside),
     /// without finishing a limb or torso move or repairing its route.
     pub longest_without_progress: f32,
+    /// Hops made beyond the limbs' human joint ranges, because the rock left no pose
+    /// inside them ([`Body::relaxed`]): flagged, and counted apart from the others.
+    pub relaxed_hops: u32,
 }
 
 /// The motion a climber is in the middle of.
@@ -257,6 +265,11 @@ pub struct Agent {
     best_distance: f32,
     /// Ticks of climbing since it last finished a move or repaired its route.
     since_progress: u32,
+    /// Hops left that may be planned beyond the limbs' human ranges where no pose inside
+    /// them makes the hop (granted once no route is left, see `no_route`).
+    loose: u32,
+    /// Whether that was granted since it last came nearer the finish.
+    loosened: bool,
 }
 
 impl Agent {
@@ -721,6 +734,7 @@ impl World {
                         wind: Vec2::ZERO,
                         rng: &mut agent_rng,
                         foothold,
+                        strict: false,
                     },
                     start,
                     position,
@@ -780,6 +794,8 @@ impl World {
                 retries: 0,
                 best_distance: f32::INFINITY,
                 since_progress: 0,
+                loose: 0,
+                loosened: false,
             });
         }
         let mut world = Self {
@@ -1296,8 +1312,12 @@ impl World {
             plan,
             hop,
             wait,
+            stats,
+            loose,
             ..
         } = &mut self.agents[i];
+        // Limbs that moved beyond their ranges and are back inside take them again.
+        body.restore_anatomy();
         let (occupancy, claims) = (&self.occupancy, &self.claims);
         let foothold =
             |h: MilestoneId| h != finish && !planner.is_blocked(h) && !busy(occupancy, claims, h);
@@ -1309,8 +1329,13 @@ impl World {
             wind,
             rng,
             foothold: &foothold,
+            strict: true,
         };
-        if let Some(feet) = gait.plan_tidy(&mut ctx, body) {
+        let feet = gait.plan_tidy(&mut ctx, body).or_else(|| {
+            ctx.strict = false;
+            gait.plan_tidy(&mut ctx, body)
+        });
+        if let Some(feet) = feet {
             *plan = feet;
             *hop = None;
             return true;
@@ -1328,7 +1353,30 @@ impl World {
             self.queue_for(i, next);
             return false;
         }
-        match gait.plan_hop(&mut ctx, body, at, next) {
+        // A hop no human pose can make is planned again with the limbs free (and
+        // flagged): the rock decides, not the anatomy.
+        ctx.strict = true;
+        let planned = gait.plan_hop(&mut ctx, body, at, next).or_else(|_| {
+            // No way without a limb crossing another: the least crossing way there is.
+            ctx.strict = false;
+            gait.plan_hop(&mut ctx, body, at, next)
+        });
+        let planned = planned.or_else(|reason| {
+            if *loose == 0 {
+                return Err(reason);
+            }
+            let loose = body.relaxed();
+            if loose == *body {
+                return Err(reason);
+            }
+            let motions = gait
+                .plan_hop(&mut ctx, &loose, at, next)
+                .map_err(|_| reason)?;
+            *body = loose;
+            stats.relaxed_hops += 1;
+            Ok(motions)
+        });
+        match planned {
             Ok(motions) => {
                 // The hop may grip more holds than its target (a matching hand, a foot):
                 // none of them may be another climber's.
@@ -1406,6 +1454,20 @@ impl World {
         }
         if !a.refused.is_empty() && a.retries < FORGIVENESS {
             a.retries += 1;
+            for (x, y) in std::mem::take(&mut a.refused) {
+                let _ = a.planner.unblock_edge(&self.roadmap, x, y);
+            }
+            a.stats.replans += 1;
+            a.since_progress = 0;
+            self.emit(i, EventKind::Replan);
+            return;
+        }
+        if !a.loosened && a.body.relaxed() != a.body {
+            // The last resort before giving up: the next few hops may go beyond the limbs'
+            // human ranges where nothing inside them makes the hop.
+            a.loosened = true;
+            a.loose = LOOSE_HOPS;
+            a.retries = 0;
             for (x, y) in std::mem::take(&mut a.refused) {
                 let _ = a.planner.unblock_edge(&self.roadmap, x, y);
             }
@@ -1615,6 +1677,17 @@ impl World {
                             true
                         });
                 }
+                if reached {
+                    // A pose that would move a joint further than a limb can move in a tick
+                    // (a hand folded onto its shoulder spinning round it) is no pose to
+                    // track: the limb cannot keep its grip this way.
+                    let old = limb.chain.joint_positions();
+                    motion::joints(base, limb.chain.lengths(), pose, &mut scratch.points);
+                    reached = old
+                        .iter()
+                        .zip(&scratch.points)
+                        .all(|(p, q)| p.distance(*q) <= MAX_JOINT_STEP);
+                }
                 if !reached {
                     if roles[k].is_leg() {
                         // A foot that can no longer reach lets go and hangs.
@@ -1695,6 +1768,7 @@ impl World {
                 a.at = h;
                 a.hop = None;
                 a.queued = 0.0;
+                a.loose = a.loose.saturating_sub(1);
                 self.last_arrival = self.ticks;
                 // Holds given up because others kept them were busy only for a while.
                 a.forgive_avoided(&self.roadmap);
@@ -1705,6 +1779,7 @@ impl World {
                 if left < a.best_distance - 1.0 {
                     a.best_distance = left;
                     a.retries = 0;
+                    a.loosened = false;
                 }
                 let _ = a.planner.move_to(&self.roadmap, h);
                 if h == finish {

@@ -387,6 +387,7 @@ impl World {
                 wind: Vec2::ZERO,
                 rng: &mut a.rng,
                 foothold: &|_| true,
+                strict: false,
             },
             at,
             p,
