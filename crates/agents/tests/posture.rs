@@ -61,7 +61,7 @@ fn shipped_walls_look_human(seed: u64) {
             assert!(p.ticks > 0, "{at}");
             // Before anatomical joints and hands and feet on their own sides: 60% to 99%
             // of ticks crossing, 88% to 100% bent inwards.
-            assert!(p.fraction(p.crossing) <= 0.10, "crossing: {at}");
+            assert!(p.fraction(p.crossing) <= 0.05, "crossing: {at}");
             assert!(p.fraction(p.inward) <= 0.05, "bent inwards: {at}");
             assert!(p.fraction(p.hands_together) <= 0.05, "hands together: {at}");
             assert!(
