@@ -219,9 +219,7 @@ impl Body {
     pub fn relaxed(&self) -> Self {
         let mut out = self.clone();
         for l in &mut out.limbs {
-            let free = vec![None; l.chain.len()];
-            // Never fails: as many limits as links, and free ones are valid.
-            let _ = l.chain.set_limits(&free);
+            l.chain.clear_limits();
         }
         out
     }
@@ -245,8 +243,11 @@ impl Body {
                 .zip(&l.anatomy)
                 .all(|(&a, limit)| limit.is_none_or(|lim| lim.contains(a)));
             if inside && l.chain.limits() != l.anatomy.as_slice() {
-                // Inside, the limits move no joint (beyond their 1e-5 tolerance).
-                let _ = l.chain.set_limits(&l.anatomy);
+                // Inside, the limits move no joint (beyond their 1e-5 tolerance). An
+                // anatomy that did not fit its chain (none is built so) would be refused,
+                // leaving the limb free as it was.
+                let restored = l.chain.set_limits(&l.anatomy).is_ok();
+                debug_assert!(restored, "a limb's anatomy fits its chain");
             }
         }
     }

@@ -1353,14 +1353,15 @@ impl World {
             self.queue_for(i, next);
             return false;
         }
-        // A hop no human pose can make is planned again with the limbs free (and
-        // flagged): the rock decides, not the anatomy.
+        // First with no limb crossing another or the torso; where no such way exists,
+        // any way.
         ctx.strict = true;
         let planned = gait.plan_hop(&mut ctx, body, at, next).or_else(|_| {
-            // No way without a limb crossing another: the least crossing way there is.
             ctx.strict = false;
             gait.plan_hop(&mut ctx, body, at, next)
         });
+        // A hop no human pose can make, once no route is left (`no_route`), is planned
+        // again with the limbs free, and flagged: the rock decides, not the anatomy.
         let planned = planned.or_else(|reason| {
             if *loose == 0 {
                 return Err(reason);

@@ -227,6 +227,25 @@ impl Chain {
         Ok(self)
     }
 
+    /// Frees every joint (no limits); the angles stay as they are, wrapped into
+    /// `(-π, π]`.
+    ///
+    /// ```
+    /// use ik::{Chain, JointLimit};
+    /// use glam::Vec2;
+    /// let mut chain = Chain::new(Vec2::ZERO, &[1.0, 1.0], &[0.0, 0.5]).unwrap()
+    ///     .with_limits(&[None, Some(JointLimit::new(0.0, 1.0).unwrap())]).unwrap();
+    /// chain.clear_limits();
+    /// assert!(chain.limits().iter().all(Option::is_none));
+    /// assert_eq!(chain.angles(), &[0.0, 0.5]);
+    /// ```
+    pub fn clear_limits(&mut self) {
+        for (a, l) in self.angles.iter_mut().zip(&mut self.limits) {
+            *l = None;
+            *a = constrain(None, *a);
+        }
+    }
+
     /// Replaces the joint limits; current angles are moved into them.
     ///
     /// # Errors
