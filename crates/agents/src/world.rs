@@ -273,6 +273,16 @@ pub struct Agent {
 }
 
 impl Agent {
+    /// Forgives the moves its body refused (they may go another way now) and counts the
+    /// route repaired.
+    fn forgive_refused(&mut self, roadmap: &Roadmap) {
+        for (x, y) in std::mem::take(&mut self.refused) {
+            let _ = self.planner.unblock_edge(roadmap, x, y);
+        }
+        self.stats.replans += 1;
+        self.since_progress = 0;
+    }
+
     /// Forgives the holds it routed round because other climbers kept them.
     fn forgive_avoided(&mut self, roadmap: &Roadmap) {
         for h in std::mem::take(&mut self.avoided) {
@@ -1455,11 +1465,7 @@ impl World {
         }
         if !a.refused.is_empty() && a.retries < FORGIVENESS {
             a.retries += 1;
-            for (x, y) in std::mem::take(&mut a.refused) {
-                let _ = a.planner.unblock_edge(&self.roadmap, x, y);
-            }
-            a.stats.replans += 1;
-            a.since_progress = 0;
+            a.forgive_refused(&self.roadmap);
             self.emit(i, EventKind::Replan);
             return;
         }
@@ -1469,11 +1475,7 @@ impl World {
             a.loosened = true;
             a.loose = LOOSE_HOPS;
             a.retries = 0;
-            for (x, y) in std::mem::take(&mut a.refused) {
-                let _ = a.planner.unblock_edge(&self.roadmap, x, y);
-            }
-            a.stats.replans += 1;
-            a.since_progress = 0;
+            a.forgive_refused(&self.roadmap);
             self.emit(i, EventKind::Replan);
             return;
         }
