@@ -1,67 +1,79 @@
-//! The block solvers: the scalar solvers' algorithms, written once over lanes.
+//! The block solvers: the scalar solvers' algorithms, written once over lanes and generic
+//! over the instruction set (see [`super::simd`]).
 //!
 //! Each function mirrors its scalar counterpart in [`crate::solvers`] line by line, with
 //! angles replaced by unit complex numbers and branches by masks; the comments name the
-//! scalar step each part mirrors.
+//! scalar step each part mirrors. A function kept out of line (a kernel of its own) runs
+//! its body in [`Simd::vectorize`], so that it compiles for the token's instruction set;
+//! the others are `#[inline(always)]`, so that they compile into such a kernel.
 
 // Lane helpers must inline into the kernels, which carry the target features; the line
 // search mirrors the scalar `apply_step` argument for argument.
-#![allow(clippy::inline_always, clippy::too_many_arguments)]
+// The kernels index several arrays by joint, as the scalar solvers do.
+#![allow(
+    clippy::inline_always,
+    clippy::too_many_arguments,
+    clippy::needless_range_loop
+)]
 
 use super::Layout;
-use super::lanes::F;
-use crate::{SolveParams, Solver};
+use super::lanes::{C, F, M, WIDTH, atan2, cos_sin, cos_sin_small};
+#[cfg(target_arch = "x86_64")]
+use super::simd::{Avx2, Avx512};
+use super::simd::{Portable, Simd};
+use crate::solvers::{Links, drive};
+use crate::{JointLimit, SolveParams, Solver};
 
-/// An instruction set the kernels are compiled for. A value other than `Portable` exists
-/// only once the CPU was found to have that set ([`Isa::available`] is the only place
-/// that makes one), which is the safety argument of every call below.
+/// An instruction set the kernels can run on here, holding its token: a value other than
+/// `Portable` exists only once the CPU was found to have that set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Isa {
-    Portable,
+pub(crate) enum Isa {
+    Portable(Portable),
     #[cfg(target_arch = "x86_64")]
-    Avx2,
+    Avx2(Avx2),
     #[cfg(target_arch = "x86_64")]
-    Avx512,
+    Avx512(Avx512),
 }
 
 impl Isa {
     /// The sets this CPU has, narrowest first: always `Portable`, then AVX2 and AVX-512
     /// (each with FMA, AVX-512 with its VL extension) where present.
-    fn available() -> impl Iterator<Item = Self> {
+    pub(crate) fn available() -> impl Iterator<Item = Self> {
         #[cfg(target_arch = "x86_64")]
-        let wider = {
-            use std::arch::is_x86_feature_detected as has;
-            let fma = has!("fma");
-            [
-                (fma && has!("avx2")).then_some(Self::Avx2),
-                (fma && has!("avx512f") && has!("avx512vl")).then_some(Self::Avx512),
-            ]
-        };
+        let wider = [Avx2::new().map(Self::Avx2), Avx512::new().map(Self::Avx512)];
         #[cfg(not(target_arch = "x86_64"))]
         let wider: [Option<Self>; 0] = [];
-        std::iter::once(Self::Portable).chain(wider.into_iter().flatten())
+        std::iter::once(Self::Portable(Portable)).chain(wider.into_iter().flatten())
     }
 
     /// The widest set this CPU has.
-    fn widest() -> Self {
-        Self::available().last().unwrap_or(Self::Portable)
+    pub(crate) fn widest() -> Self {
+        Self::available().last().unwrap_or(Self::Portable(Portable))
     }
 
-    fn solve_slab(self, slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
+    /// Solves every block of `slab` (whole blocks only) on this set.
+    pub(crate) fn solve_slab(
+        self,
+        slab: &mut [F],
+        layout: Layout,
+        solver: Solver,
+        params: &SolveParams,
+    ) {
         match self {
-            Self::Portable => portable::solve_slab(slab, layout, solver, params),
-            // SAFETY: the CPU has the set (see the type's docs).
+            Self::Portable(s) => solve(s, slab, layout, solver, params),
             #[cfg(target_arch = "x86_64")]
-            #[allow(unsafe_code)]
-            Self::Avx2 => unsafe { avx2::solve_slab(slab, layout, solver, params) },
-            // SAFETY: as above.
+            Self::Avx2(s) => solve(s, slab, layout, solver, params),
             #[cfg(target_arch = "x86_64")]
-            #[allow(unsafe_code)]
-            Self::Avx512 => unsafe { avx512::solve_slab(slab, layout, solver, params) },
+            Self::Avx512(s) => solve(s, slab, layout, solver, params),
         }
     }
 
-    fn iterate_slab(
+    /// Runs `iterations` plain iterations (see [`Solver::iterate`](crate::Solver::iterate))
+    /// on every block of `slab`, on this set. Not for the closed form (the caller solves it
+    /// instead). `prefetch` asks for each block's fields while earlier blocks work (see
+    /// [`Ahead`]): for a batch of more than [`Ahead::SMALL_BATCH`] fields, whether `slab` is
+    /// all of it or a part.
+    pub(crate) fn iterate_slab(
         self,
         slab: &mut [F],
         layout: Layout,
@@ -72,29 +84,23 @@ impl Isa {
     ) {
         let (s, lay, it) = (slab, layout, iterations);
         match self {
-            Self::Portable => portable::iterate_slab(s, lay, solver, it, params, prefetch),
-            // SAFETY: the CPU has the set (see the type's docs).
+            Self::Portable(simd) => iterate(simd, s, lay, solver, it, params, prefetch),
             #[cfg(target_arch = "x86_64")]
-            #[allow(unsafe_code)]
-            Self::Avx2 => unsafe { avx2::iterate_slab(s, lay, solver, it, params, prefetch) },
-            // SAFETY: as above.
+            Self::Avx2(simd) => iterate(simd, s, lay, solver, it, params, prefetch),
             #[cfg(target_arch = "x86_64")]
-            #[allow(unsafe_code)]
-            Self::Avx512 => unsafe { avx512::iterate_slab(s, lay, solver, it, params, prefetch) },
+            Self::Avx512(simd) => iterate(simd, s, lay, solver, it, params, prefetch),
         }
     }
 
-    fn two_link_slab(self, slab: &mut [F], positive: bool) {
+    /// Solves every compact two-link block of `slab` (see [`super::TwoLinkBatch`]) in closed
+    /// form, on this set.
+    pub(crate) fn two_link_slab(self, slab: &mut [F], positive: bool) {
         match self {
-            Self::Portable => portable::two_link_slab(slab, positive),
-            // SAFETY: the CPU has the set (see the type's docs).
+            Self::Portable(s) => two_link(s, slab, positive),
             #[cfg(target_arch = "x86_64")]
-            #[allow(unsafe_code)]
-            Self::Avx2 => unsafe { avx2::two_link_slab(slab, positive) },
-            // SAFETY: as above.
+            Self::Avx2(s) => two_link(s, slab, positive),
             #[cfg(target_arch = "x86_64")]
-            #[allow(unsafe_code)]
-            Self::Avx512 => unsafe { avx512::two_link_slab(slab, positive) },
+            Self::Avx512(s) => two_link(s, slab, positive),
         }
     }
 }
@@ -105,11 +111,7 @@ pub(crate) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params:
     Isa::widest().solve_slab(slab, layout, solver, params);
 }
 
-/// Runs `iterations` plain iterations (see [`Solver::iterate`](crate::Solver::iterate)) on
-/// every block of `slab`, with the instruction set [`solve_slab`] picks. Not for the
-/// closed form (the caller solves it instead). `prefetch` asks for each block's fields
-/// while earlier blocks work (see [`Ahead`]): for a batch of more than
-/// [`Ahead::SMALL_BATCH`] fields, whether `slab` is all of it or a part.
+/// [`Isa::iterate_slab`] with the instruction set [`solve_slab`] picks.
 pub(crate) fn iterate_slab(
     slab: &mut [F],
     layout: Layout,
@@ -121,375 +123,400 @@ pub(crate) fn iterate_slab(
     Isa::widest().iterate_slab(slab, layout, solver, iterations, params, prefetch);
 }
 
-/// Solves every compact two-link block of `slab` (see [`super::TwoLinkBatch`]) in closed
-/// form, with the instruction set [`solve_slab`] picks.
+/// [`Isa::two_link_slab`] with the instruction set [`solve_slab`] picks.
 pub(crate) fn two_link_slab(slab: &mut [F], positive: bool) {
     Isa::widest().two_link_slab(slab, positive);
 }
 
-/// The kernels, instantiated once per instruction set: every function that is not inlined
-/// carries the module's target feature, so the whole solve compiles for it.
-macro_rules! kernels {
-    (
-        $module:ident, $rsqrt:ident, $masks:ident, $plain_pass:ident, $plain_ccd:ident,
-        $plain_jacobian:ident, $two_link:ident, $plain_store:ident, $plain_fk:ident
-        $(, $feature:literal)?
-        $(; $($extra:item)*)?
-    ) => {
-        pub(super) mod $module {
-        $($($extra)*)?
-
-        use super::$rsqrt as rsqrt;
-        use crate::batch::lanes::$masks::{Blend as _, BlendC as _, Compare as _};
-        use crate::batch::Layout;
-        use crate::batch::lanes::{C, F, M, WIDTH, atan2, cos_sin, cos_sin_small};
-        use crate::solvers::{Links, drive};
-        use crate::{JointLimit, SolveParams, Solver};
-
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        pub(super) fn solve_slab(slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
-            super::align_frame();
+/// Solves every block of `slab` (whole blocks only) on `simd`.
+fn solve<S: Simd>(simd: S, slab: &mut [F], layout: Layout, solver: Solver, params: &SolveParams) {
+    simd.vectorize(
+        #[inline(always)]
+        || {
+            align_frame();
             for block in slab.chunks_exact_mut(layout.stride()) {
                 // Small link counts get their own copy with the count known at compile time, so
                 // the loops over joints unroll and the pose stays in registers.
                 match layout.n {
-                    1 => solve_block::<1>(1, block, solver, params),
-                    2 => solve_block::<2>(2, block, solver, params),
-                    3 => solve_block::<3>(3, block, solver, params),
-                    4 => solve_block::<4>(4, block, solver, params),
-                    5 => solve_block::<5>(5, block, solver, params),
-                    6 => solve_block::<6>(6, block, solver, params),
-                    n => solve_block::<32>(n, block, solver, params),
+                    1 => solve_block::<S, 1>(simd, 1, block, solver, params),
+                    2 => solve_block::<S, 2>(simd, 2, block, solver, params),
+                    3 => solve_block::<S, 3>(simd, 3, block, solver, params),
+                    4 => solve_block::<S, 4>(simd, 4, block, solver, params),
+                    5 => solve_block::<S, 5>(simd, 5, block, solver, params),
+                    6 => solve_block::<S, 6>(simd, 6, block, solver, params),
+                    n => solve_block::<S, 32>(simd, n, block, solver, params),
                 }
             }
-        }
+        },
+    );
+}
 
-        /// The closed form on compact two-link blocks (see `TwoLinkBatch`), with this
-        /// set's own kernel for it.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        pub(super) fn two_link_slab(slab: &mut [F], positive: bool) {
-            super::align_frame();
-            $two_link(slab, positive);
-        }
+/// The closed form on compact two-link blocks (see `TwoLinkBatch`), with `simd`'s own
+/// kernel for it.
+fn two_link<S: Simd>(simd: S, slab: &mut [F], positive: bool) {
+    simd.vectorize(
+        #[inline(always)]
+        || {
+            align_frame();
+            simd.two_link(slab, positive);
+        },
+    );
+}
 
-        /// The closed form on compact two-link blocks: positions from two reciprocal square
-        /// roots, no divide and no trigonometry (see `TwoLinkBatch`).
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
-        $(#[target_feature(enable = $feature)])?
-        #[inline]
-        fn two_link_lanes(slab: &mut [F], positive: bool) {
-            use crate::batch::two_link::field;
-            for b in slab.chunks_exact_mut(field::STRIDE) {
-                // Every point is an offset from the limb's base.
-                let (l1, l2) = (b[field::UPPER], b[field::LOWER]);
-                let to = C::new(b[field::TO_X], b[field::TO_Y]);
-                let d2 = to.norm_sq();
-                let (outer, inner) = (l1 + l2, (l1 - l2).abs());
-                // The scalar test `|to| <= 1e-6 (l1 + l2)`, squared.
-                let tiny = F::splat(1e-6) * outer;
-                let degenerate = d2.le(tiny * tiny);
-                // A target on the base is rare: a block without one skips its blends.
-                let any_degenerate = degenerate.any();
-                let inv_d = rsqrt(if any_degenerate { degenerate.select(F::ONE, d2) } else { d2 });
-                let d = d2 * inv_d;
-                // In reach, with q = d² + l1² - l2² (the law of cosines), the elbow lies
-                // q / 2d along the line to the target and h = √(4d²l1² - q²) / 2d across it
-                // (Heron's formula for the triangle's height): as multiples of `to`, q / 2d²
-                // and √(4d²l1² - q²) / 2d². The root's argument comes from the inputs, not
-                // from 1/d, so the two reciprocal roots run side by side. Rounding can take it
-                // below zero at the edges of reach, where the height is zero.
-                let l1_sq = l1 * l1;
-                let q = d2 + l1.mul_add(l1, -(l2 * l2));
-                let x = (F::splat(4.0) * d2).mul_add(l1_sq, -(q * q));
-                let root_x = x.max(F::ZERO) * rsqrt(x.max(F::splat(super::ROOT_FLOOR)));
-                let half_inv_d2 = F::splat(0.5) * (inv_d * inv_d);
-                // Out of reach the pose is straight (stretched, or folded with the longer
-                // link first or second): the elbow a link length along the line, none across.
-                let too_far = d.gt(outer);
-                let too_near = d.lt(inner);
-                let clamped = too_far.or(too_near);
-                let l1_inv_d = l1 * inv_d;
-                let folded = l1.lt(l2).select(-l1_inv_d, l1_inv_d);
-                let along = too_far.select(l1_inv_d, too_near.select(folded, q * half_inv_d2));
-                let across = clamped.select(F::ZERO, root_x * half_inv_d2);
-                // Positive turns clockwise from the line to the target.
-                let across = if positive { -across } else { across };
-                let mut elbow = C::new(
-                    (-to.im).mul_add(across, to.re * along),
-                    to.re.mul_add(across, to.im * along),
-                );
-                // The end: the target in reach, else the nearest point of the annulus.
-                let reached = d.max(inner).min(outer) * inv_d;
-                let mut end = C::select(clamped, to.scale(reached), to);
-                // On the base the direction is undefined: keep the first link, fold the
-                // second back.
-                if any_degenerate {
-                    let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]);
-                    let heading = first.scale(rsqrt(l1_sq));
-                    elbow = C::select(degenerate, heading.scale(l1), elbow);
-                    end = C::select(degenerate, heading.scale(l1 - l2), end);
-                }
-                b[field::ELBOW_X] = elbow.re;
-                b[field::ELBOW_Y] = elbow.im;
-                b[field::END_X] = end.re;
-                b[field::END_Y] = end.im;
-            }
+/// The closed form on compact two-link blocks: positions from two reciprocal square
+/// roots, no divide and no trigonometry (see `TwoLinkBatch`).
+#[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
+#[inline(always)]
+pub(super) fn two_link_lanes<S: Simd>(simd: S, slab: &mut [F], positive: bool) {
+    use crate::batch::two_link::field;
+    for b in slab.chunks_exact_mut(field::STRIDE) {
+        // Every point is an offset from the limb's base.
+        let (l1, l2) = (b[field::UPPER], b[field::LOWER]);
+        let to = C::new(b[field::TO_X], b[field::TO_Y]);
+        let d2 = to.norm_sq();
+        let (outer, inner) = (l1 + l2, (l1 - l2).abs());
+        // The scalar test `|to| <= 1e-6 (l1 + l2)`, squared.
+        let tiny = F::splat(1e-6) * outer;
+        let degenerate = simd.le(d2, tiny * tiny);
+        // A target on the base is rare: a block without one skips its blends.
+        let any_degenerate = degenerate.any();
+        let inv_d = simd.rsqrt(if any_degenerate {
+            simd.select(degenerate, F::ONE, d2)
+        } else {
+            d2
+        });
+        let d = d2 * inv_d;
+        // In reach, with q = d² + l1² - l2² (the law of cosines), the elbow lies
+        // q / 2d along the line to the target and h = √(4d²l1² - q²) / 2d across it
+        // (Heron's formula for the triangle's height): as multiples of `to`, q / 2d²
+        // and √(4d²l1² - q²) / 2d². The root's argument comes from the inputs, not
+        // from 1/d, so the two reciprocal roots run side by side. Rounding can take it
+        // below zero at the edges of reach, where the height is zero.
+        let l1_sq = l1 * l1;
+        let q = d2 + l1.mul_add(l1, -(l2 * l2));
+        let x = (F::splat(4.0) * d2).mul_add(l1_sq, -(q * q));
+        let root_x = x.max(F::ZERO) * simd.rsqrt(x.max(F::splat(ROOT_FLOOR)));
+        let half_inv_d2 = F::splat(0.5) * (inv_d * inv_d);
+        // Out of reach the pose is straight (stretched, or folded with the longer
+        // link first or second): the elbow a link length along the line, none across.
+        let too_far = simd.gt(d, outer);
+        let too_near = simd.lt(d, inner);
+        let clamped = too_far.or(too_near);
+        let l1_inv_d = l1 * inv_d;
+        let folded = simd.select(simd.lt(l1, l2), -l1_inv_d, l1_inv_d);
+        let along = simd.select(
+            too_far,
+            l1_inv_d,
+            simd.select(too_near, folded, q * half_inv_d2),
+        );
+        let across = simd.select(clamped, F::ZERO, root_x * half_inv_d2);
+        // Positive turns clockwise from the line to the target.
+        let across = if positive { -across } else { across };
+        let mut elbow = C::new(
+            (-to.im).mul_add(across, to.re * along),
+            to.re.mul_add(across, to.im * along),
+        );
+        // The end: the target in reach, else the nearest point of the annulus.
+        let reached = d.max(inner).min(outer) * inv_d;
+        let mut end = simd.select_c(clamped, to.scale(reached), to);
+        // On the base the direction is undefined: keep the first link, fold the
+        // second back.
+        if any_degenerate {
+            let first = C::new(b[field::ELBOW_X], b[field::ELBOW_Y]);
+            let heading = first.scale(simd.rsqrt(l1_sq));
+            elbow = simd.select_c(degenerate, heading.scale(l1), elbow);
+            end = simd.select_c(degenerate, heading.scale(l1 - l2), end);
         }
-
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        pub(super) fn iterate_slab(
-            slab: &mut [F],
-            layout: Layout,
-            solver: Solver,
-            iterations: u32,
-            params: &SolveParams,
-            prefetch: bool,
-        ) {
-            super::align_frame();
+        b[field::ELBOW_X] = elbow.re;
+        b[field::ELBOW_Y] = elbow.im;
+        b[field::END_X] = end.re;
+        b[field::END_Y] = end.im;
+    }
+}
+/// Runs `iterations` plain iterations on every block of `slab` on `simd` (see
+/// [`Isa::iterate_slab`]).
+fn iterate<S: Simd>(
+    simd: S,
+    slab: &mut [F],
+    layout: Layout,
+    solver: Solver,
+    iterations: u32,
+    params: &SolveParams,
+    prefetch: bool,
+) {
+    simd.vectorize(
+        #[inline(always)]
+        || {
+            align_frame();
             let stride = layout.stride();
             let (start, len) = (slab.as_ptr(), slab.len());
-            let per_iteration = super::Ahead::per_iteration(layout, iterations);
+            let per_iteration = Ahead::per_iteration(layout, iterations);
             for (k, block) in slab.chunks_exact_mut(stride).enumerate() {
                 // Two blocks ahead: the last part is asked for a whole block before it is
                 // needed.
                 let from = (k + 2) * stride;
-                let ahead = &mut super::Ahead::new(start, len, from, layout, per_iteration, prefetch);
+                let ahead = &mut Ahead::new(start, len, from, layout, per_iteration, prefetch);
                 match layout.n {
-                    1 => iterate_block::<1>(1, block, solver, iterations, params, ahead),
-                    2 => iterate_block::<2>(2, block, solver, iterations, params, ahead),
-                    3 => iterate_block::<3>(3, block, solver, iterations, params, ahead),
-                    4 => iterate_block::<4>(4, block, solver, iterations, params, ahead),
-                    5 => iterate_block::<5>(5, block, solver, iterations, params, ahead),
-                    6 => iterate_block::<6>(6, block, solver, iterations, params, ahead),
-                    n => iterate_block::<32>(n, block, solver, iterations, params, ahead),
+                    1 => iterate_block::<S, 1>(simd, 1, block, solver, iterations, params, ahead),
+                    2 => iterate_block::<S, 2>(simd, 2, block, solver, iterations, params, ahead),
+                    3 => iterate_block::<S, 3>(simd, 3, block, solver, iterations, params, ahead),
+                    4 => iterate_block::<S, 4>(simd, 4, block, solver, iterations, params, ahead),
+                    5 => iterate_block::<S, 5>(simd, 5, block, solver, iterations, params, ahead),
+                    6 => iterate_block::<S, 6>(simd, 6, block, solver, iterations, params, ahead),
+                    n => iterate_block::<S, 32>(simd, n, block, solver, iterations, params, ahead),
                 }
             }
+        },
+    );
+}
+
+/// The per-lane parameters of the iterative driver.
+struct Driver {
+    aim: C,
+    /// The scalar driver's `floor`: the least distance to `aim` without joint limits.
+    floor: F,
+    tolerance: F,
+    reach: F,
+}
+
+impl Driver {
+    /// How much farther than `floor` the free end `end` is from the aim. (A method, not a
+    /// closure: a closure in a kernel does not inherit its token's target features.)
+    #[inline(always)]
+    fn excess(&self, end: C) -> F {
+        end.sub(self.aim).norm_sq().sqrt() - self.floor
+    }
+}
+
+/// A block's fixed data, read from the slab.
+pub(crate) struct Block<'a, S, const CAP: usize> {
+    /// The instruction set the block is solved on.
+    pub(crate) simd: S,
+    n: usize,
+    slab: &'a [F],
+    /// How the block's lanes limit each joint: the limit tests are skipped where no
+    /// lane limits it, and shortened where every lane's arc has the same shape.
+    pub(crate) arcs: [Arcs; CAP],
+    /// The squared gap under which the AVX2 FABRIK pass and CCD sweep count two points
+    /// as one (see `coincident_sq`).
+    #[cfg_attr(
+        not(target_arch = "x86_64"),
+        allow(dead_code, reason = "AVX2 reads it")
+    )]
+    pub(crate) coincident: F,
+}
+
+impl<'a, S: Simd, const CAP: usize> Block<'a, S, CAP> {
+    /// The block of `n` links in `slab`, whose arcs are `arcs`.
+    #[inline(always)]
+    fn new(simd: S, n: usize, slab: &'a [F], arcs: [Arcs; CAP]) -> Self {
+        let mut block = Self {
+            simd,
+            n,
+            slab,
+            arcs,
+            coincident: F::ZERO,
+        };
+        block.coincident = coincident_sq(block.reach());
+        block
+    }
+
+    /// The layout: a constant for the small counts that get their own copy of the
+    /// kernels, so that every field's place is known when they compile.
+    #[inline(always)]
+    pub(crate) fn lay(&self) -> Layout {
+        shape::<CAP>(self.n).1
+    }
+
+    /// The block's slab, cut to its stride: with a constant layout, every index
+    /// into it is checked when the kernels compile, not as they run.
+    #[inline(always)]
+    pub(crate) fn s(&self) -> &[F] {
+        &self.slab[..self.lay().stride()]
+    }
+
+    #[inline(always)]
+    fn length(&self, j: usize) -> F {
+        self.s()[self.lay().length(j)]
+    }
+
+    /// The link count: `CAP` itself for the small counts that get their own copy of the
+    /// kernels, so their loops over joints unroll completely.
+    #[inline(always)]
+    pub(crate) fn links(&self) -> usize {
+        shape::<CAP>(self.n).0
+    }
+
+    /// The sum of the link lengths.
+    #[inline(always)]
+    pub(crate) fn reach(&self) -> F {
+        let mut reach = F::ZERO;
+        for j in 0..self.links() {
+            reach += self.length(j);
         }
+        reach
+    }
 
-        /// The per-lane parameters of the iterative driver.
-        struct Driver {
-            aim: C,
-            /// The scalar driver's `floor`: the least distance to `aim` without joint limits.
-            floor: F,
-            tolerance: F,
-            reach: F,
+    /// The scalar `constrain`: a limited joint's rotation moved to the nearer end of its arc
+    /// when outside it; a free joint's left as it is.
+    #[inline(always)]
+    fn clamp(&self, j: usize, r: C) -> C {
+        self.clamp_inside(j, r).0
+    }
+
+    /// [`clamp`](Self::clamp), and the lanes whose rotation was inside the arc (left
+    /// exactly as it was).
+    #[inline(always)]
+    fn clamp_inside(&self, j: usize, r: C) -> (C, M) {
+        let simd = self.simd;
+        if !self.arcs[j].limited {
+            return (r, M::TRUE);
         }
+        let (lo, hi) = self.ends(j);
+        let inside = self.in_arc(j, r, F::ZERO);
+        // Outside: the nearer end (the scalar clamp splits the excluded arc in its middle).
+        let to_hi = simd.ge(r.dot(hi), r.dot(lo));
+        (
+            simd.select_c(inside, r, simd.select_c(to_hi, hi, lo)),
+            inside,
+        )
+    }
 
-        /// A block's fixed data, read from the slab.
-        struct Block<'a, const CAP: usize> {
-            n: usize,
-            slab: &'a [F],
-            /// How the block's lanes limit each joint: the limit tests are skipped where no
-            /// lane limits it, and shortened where every lane's arc has the same shape.
-            arcs: [super::Arcs; CAP],
-            /// The squared gap under which the AVX2 FABRIK pass and CCD sweep count two points
-            /// as one (see `coincident_sq`).
-            #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code, reason = "AVX2 reads it"))]
-            coincident: F,
+    /// Whether the rotation lies in the joint's arc, within `1e-5` (the scalar `contains`).
+    #[inline(always)]
+    fn contains(&self, j: usize, r: C) -> M {
+        if !self.arcs[j].limited {
+            return M::TRUE;
         }
+        self.in_arc(j, r, F::splat(-1e-5))
+    }
 
-        impl<'a, const CAP: usize> Block<'a, CAP> {
-            /// The block of `n` links in `slab`, whose arcs are `arcs`.
-            #[inline(always)]
-            fn new(n: usize, slab: &'a [F], arcs: [super::Arcs; CAP]) -> Self {
-                let mut block = Self { n, slab, arcs, coincident: F::ZERO };
-                block.coincident = super::coincident_sq(block.reach());
-                block
-            }
+    /// The rotations of joint `j`'s lower and upper limits.
+    #[inline(always)]
+    fn ends(&self, j: usize) -> (C, C) {
+        let lay = self.lay();
+        (
+            C::new(self.s()[lay.lo_re(j)], self.s()[lay.lo_im(j)]),
+            C::new(self.s()[lay.hi_re(j)], self.s()[lay.hi_im(j)]),
+        )
+    }
 
-            /// The layout: a constant for the small counts that get their own copy of the
-            /// kernels, so that every field's place is known when they compile.
-            #[inline(always)]
-            fn lay(&self) -> Layout {
-                shape::<CAP>(self.n).1
-            }
+    /// Whether `r` lies in joint `j`'s arc, with crosses down to `slack` (<= 0) let in:
+    /// after the lower end and before the upper one, both for an arc of at most π,
+    /// either for a wider one; always for a free joint.
+    #[inline(always)]
+    fn in_arc(&self, j: usize, r: C, slack: F) -> M {
+        let simd = self.simd;
+        let (lo, hi) = self.ends(j);
+        let after_lo = simd.ge(lo.cross(r), slack);
+        let before_hi = simd.ge(r.cross(hi), slack);
+        let arcs = self.arcs[j];
+        if arcs.narrow {
+            // Every lane's arc is at most π: after the lower end and before the upper.
+            return after_lo.and(before_hi);
+        }
+        if arcs.wide {
+            // Every lane's arc is wider than π: after the lower end or before the upper.
+            return after_lo.or(before_hi);
+        }
+        let mode = self.s()[self.lay().mode(j)];
+        simd.eq(mode, F::ZERO)
+            .or(after_lo.and(before_hi))
+            .or(simd.eq(mode, F::splat(2.0)).and(after_lo.or(before_hi)))
+    }
 
-            /// The block's slab, cut to its stride: with a constant layout, every index
-            /// into it is checked when the kernels compile, not as they run.
-            #[inline(always)]
-            fn s(&self) -> &[F] {
-                &self.slab[..self.lay().stride()]
-            }
+    /// The free end (forward kinematics with rotations: no trigonometry).
+    #[inline(always)]
+    fn end(&self, r: &[C; CAP]) -> C {
+        // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
+        let mut u = r[0];
+        let mut p = u.scale(self.length(0));
+        for (j, &rj) in r.iter().enumerate().take(self.links()).skip(1) {
+            u = u.mul(rj);
+            p = u.scale_add(self.length(j), p);
+        }
+        p
+    }
 
-            #[inline(always)]
-            fn length(&self, j: usize) -> F {
-                self.s()[self.lay().length(j)]
-            }
+    /// Joint positions `p[0..n]` (the base is the origin), each link's absolute direction,
+    /// and the free end.
+    #[inline(always)]
+    pub(crate) fn fk(&self, r: &[C; CAP], p: &mut [C; CAP], u: &mut [C; CAP]) -> C {
+        // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
+        let mut dir = r[0];
+        p[0] = C::new(F::ZERO, F::ZERO);
+        u[0] = dir;
+        let mut pos = dir.scale(self.length(0));
+        for j in 1..self.links() {
+            p[j] = pos;
+            dir = dir.mul(r[j]);
+            u[j] = dir;
+            pos = dir.scale_add(self.length(j), pos);
+        }
+        pos
+    }
 
-            /// The link count: `CAP` itself for the small counts that get their own copy of the
-            /// kernels, so their loops over joints unroll completely.
-            #[inline(always)]
-            fn links(&self) -> usize {
-                shape::<CAP>(self.n).0
-            }
-
-            /// The sum of the link lengths.
-            #[inline(always)]
-            fn reach(&self) -> F {
-                let mut reach = F::ZERO;
-                for j in 0..self.links() {
-                    reach += self.length(j);
-                }
-                reach
-            }
-
-            /// The scalar `constrain`: a limited joint's rotation moved to the nearer end of its arc
-            /// when outside it; a free joint's left as it is.
-            #[inline(always)]
-            fn clamp(&self, j: usize, r: C) -> C {
-                self.clamp_inside(j, r).0
-            }
-
-            /// [`clamp`](Self::clamp), and the lanes whose rotation was inside the arc (left
-            /// exactly as it was).
-            #[inline(always)]
-            fn clamp_inside(&self, j: usize, r: C) -> (C, M) {
-                if !self.arcs[j].limited {
-                    return (r, M::TRUE);
-                }
+    /// The scalar `jacobian`: columns `ẑ × (end - pᵢ)`, zeroed for joints on a limit that
+    /// the error pushes outwards, their products with the error (`dots`), and the error
+    /// `aim - end`.
+    #[inline(always)]
+    fn jacobian(&self, r: &[C; CAP], aim: C, cols: &mut [C; CAP], dots: &mut [F; CAP]) -> (C, C) {
+        let simd = self.simd;
+        let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+        let mut u = p;
+        let end = self.fk(r, &mut p, &mut u);
+        let e = aim.sub(end);
+        let lay = self.lay();
+        for j in 0..self.links() {
+            let col = end.sub(p[j]).perp();
+            let g = col.dot(e);
+            dots[j] = g;
+            cols[j] = if self.arcs[j].limited {
                 let (lo, hi) = self.ends(j);
-                let inside = self.in_arc(j, r, F::ZERO);
-                // Outside: the nearer end (the scalar clamp splits the excluded arc in its middle).
-                let to_hi = r.dot(hi).ge(r.dot(lo));
-                (C::select(inside, r, C::select(to_hi, hi, lo)), inside)
-            }
+                let near = F::splat(1e-6);
+                // |sin(max - a)| <= 1e-6 with cos(max - a) > 0: a >= max - 1e-6 (a is in the arc).
+                let at_max = simd
+                    .le(r[j].cross(hi).abs(), near)
+                    .and(simd.gt(r[j].dot(hi), F::ZERO));
+                let at_min = simd
+                    .le(lo.cross(r[j]).abs(), near)
+                    .and(simd.gt(lo.dot(r[j]), F::ZERO));
+                let limited = simd.gt(self.s()[lay.mode(j)], F::ZERO);
+                let blocked = limited.and(
+                    simd.gt(g, F::ZERO)
+                        .and(at_max)
+                        .or(simd.lt(g, F::ZERO).and(at_min)),
+                );
+                // A zeroed column's product with the error is zero.
+                dots[j] = simd.select(blocked, F::ZERO, g);
+                simd.select_c(blocked, C::new(F::ZERO, F::ZERO), col)
+            } else {
+                col
+            };
+        }
+        (e, end)
+    }
 
-            /// Whether the rotation lies in the joint's arc, within `1e-5` (the scalar `contains`).
+    /// The scalar `apply_step`: turns every joint by `step[j]` (scaled so none turns more
+    /// than `max_step`), halving the step until the free end comes closer to `aim` than
+    /// `error`, at most 8 times. Lanes not in `pending` are left alone. Returns the lanes
+    /// that moved, the new pose and its free end (the old `end` where nothing moved).
+    fn apply_step(
+        &self,
+        r: &[C; CAP],
+        end: C,
+        step: &[F; CAP],
+        aim: C,
+        error: F,
+        max_step: F,
+        mut pending: M,
+    ) -> (M, [C; CAP], C) {
+        self.simd.vectorize(
             #[inline(always)]
-            fn contains(&self, j: usize, r: C) -> M {
-                if !self.arcs[j].limited {
-                    return M::TRUE;
-                }
-                self.in_arc(j, r, F::splat(-1e-5))
-            }
-
-            /// The rotations of joint `j`'s lower and upper limits.
-            #[inline(always)]
-            fn ends(&self, j: usize) -> (C, C) {
-                let lay = self.lay();
-                (
-                    C::new(self.s()[lay.lo_re(j)], self.s()[lay.lo_im(j)]),
-                    C::new(self.s()[lay.hi_re(j)], self.s()[lay.hi_im(j)]),
-                )
-            }
-
-            /// Whether `r` lies in joint `j`'s arc, with crosses down to `slack` (<= 0) let in:
-            /// after the lower end and before the upper one, both for an arc of at most π,
-            /// either for a wider one; always for a free joint.
-            #[inline(always)]
-            fn in_arc(&self, j: usize, r: C, slack: F) -> M {
-                let (lo, hi) = self.ends(j);
-                let after_lo = lo.cross(r).ge(slack);
-                let before_hi = r.cross(hi).ge(slack);
-                let arcs = self.arcs[j];
-                if arcs.narrow {
-                    // Every lane's arc is at most π: after the lower end and before the upper.
-                    return after_lo.and(before_hi);
-                }
-                if arcs.wide {
-                    // Every lane's arc is wider than π: after the lower end or before the upper.
-                    return after_lo.or(before_hi);
-                }
-                let mode = self.s()[self.lay().mode(j)];
-                mode.eq(F::ZERO)
-                    .or(after_lo.and(before_hi))
-                    .or(mode.eq(F::splat(2.0)).and(after_lo.or(before_hi)))
-            }
-
-            /// The free end (forward kinematics with rotations: no trigonometry).
-            #[inline(always)]
-            fn end(&self, r: &[C; CAP]) -> C {
-                // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
-                let mut u = r[0];
-                let mut p = u.scale(self.length(0));
-                for (j, &rj) in r.iter().enumerate().take(self.links()).skip(1) {
-                    u = u.mul(rj);
-                    p = u.scale_add(self.length(j), p);
-                }
-                p
-            }
-
-            /// Joint positions `p[0..n]` (the base is the origin), each link's absolute direction,
-            /// and the free end.
-            #[inline(always)]
-            fn fk(&self, r: &[C; CAP], p: &mut [C; CAP], u: &mut [C; CAP]) -> C {
-                // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
-                let mut dir = r[0];
-                p[0] = C::new(F::ZERO, F::ZERO);
-                u[0] = dir;
-                let mut pos = dir.scale(self.length(0));
-                for j in 1..self.links() {
-                    p[j] = pos;
-                    dir = dir.mul(r[j]);
-                    u[j] = dir;
-                    pos = dir.scale_add(self.length(j), pos);
-                }
-                pos
-            }
-
-            /// The scalar `jacobian`: columns `ẑ × (end - pᵢ)`, zeroed for joints on a limit that
-            /// the error pushes outwards, their products with the error (`dots`), and the error
-            /// `aim - end`.
-            #[inline(always)]
-            fn jacobian(
-                &self,
-                r: &[C; CAP],
-                aim: C,
-                cols: &mut [C; CAP],
-                dots: &mut [F; CAP],
-            ) -> (C, C) {
-                let mut p = [C::new(F::ZERO, F::ZERO); CAP];
-                let mut u = p;
-                let end = self.fk(r, &mut p, &mut u);
-                let e = aim.sub(end);
-                let lay = self.lay();
-                for j in 0..self.links() {
-                    let col = end.sub(p[j]).perp();
-                    let g = col.dot(e);
-                    dots[j] = g;
-                    cols[j] = if self.arcs[j].limited {
-                        let (lo, hi) = self.ends(j);
-                        let near = F::splat(1e-6);
-                        // |sin(max - a)| <= 1e-6 with cos(max - a) > 0: a >= max - 1e-6 (a is in the arc).
-                        let at_max = r[j].cross(hi).abs().le(near).and(r[j].dot(hi).gt(F::ZERO));
-                        let at_min = lo.cross(r[j]).abs().le(near).and(lo.dot(r[j]).gt(F::ZERO));
-                        let limited = self.s()[lay.mode(j)].gt(F::ZERO);
-                        let blocked = limited.and(
-                            g.gt(F::ZERO)
-                                .and(at_max)
-                                .or(g.lt(F::ZERO).and(at_min)),
-                        );
-                        // A zeroed column's product with the error is zero.
-                        dots[j] = blocked.select(F::ZERO, g);
-                        C::select(blocked, C::new(F::ZERO, F::ZERO), col)
-                    } else {
-                        col
-                    };
-                }
-                (e, end)
-            }
-
-            /// The scalar `apply_step`: turns every joint by `step[j]` (scaled so none turns more
-            /// than `max_step`), halving the step until the free end comes closer to `aim` than
-            /// `error`, at most 8 times. Lanes not in `pending` are left alone. Returns the lanes
-            /// that moved, the new pose and its free end (the old `end` where nothing moved).
-                $(#[target_feature(enable = $feature)])?
-            #[inline(never)]
-            fn apply_step(
-                &self,
-                r: &[C; CAP],
-                end: C,
-                step: &[F; CAP],
-                aim: C,
-                error: F,
-                max_step: F,
-                mut pending: M,
-            ) -> (M, [C; CAP], C) {
-                super::align_frame();
-                let mut scale = step_scale(step, self.links(), max_step);
+            || {
+                let simd = self.simd;
+                align_frame();
+                let mut scale = step_scale(simd, step, self.links(), max_step);
                 let error_sq = error * error;
                 let mut out = *r;
                 let mut out_end = end;
@@ -504,265 +531,270 @@ macro_rules! kernels {
                         trial[j] = self.clamp(j, r[j].mul(turn).renormalize());
                     }
                     let trial_end = self.end(&trial);
-                    let better = pending.and(trial_end.sub(aim).norm_sq().lt(error_sq));
+                    let better = pending.and(simd.lt(trial_end.sub(aim).norm_sq(), error_sq));
                     for j in 0..self.links() {
-                        out[j] = C::select(better, trial[j], out[j]);
+                        out[j] = simd.select_c(better, trial[j], out[j]);
                     }
-                    out_end = C::select(better, trial_end, out_end);
+                    out_end = simd.select_c(better, trial_end, out_end);
                     moved = moved.or(better);
                     pending = pending.and(better.not());
                     scale = scale * F::splat(0.5);
                 }
                 (moved, out, out_end)
-            }
+            },
+        )
+    }
+}
+
+/// What each solver carries from one iteration to the next (the scalar `Scratch` history).
+struct History<const CAP: usize> {
+    /// Jacobian transpose: the previous gradient and the conjugate direction.
+    gradient: [F; CAP],
+    direction: [F; CAP],
+    /// Whether `gradient` (JT) or `anchor` (CCD) holds anything yet.
+    has: M,
+    /// The scalar `history_steps`.
+    steps: F,
+    /// CCD: the pose two sweeps ago.
+    anchor: [C; CAP],
+}
+
+impl<const CAP: usize> History<CAP> {
+    fn new() -> Self {
+        Self {
+            gradient: [F::ZERO; CAP],
+            direction: [F::ZERO; CAP],
+            has: M::FALSE,
+            steps: F::ZERO,
+            anchor: [C::new(F::ONE, F::ZERO); CAP],
         }
+    }
 
-        /// What each solver carries from one iteration to the next (the scalar `Scratch` history).
-        struct History<const CAP: usize> {
-            /// Jacobian transpose: the previous gradient and the conjugate direction.
-            gradient: [F; CAP],
-            direction: [F; CAP],
-            /// Whether `gradient` (JT) or `anchor` (CCD) holds anything yet.
-            has: M,
-            /// The scalar `history_steps`.
-            steps: F,
-            /// CCD: the pose two sweeps ago.
-            anchor: [C; CAP],
-        }
+    /// Forgets the lanes in `m` (a restart).
+    #[inline(always)]
+    fn clear(&mut self, simd: impl Simd, m: M) {
+        self.has = self.has.and(m.not());
+        self.steps = simd.select(m, F::ZERO, self.steps);
+    }
+}
+#[inline(always)]
+fn solve_block<S: Simd, const CAP: usize>(
+    simd: S,
+    n: usize,
+    s: &mut [F],
+    solver: Solver,
+    params: &SolveParams,
+) {
+    let (mut r, target, arcs) = load::<CAP>(n, s);
+    let block = Block::<S, CAP>::new(simd, n, &*s, arcs);
+    let mut counters = Counters::default();
+    if solver == Solver::ClosedForm {
+        closed_form(&block, &mut r, target, params, &mut counters);
+    } else {
+        drive_block(&block, solver, &mut r, target, params, &mut counters);
+    }
+    store(simd, n, s, &r, target, params, &counters);
+}
 
-        impl<const CAP: usize> History<CAP> {
-            fn new() -> Self {
-                Self {
-                    gradient: [F::ZERO; CAP],
-                    direction: [F::ZERO; CAP],
-                    has: M::FALSE,
-                    steps: F::ZERO,
-                    anchor: [C::new(F::ONE, F::ZERO); CAP],
-                }
-            }
-
-            /// Forgets the lanes in `m` (a restart).
-            fn clear(&mut self, m: M) {
-                self.has = self.has.and(m.not());
-                self.steps = m.select(F::ZERO, self.steps);
-            }
-        }
-
-        $(#[target_feature(enable = $feature)])?
-        #[inline]
-        fn solve_block<const CAP: usize>(n: usize, s: &mut [F], solver: Solver, params: &SolveParams) {
-            let (mut r, target, arcs) = load::<CAP>(n, s);
-            let block = Block::<CAP>::new(n, &*s, arcs);
-            let mut counters = Counters::default();
-            if solver == Solver::ClosedForm {
-                closed_form(&block, &mut r, target, params, &mut counters);
-            } else {
-                drive_block(&block, solver, &mut r, target, params, &mut counters);
-            }
-            store(n, s, &r, target, params, &counters);
-        }
-
-        /// `iterations` plain iterations of `solver` on one block (see `Solver::iterate`).
-        $(#[target_feature(enable = $feature)])?
-        #[inline]
-        fn iterate_block<const CAP: usize>(
-            n: usize,
-            s: &mut [F],
-            solver: Solver,
-            iterations: u32,
-            params: &SolveParams,
-            ahead: &mut super::Ahead,
-        ) {
-            if iterations == 0 {
+/// `iterations` plain iterations of `solver` on one block (see `Solver::iterate`).
+#[inline(always)]
+fn iterate_block<S: Simd, const CAP: usize>(
+    simd: S,
+    n: usize,
+    s: &mut [F],
+    solver: Solver,
+    iterations: u32,
+    params: &SolveParams,
+    ahead: &mut Ahead,
+) {
+    if iterations == 0 {
+        ahead.next();
+    }
+    let (mut r, target, arcs) = load::<CAP>(n, s);
+    let block = Block::<S, CAP>::new(simd, n, &*s, arcs);
+    // FABRIK and CCD aim at the target itself (`aim_of` projects it only for the
+    // Jacobian solvers); they skip its roots and divide.
+    match solver {
+        Solver::Fabrik => plain_fabrik(&block, &mut r, target, iterations, ahead),
+        Solver::Ccd => {
+            for i in 0..iterations {
                 ahead.next();
+                simd.ccd_sweep(&block, &mut r, target, renormalizes(i, iterations));
             }
-            let (mut r, target, arcs) = load::<CAP>(n, s);
-            let block = Block::<CAP>::new(n, &*s, arcs);
-            // FABRIK and CCD aim at the target itself (`aim_of` projects it only for the
-            // Jacobian solvers); they skip its roots and divide.
-            match solver {
-                Solver::Fabrik => plain_fabrik(&block, &mut r, target, iterations, ahead),
-                Solver::Ccd => {
-                    for i in 0..iterations {
-                        ahead.next();
-                        $plain_ccd(&block, &mut r, target, super::renormalizes(i, iterations));
-                    }
-                }
+        }
+        _ => {
+            let (aim, _) = aim_of(&block, solver, target);
+            let lambda_sq = match solver {
+                Solver::JacobianTranspose => None,
+                Solver::PseudoInverse => Some(F::ZERO),
                 _ => {
-                    let (aim, _) = aim_of(&block, solver, target);
-                    let lambda_sq = match solver {
-                        Solver::JacobianTranspose => None,
-                        Solver::PseudoInverse => Some(F::ZERO),
-                        _ => {
-                            let lambda = F::splat(params.damping) * block.reach();
-                            Some(lambda * lambda)
-                        }
-                    };
-                    $plain_jacobian(
-                        &block,
-                        &mut r,
-                        aim,
-                        lambda_sq,
-                        params.max_step,
-                        iterations,
-                        ahead,
-                    );
+                    let lambda = F::splat(params.damping) * block.reach();
+                    Some(lambda * lambda)
                 }
-            }
-            $plain_store(n, s, &r, target, params, iterations);
-        }
-
-        /// [`Block::fk`], the free end dropped.
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
-        #[inline(always)]
-        fn block_fk<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &[C; CAP],
-            p: &mut [C; CAP],
-            u: &mut [C; CAP],
-        ) {
-            b.fk(r, p, u);
-        }
-
-        /// [`store`] with the counters of `iterations` plain iterations.
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
-        #[inline(always)]
-        fn store_plain<const CAP: usize>(
-            n: usize,
-            s: &mut [F],
-            r: &[C; CAP],
-            target: C,
-            params: &SolveParams,
-            iterations: u32,
-        ) {
-            let counters = Counters {
-                iterations: [iterations; WIDTH],
-                ..Counters::default()
             };
-            store(n, s, r, target, params, &counters);
-        }
-
-        /// The link count and layout of a block of `n` links: constants for the counts that
-        /// get their own copy of the kernels (`CAP` up to 6), so that their loops over joints
-        /// unroll and every field's place is known when they compile.
-        #[inline(always)]
-        fn shape<const CAP: usize>(n: usize) -> (usize, Layout) {
-            if CAP <= 6 { (CAP, Layout { n: CAP }) } else { (n, Layout { n }) }
-        }
-
-        /// A block's pose, its target relative to the base, which joints some lane limits, and
-        /// which every lane limits to an arc of at most π.
-        #[inline(always)]
-        fn load<const CAP: usize>(n: usize, s: &[F]) -> ([C; CAP], C, [super::Arcs; CAP]) {
-            let (n, lay) = shape::<CAP>(n);
-            let s = &s[..lay.stride()];
-            let mut arcs = [super::Arcs::default(); CAP];
-            for (j, arcs) in arcs.iter_mut().enumerate().take(n) {
-                *arcs = super::Arcs::of(&s[lay.mode(j)]);
-            }
-            let mut r = [C::new(F::ONE, F::ZERO); CAP];
-            for (j, rj) in r.iter_mut().enumerate().take(n) {
-                *rj = C::new(s[lay.rot_re(j)], s[lay.rot_im(j)]);
-            }
-            let base = C::new(s[lay.base_x()], s[lay.base_y()]);
-            let target = C::new(s[lay.target_x()], s[lay.target_y()]).sub(base);
-            (r, target, arcs)
-        }
-
-        /// The results back into the slab: the pose, the distance to the target, and the report.
-        #[inline(always)]
-        fn store<const CAP: usize>(
-            n: usize,
-            s: &mut [F],
-            r: &[C; CAP],
-            target: C,
-            params: &SolveParams,
-            counters: &Counters,
-        ) {
-            let (n, lay) = shape::<CAP>(n);
-            let s = &mut s[..lay.stride()];
-            let mut u = C::new(F::ONE, F::ZERO);
-            let mut end = C::new(F::ZERO, F::ZERO);
-            let mut reach = F::ZERO;
-            for (j, &rj) in r.iter().enumerate().take(n) {
-                u = u.mul(rj);
-                end = u.scale_add(s[lay.length(j)], end);
-                reach += s[lay.length(j)];
-            }
-            let distance = end.sub(target).norm_sq().sqrt();
-            let reached = distance.le(F::splat(params.tolerance) * reach);
-            for (j, rj) in r.iter().enumerate().take(n) {
-                s[lay.rot_re(j)] = rj.re;
-                s[lay.rot_im(j)] = rj.im;
-            }
-            s[lay.distance()] = distance;
-            s[lay.reached()] = reached.to_f();
-            for (field, values) in [
-                (lay.iterations(), &counters.iterations),
-                (lay.restarts(), &counters.restarts),
-                (lay.stalls(), &counters.stalls),
-            ] {
-                // A copy of the bits, which compiles to vector moves (an array `map` here
-                // was a call per counter and block).
-                for (out, &value) in s[field].0.iter_mut().zip(values) {
-                    *out = f32::from_bits(value);
-                }
-            }
-        }
-
-        /// The scalar `aim_of`: where the solver aims, and the least distance to it without
-        /// limits.
-        #[inline(always)]
-        fn aim_of<const CAP: usize>(b: &Block<'_, CAP>, solver: Solver, target: C) -> (C, F) {
-            let mut reach = F::ZERO;
-            let mut longest = F::ZERO;
-            for j in 0..b.links() {
-                reach += b.length(j);
-                longest = longest.max(b.length(j));
-            }
-            let inner = (F::splat(2.0) * longest - reach).max(F::ZERO);
-            let dist = target.norm_sq().sqrt();
-            let jacobian_based = matches!(
-                solver,
-                Solver::JacobianTranspose | Solver::PseudoInverse | Solver::DampedLeastSquares
+            simd.jacobian_steps(
+                &block,
+                &mut r,
+                aim,
+                lambda_sq,
+                params.max_step,
+                iterations,
+                ahead,
             );
-            let inside = dist.le(reach).and(dist.ge(inner));
-            let project = if jacobian_based {
-                inside.not().and(dist.eq(F::ZERO).not())
-            } else {
-                M::FALSE
-            };
-            let aim = C::select(
-                project,
-                target.scale(reach.min(dist.max(inner)).div(dist)),
-                target,
-            );
-            let floor = project.select(
-                F::ZERO,
-                (dist - reach).max(inner - dist).max(F::ZERO),
-            );
-            (aim, floor)
         }
+    }
+    simd.store_plain(n, s, &r, target, params, iterations);
+}
 
-        #[derive(Default)]
-        struct Counters {
-            iterations: [u32; WIDTH],
-            restarts: [u32; WIDTH],
-            stalls: [u32; WIDTH],
+/// [`store`] with the counters of `iterations` plain iterations.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
+#[inline(always)]
+pub(crate) fn store_plain<S: Simd, const CAP: usize>(
+    simd: S,
+    n: usize,
+    s: &mut [F],
+    r: &[C; CAP],
+    target: C,
+    params: &SolveParams,
+    iterations: u32,
+) {
+    let counters = Counters {
+        iterations: [iterations; WIDTH],
+        ..Counters::default()
+    };
+    store(simd, n, s, r, target, params, &counters);
+}
+
+/// The link count and layout of a block of `n` links: constants for the counts that
+/// get their own copy of the kernels (`CAP` up to 6), so that their loops over joints
+/// unroll and every field's place is known when they compile.
+#[inline(always)]
+pub(crate) fn shape<const CAP: usize>(n: usize) -> (usize, Layout) {
+    if CAP <= 6 {
+        (CAP, Layout { n: CAP })
+    } else {
+        (n, Layout { n })
+    }
+}
+
+/// A block's pose, its target relative to the base, which joints some lane limits, and
+/// which every lane limits to an arc of at most π.
+#[inline(always)]
+fn load<const CAP: usize>(n: usize, s: &[F]) -> ([C; CAP], C, [Arcs; CAP]) {
+    let (n, lay) = shape::<CAP>(n);
+    let s = &s[..lay.stride()];
+    let mut arcs = [Arcs::default(); CAP];
+    for (j, arcs) in arcs.iter_mut().enumerate().take(n) {
+        *arcs = Arcs::of(&s[lay.mode(j)]);
+    }
+    let mut r = [C::new(F::ONE, F::ZERO); CAP];
+    for (j, rj) in r.iter_mut().enumerate().take(n) {
+        *rj = C::new(s[lay.rot_re(j)], s[lay.rot_im(j)]);
+    }
+    let base = C::new(s[lay.base_x()], s[lay.base_y()]);
+    let target = C::new(s[lay.target_x()], s[lay.target_y()]).sub(base);
+    (r, target, arcs)
+}
+
+/// The results back into the slab: the pose, the distance to the target, and the report.
+#[inline(always)]
+fn store<S: Simd, const CAP: usize>(
+    simd: S,
+    n: usize,
+    s: &mut [F],
+    r: &[C; CAP],
+    target: C,
+    params: &SolveParams,
+    counters: &Counters,
+) {
+    let (n, lay) = shape::<CAP>(n);
+    let s = &mut s[..lay.stride()];
+    let mut u = C::new(F::ONE, F::ZERO);
+    let mut end = C::new(F::ZERO, F::ZERO);
+    let mut reach = F::ZERO;
+    for (j, &rj) in r.iter().enumerate().take(n) {
+        u = u.mul(rj);
+        end = u.scale_add(s[lay.length(j)], end);
+        reach += s[lay.length(j)];
+    }
+    let distance = end.sub(target).norm_sq().sqrt();
+    let reached = simd.le(distance, F::splat(params.tolerance) * reach);
+    for (j, rj) in r.iter().enumerate().take(n) {
+        s[lay.rot_re(j)] = rj.re;
+        s[lay.rot_im(j)] = rj.im;
+    }
+    s[lay.distance()] = distance;
+    s[lay.reached()] = reached.to_f();
+    for (field, values) in [
+        (lay.iterations(), &counters.iterations),
+        (lay.restarts(), &counters.restarts),
+        (lay.stalls(), &counters.stalls),
+    ] {
+        // A copy of the bits, which compiles to vector moves (an array `map` here
+        // was a call per counter and block).
+        for (out, &value) in s[field].0.iter_mut().zip(values) {
+            *out = f32::from_bits(value);
         }
+    }
+}
 
-        /// The scalar `drive`: iterations, convergence, stall detection, restarts and the best pose.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn drive_block<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            solver: Solver,
-            r: &mut [C; CAP],
-            target: C,
-            params: &SolveParams,
-            counters: &mut Counters,
-        ) {
-            super::align_frame();
+/// The scalar `aim_of`: where the solver aims, and the least distance to it without
+/// limits.
+#[inline(always)]
+fn aim_of<S: Simd, const CAP: usize>(b: &Block<'_, S, CAP>, solver: Solver, target: C) -> (C, F) {
+    let simd = b.simd;
+    let mut reach = F::ZERO;
+    let mut longest = F::ZERO;
+    for j in 0..b.links() {
+        reach += b.length(j);
+        longest = longest.max(b.length(j));
+    }
+    let inner = (F::splat(2.0) * longest - reach).max(F::ZERO);
+    let dist = target.norm_sq().sqrt();
+    let jacobian_based = matches!(
+        solver,
+        Solver::JacobianTranspose | Solver::PseudoInverse | Solver::DampedLeastSquares
+    );
+    let inside = simd.le(dist, reach).and(simd.ge(dist, inner));
+    let project = if jacobian_based {
+        inside.not().and(simd.eq(dist, F::ZERO).not())
+    } else {
+        M::FALSE
+    };
+    let aim = simd.select_c(
+        project,
+        target.scale(reach.min(dist.max(inner)).div(dist)),
+        target,
+    );
+    let floor = simd.select(
+        project,
+        F::ZERO,
+        (dist - reach).max(inner - dist).max(F::ZERO),
+    );
+    (aim, floor)
+}
+
+#[derive(Default)]
+struct Counters {
+    iterations: [u32; WIDTH],
+    restarts: [u32; WIDTH],
+    stalls: [u32; WIDTH],
+}
+
+/// The scalar `drive`: iterations, convergence, stall detection, restarts and the best pose.
+fn drive_block<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    solver: Solver,
+    r: &mut [C; CAP],
+    target: C,
+    params: &SolveParams,
+    counters: &mut Counters,
+) {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            let simd = b.simd;
+            align_frame();
             let n = b.links();
             let reach = b.reach();
             let tolerance = F::splat(params.tolerance) * reach;
@@ -773,10 +805,9 @@ macro_rules! kernels {
                 tolerance,
                 reach,
             };
-            let excess = |end: C| end.sub(d.aim).norm_sq().sqrt() - d.floor;
 
             let mut best = *r;
-            let mut best_excess = excess(b.end(r));
+            let mut best_excess = d.excess(b.end(r));
             let mut current = best_excess;
             let mut window_start = current;
             // Counters as floats (exact below 2²⁴), so the bookkeeping stays in vectors.
@@ -790,10 +821,10 @@ macro_rules! kernels {
             let mut history = History::<CAP>::new();
             loop {
                 // Attempts that end here: converged, out of iterations, or stalled.
-                let exhausted = in_attempt.ge(max_iterations);
+                let exhausted = simd.ge(in_attempt, max_iterations);
                 let ends = finished
                     .not()
-                    .and(current.le(d.tolerance).or(exhausted).or(stalled));
+                    .and(simd.le(current, d.tolerance).or(exhausted).or(stalled));
                 if ends.any() {
                     let mut restart = M::FALSE;
                     for lane in 0..WIDTH {
@@ -815,17 +846,17 @@ macro_rules! kernels {
                     }
                     if restart.any() {
                         restart_pose(b, r, d.aim, restart, &counters.restarts);
-                        history.clear(restart);
-                        let fresh = excess(b.end(r));
-                        current = restart.select(fresh, current);
-                        window_start = restart.select(fresh, window_start);
+                        history.clear(simd, restart);
+                        let fresh = d.excess(b.end(r));
+                        current = simd.select(restart, fresh, current);
+                        window_start = simd.select(restart, fresh, window_start);
                         for lane in 0..WIDTH {
                             if restart.get(lane) {
                                 counters.restarts[lane] += 1;
                             }
                         }
-                        in_attempt = restart.select(F::ZERO, in_attempt);
-                        next_check = restart.select(window, next_check);
+                        in_attempt = simd.select(restart, F::ZERO, in_attempt);
+                        next_check = simd.select(restart, window, next_check);
                     }
                 }
                 if !finished.not().any() {
@@ -835,50 +866,58 @@ macro_rules! kernels {
                 let end = match solver {
                     Solver::Fabrik => fabrik(b, r, d.aim, active),
                     Solver::Ccd => ccd(b, r, d.aim, active, &mut history),
-                    Solver::JacobianTranspose => jacobian_transpose(b, r, &d, params, active, &mut history),
+                    Solver::JacobianTranspose => {
+                        jacobian_transpose(b, r, &d, params, active, &mut history)
+                    }
                     // The closed form never gets here.
                     Solver::DampedLeastSquares | Solver::PseudoInverse | Solver::ClosedForm => {
                         dls(b, r, &d, params, solver, active)
                     }
                 };
-                let now = excess(end);
-                current = active.select(now, current);
-                let improved = active.and(current.lt(best_excess));
-                best_excess = improved.select(current, best_excess);
+                let now = d.excess(end);
+                current = simd.select(active, now, current);
+                let improved = active.and(simd.lt(current, best_excess));
+                best_excess = simd.select(improved, current, best_excess);
                 for j in 0..n {
-                    best[j] = C::select(improved, r[j], best[j]);
+                    best[j] = simd.select_c(improved, r[j], best[j]);
                 }
                 let one = active.to_f();
                 iterations += one;
                 in_attempt += one;
                 // Less than 1% progress over a window is a stall.
-                let check = active.and(in_attempt.ge(next_check));
-                next_check = check.select(next_check + window, next_check);
-                stalled = check.and(current.gt(F::splat(0.99) * window_start));
-                window_start = check.and(stalled.not()).select(current, window_start);
+                let check = active.and(simd.ge(in_attempt, next_check));
+                next_check = simd.select(check, next_check + window, next_check);
+                stalled = check.and(simd.gt(current, F::splat(0.99) * window_start));
+                window_start = simd.select(check.and(stalled.not()), current, window_start);
             }
             *r = best;
             for (c, &i) in counters.iterations.iter_mut().zip(&iterations.0) {
                 *c = i as u32;
             }
-        }
+        },
+    );
+}
 
-        /// The scalar `restart_pose` for the lanes in `m`: the first restart mirrors the pose across
-        /// the line from the base to the target; later ones sample every joint (SplitMix64 seeded
-        /// by the attempt number).
-        fn restart_pose<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            m: M,
-            attempts: &[u32; WIDTH],
-        ) {
-            super::align_frame();
+/// The scalar `restart_pose` for the lanes in `m`: the first restart mirrors the pose across
+/// the line from the base to the target; later ones sample every joint (SplitMix64 seeded
+/// by the attempt number).
+fn restart_pose<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    m: M,
+    attempts: &[u32; WIDTH],
+) {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            let simd = b.simd;
+            align_frame();
             let lay = b.lay();
             // Mirrored: θ₀ → 2·axis - θ₀, θᵢ → -θᵢ.
             let len = aim.norm_sq().sqrt();
-            let has_axis = len.gt(F::ZERO);
-            let axis = C::select(
+            let has_axis = simd.gt(len, F::ZERO);
+            let axis = simd.select_c(
                 has_axis,
                 C::new(aim.re.div(len), aim.im.div(len)),
                 C::new(F::ONE, F::ZERO),
@@ -890,7 +929,8 @@ macro_rules! kernels {
                 if !m.get(lane) || attempts[lane] == 0 {
                     continue;
                 }
-                let mut state = 0x9E37_79B9_7F4A_7C15_u64.wrapping_mul(u64::from(attempts[lane]) + 1);
+                let mut state =
+                    0x9E37_79B9_7F4A_7C15_u64.wrapping_mul(u64::from(attempts[lane]) + 1);
                 for (j, sj) in sampled.iter_mut().enumerate().take(b.links()) {
                     let u = crate::solvers::split_mix(&mut state);
                     sj.0[lane] = if b.s()[lay.mode(j)].0[lane] == 0.0 {
@@ -913,271 +953,298 @@ macro_rules! kernels {
                     r[j].conj()
                 };
                 let mirrored = b.clamp(j, mirrored);
-                let fresh = C::select(first, mirrored, cos_sin(sampled[j]));
-                r[j] = C::select(m, fresh, r[j]);
+                let fresh = simd.select_c(first, mirrored, cos_sin(sampled[j]));
+                r[j] = simd.select_c(m, fresh, r[j]);
             }
-        }
+        },
+    );
+}
 
-        /// FABRIK: one backward and forward pass (see `solvers::fabrik`) for the lanes in
-        /// `active`. Returns the free end.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn fabrik<const CAP: usize>(b: &Block<'_, CAP>, r: &mut [C; CAP], aim: C, active: M) -> C {
-            super::align_frame();
+/// FABRIK: one backward and forward pass (see `solvers::fabrik`) for the lanes in
+/// `active`. Returns the free end.
+fn fabrik<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    active: M,
+) -> C {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            let simd = b.simd;
+            align_frame();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
             let end = b.fk(r, &mut p, &mut u);
             let mut moved = *r;
             let new_end = fabrik_pass(b, &mut moved, &mut p, &mut u, aim);
             for j in 0..b.links() {
-                r[j] = C::select(active, moved[j], r[j]);
+                r[j] = simd.select_c(active, moved[j], r[j]);
             }
-            C::select(active, new_end, end)
-        }
+            simd.select_c(active, new_end, end)
+        },
+    )
+}
 
-        /// `iterations` plain FABRIK passes. The joint positions and link directions that one
-        /// forward pass lays out are the next backward pass's input, so forward kinematics
-        /// runs once, and no lane is masked: every lane iterates.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn plain_fabrik<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            iterations: u32,
-            ahead: &mut super::Ahead,
-        ) {
-            super::align_frame();
+/// `iterations` plain FABRIK passes. The joint positions and link directions that one
+/// forward pass lays out are the next backward pass's input, so forward kinematics
+/// runs once, and no lane is masked: every lane iterates.
+fn plain_fabrik<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    iterations: u32,
+    ahead: &mut Ahead,
+) {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            align_frame();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
-            $plain_fk(b, r, &mut p, &mut u);
+            b.simd.fk(b, r, &mut p, &mut u);
             for _ in 0..iterations {
                 ahead.next();
-                $plain_pass(b, r, &mut p, &mut u, aim);
+                b.simd.fabrik_pass(b, r, &mut p, &mut u, aim);
             }
-        }
+        },
+    );
+}
 
-        /// One FABRIK pass (see `solvers::fabrik`) from the pose `r` whose joint positions are
-        /// `p` and link directions `u`; leaves the new pose, positions and directions there and
-        /// returns the free end.
-        $(#[target_feature(enable = $feature)])?
-        #[inline]
-        fn fabrik_pass<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            p: &mut [C; CAP],
-            u: &mut [C; CAP],
-            aim: C,
-        ) -> C {
-            super::align_frame();
-            let n = b.links();
-            let tiny = F::splat(f32::MIN_POSITIVE);
-            // Backward, from the target; the base's dragged position is never used. Each
-            // dragged position replaces the joint's old one in `p`, which the forward pass
-            // overwrites in turn after reading it.
-            let mut next = aim;
-            for j in (1..n).rev() {
-                let dv = p[j].sub(next);
-                let len_sq = dv.norm_sq();
-                let mut dir = dv.scale(rsqrt(len_sq));
-                // Coincident points keep the link's current direction. They are rare, and a
-                // block without one skips the blend.
-                let ok = len_sq.gt(tiny);
-                if !ok.all() {
-                    dir = C::select(ok, dir, C::new(-u[j].re, -u[j].im));
-                }
-                next = dir.scale_add(b.length(j), next);
-                p[j] = next;
-            }
-            // Forward, from the base, in rotations.
-            let mut pos = C::new(F::ZERO, F::ZERO);
-            let mut dir = C::new(F::ONE, F::ZERO);
+/// One FABRIK pass (see `solvers::fabrik`) from the pose `r` whose joint positions are
+/// `p` and link directions `u`; leaves the new pose, positions and directions there and
+/// returns the free end.
+#[inline(always)]
+pub(crate) fn fabrik_pass<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    p: &mut [C; CAP],
+    u: &mut [C; CAP],
+    aim: C,
+) -> C {
+    let simd = b.simd;
+    align_frame();
+    let n = b.links();
+    let tiny = F::splat(f32::MIN_POSITIVE);
+    // Backward, from the target; the base's dragged position is never used. Each
+    // dragged position replaces the joint's old one in `p`, which the forward pass
+    // overwrites in turn after reading it.
+    let mut next = aim;
+    for j in (1..n).rev() {
+        let dv = p[j].sub(next);
+        let len_sq = dv.norm_sq();
+        let mut dir = dv.scale(simd.rsqrt(len_sq));
+        // Coincident points keep the link's current direction. They are rare, and a
+        // block without one skips the blend.
+        let ok = simd.gt(len_sq, tiny);
+        if !ok.all() {
+            dir = simd.select_c(ok, dir, C::new(-u[j].re, -u[j].im));
+        }
+        next = dir.scale_add(b.length(j), next);
+        p[j] = next;
+    }
+    // Forward, from the base, in rotations.
+    let mut pos = C::new(F::ZERO, F::ZERO);
+    let mut dir = C::new(F::ONE, F::ZERO);
+    for j in 0..n {
+        let towards = if j + 1 < n { p[j + 1] } else { aim };
+        let dv = towards.sub(pos);
+        let len_sq = dv.norm_sq();
+        let ok = simd.gt(len_sq, tiny);
+        let unit = dv.scale(simd.rsqrt(len_sq));
+        let relative = simd.select_c(ok, unit.mul_conj(dir), r[j]);
+        let (clamped, inside) = b.clamp_inside(j, relative);
+        // Unclamped, the link points along `unit` exactly; no rounding builds up.
+        dir = simd.select_c(inside.and(ok), unit, dir.mul(clamped));
+        r[j] = clamped;
+        p[j] = pos;
+        u[j] = dir;
+        pos = dir.scale_add(b.length(j), pos);
+    }
+    pos
+}
+
+/// One plain CCD sweep from the free end to the base (no pattern move).
+#[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
+#[inline(always)]
+pub(crate) fn ccd_sweep<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    renormalize: bool,
+) {
+    let simd = b.simd;
+    align_frame();
+    let mut p = [C::new(F::ZERO, F::ZERO); CAP];
+    let mut u = p;
+    let mut end = b.fk(r, &mut p, &mut u);
+    let tiny = F::splat(f32::MIN_POSITIVE);
+    for j in (0..b.links()).rev() {
+        let pivot = p[j];
+        let to_end = end.sub(pivot);
+        let to_target = aim.sub(pivot);
+        let ok = simd
+            .gt(to_end.norm_sq(), tiny)
+            .and(simd.gt(to_target.norm_sq(), tiny));
+        // The turn that points the free end at the target: (dot, cross) normalised.
+        let w = C::new(to_end.dot(to_target), to_end.cross(to_target));
+        let w = w.scale(simd.rsqrt(w.norm_sq()));
+        let old = r[j];
+        let unit = if renormalize {
+            old.mul(w).renormalize()
+        } else {
+            old.mul(w)
+        };
+        let turned = simd.select_c(ok, b.clamp(j, unit), old);
+        r[j] = turned;
+        end = simd.select_c(ok, pivot.add(turned.mul_conj(old).mul(to_end)), end);
+    }
+}
+
+/// The Jacobian-transpose step `α Jᵀe` over the first `n` columns, with Buss's
+/// `α = ⟨e, JJᵀe⟩ / |JJᵀe|²` (zero where `JJᵀe` vanishes); `dots` are the columns'
+/// products with `e` (`Jᵀe`).
+#[inline(always)]
+fn transpose_step<S: Simd, const CAP: usize>(
+    simd: S,
+    cols: &[C; CAP],
+    dots: &[F; CAP],
+    e: C,
+    n: usize,
+) -> [F; CAP] {
+    let mut step = *dots;
+    let mut jjte = C::new(F::ZERO, F::ZERO);
+    for j in 0..n {
+        jjte = cols[j].scale_add(step[j], jjte);
+    }
+    let denom = jjte.norm_sq();
+    let alpha = simd.select(
+        simd.gt(denom, F::splat(f32::MIN_POSITIVE)),
+        e.dot(jjte).div(denom),
+        F::ZERO,
+    );
+    for s in step.iter_mut().take(n) {
+        *s = alpha * *s;
+    }
+    step
+}
+
+/// The factor that brings the largest of the first `n` joint steps down to
+/// `max_step` (one where none is over it); the divide only for a block that needs it.
+#[inline(always)]
+fn step_scale<S: Simd, const CAP: usize>(simd: S, step: &[F; CAP], n: usize, max_step: F) -> F {
+    let mut largest = F::ZERO;
+    for s in step.iter().take(n) {
+        largest = largest.max(s.abs());
+    }
+    let over = simd.gt(largest, max_step);
+    if over.any() {
+        simd.select(over, max_step.div(largest), F::ONE)
+    } else {
+        F::ONE
+    }
+}
+
+/// One plain Jacobian step: `α Jᵀe` with Buss's `α` when `lambda_sq` is `None`, else
+/// `Jᵀ(JJᵀ + λ²I)⁻¹e` towards at most a quarter of the reach ahead, falling back on the
+/// transpose step where the matrix is singular; capped at `max_step` per joint, limits
+/// applied, no line search.
+#[inline(always)]
+fn plain_jacobian<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    lambda_sq: Option<F>,
+    max_step: F,
+) {
+    let simd = b.simd;
+    align_frame();
+    let n = b.links();
+    let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
+    let mut dots = [F::ZERO; CAP];
+    let (e, _) = b.jacobian(r, aim, &mut cols, &mut dots);
+    let step = if let Some(lambda_sq) = lambda_sq {
+        let cap = F::splat(0.25) * b.reach();
+        let len_sq = e.norm_sq();
+        let e_aim = simd.select_c(
+            simd.gt(len_sq, cap * cap),
+            e.scale(cap * simd.rsqrt(len_sq)),
+            e,
+        );
+        let (mut a, mut bb, mut c) = (lambda_sq, F::ZERO, lambda_sq);
+        for col in cols.iter().take(n) {
+            a = col.re.mul_add(col.re, a);
+            bb = col.re.mul_add(col.im, bb);
+            c = col.im.mul_add(col.im, c);
+        }
+        let det = a.mul_add(c, -(bb * bb));
+        let trace = a + c;
+        let regular = simd
+            .lt(det.abs(), F::splat(f32::INFINITY))
+            .and(simd.gt(det, F::splat(1e-7) * trace * trace));
+        let inv_det = F::ONE.div(det);
+        let w = C::new(
+            c.mul_add(e_aim.re, -(bb * e_aim.im)) * inv_det,
+            a.mul_add(e_aim.im, -(bb * e_aim.re)) * inv_det,
+        );
+        let mut step = [F::ZERO; CAP];
+        for j in 0..n {
+            step[j] = cols[j].dot(w);
+        }
+        // Damped, the matrix is regular in every lane but in degenerate poses: the
+        // fallback is computed only for a block that needs it.
+        if regular.not().any() {
+            let fallback = transpose_step(simd, &cols, &dots, e, n);
             for j in 0..n {
-                let towards = if j + 1 < n { p[j + 1] } else { aim };
-                let dv = towards.sub(pos);
-                let len_sq = dv.norm_sq();
-                let ok = len_sq.gt(tiny);
-                let unit = dv.scale(rsqrt(len_sq));
-                let relative = C::select(ok, unit.mul_conj(dir), r[j]);
-                let (clamped, inside) = b.clamp_inside(j, relative);
-                // Unclamped, the link points along `unit` exactly; no rounding builds up.
-                dir = C::select(inside.and(ok), unit, dir.mul(clamped));
-                r[j] = clamped;
-                p[j] = pos;
-                u[j] = dir;
-                pos = dir.scale_add(b.length(j), pos);
-            }
-            pos
-        }
-
-        /// One plain CCD sweep from the free end to the base (no pattern move).
-        #[cfg_attr(target_arch = "x86_64", allow(dead_code, reason = "AVX has its own"))]
-        $(#[target_feature(enable = $feature)])?
-        #[inline]
-        fn plain_ccd<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            renormalize: bool,
-        ) {
-            super::align_frame();
-            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
-            let mut u = p;
-            let mut end = b.fk(r, &mut p, &mut u);
-            let tiny = F::splat(f32::MIN_POSITIVE);
-            for j in (0..b.links()).rev() {
-                let pivot = p[j];
-                let to_end = end.sub(pivot);
-                let to_target = aim.sub(pivot);
-                let ok = to_end.norm_sq().gt(tiny).and(to_target.norm_sq().gt(tiny));
-                // The turn that points the free end at the target: (dot, cross) normalised.
-                let w = C::new(to_end.dot(to_target), to_end.cross(to_target));
-                let w = w.scale(rsqrt(w.norm_sq()));
-                let old = r[j];
-                let unit = if renormalize { old.mul(w).renormalize() } else { old.mul(w) };
-                let turned = C::select(ok, b.clamp(j, unit), old);
-                r[j] = turned;
-                end = C::select(ok, pivot.add(turned.mul_conj(old).mul(to_end)), end);
+                step[j] = simd.select(regular, step[j], fallback[j]);
             }
         }
+        step
+    } else {
+        transpose_step(simd, &cols, &dots, e, n)
+    };
+    let scale = step_scale(simd, &step, n, max_step);
+    // Every turn is within ±max_step: the short polynomial does for up to π/4.
+    let small = max_step.0[0] <= std::f32::consts::FRAC_PI_4;
+    for j in 0..n {
+        let x = step[j] * scale;
+        let turn = if small { cos_sin_small(x) } else { cos_sin(x) };
+        r[j] = b.clamp(j, r[j].mul(turn).renormalize());
+    }
+}
 
-        /// The Jacobian-transpose step `α Jᵀe` over the first `n` columns, with Buss's
-        /// `α = ⟨e, JJᵀe⟩ / |JJᵀe|²` (zero where `JJᵀe` vanishes); `dots` are the columns'
-        /// products with `e` (`Jᵀe`).
+/// `iterations` steps of [`plain_jacobian`] (on AVX2 and AVX-512, for steps capped above
+/// π/4).
+#[inline(always)]
+pub(crate) fn jacobian_steps<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    lambda_sq: Option<F>,
+    max_step: f32,
+    iterations: u32,
+    ahead: &mut Ahead,
+) {
+    for _ in 0..iterations {
+        ahead.next();
+        plain_jacobian(b, r, aim, lambda_sq, F::splat(max_step));
+    }
+}
+
+/// CCD: one sweep from the free end to the base, and after every second sweep a pattern
+/// move (see `solvers::ccd`). Returns the free end.
+fn ccd<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    active: M,
+    h: &mut History<CAP>,
+) -> C {
+    b.simd.vectorize(
         #[inline(always)]
-        fn transpose_step<const CAP: usize>(
-            cols: &[C; CAP],
-            dots: &[F; CAP],
-            e: C,
-            n: usize,
-        ) -> [F; CAP] {
-            let mut step = *dots;
-            let mut jjte = C::new(F::ZERO, F::ZERO);
-            for j in 0..n {
-                jjte = cols[j].scale_add(step[j], jjte);
-            }
-            let denom = jjte.norm_sq();
-            let alpha = denom
-                .gt(F::splat(f32::MIN_POSITIVE))
-                .select(e.dot(jjte).div(denom), F::ZERO);
-            for s in step.iter_mut().take(n) {
-                *s = alpha * *s;
-            }
-            step
-        }
-
-        /// The factor that brings the largest of the first `n` joint steps down to
-        /// `max_step` (one where none is over it); the divide only for a block that needs it.
-        #[inline(always)]
-        fn step_scale<const CAP: usize>(step: &[F; CAP], n: usize, max_step: F) -> F {
-            let mut largest = F::ZERO;
-            for s in step.iter().take(n) {
-                largest = largest.max(s.abs());
-            }
-            let over = largest.gt(max_step);
-            if over.any() {
-                over.select(max_step.div(largest), F::ONE)
-            } else {
-                F::ONE
-            }
-        }
-
-        /// One plain Jacobian step: `α Jᵀe` with Buss's `α` when `lambda_sq` is `None`, else
-        /// `Jᵀ(JJᵀ + λ²I)⁻¹e` towards at most a quarter of the reach ahead, falling back on the
-        /// transpose step where the matrix is singular; capped at `max_step` per joint, limits
-        /// applied, no line search.
-        $(#[target_feature(enable = $feature)])?
-        #[inline]
-        fn plain_jacobian<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            lambda_sq: Option<F>,
-            max_step: F,
-        ) {
-            super::align_frame();
-            let n = b.links();
-            let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
-            let mut dots = [F::ZERO; CAP];
-            let (e, _) = b.jacobian(r, aim, &mut cols, &mut dots);
-            let step = if let Some(lambda_sq) = lambda_sq {
-                let cap = F::splat(0.25) * b.reach();
-                let len_sq = e.norm_sq();
-                let e_aim = C::select(len_sq.gt(cap * cap), e.scale(cap * rsqrt(len_sq)), e);
-                let (mut a, mut bb, mut c) = (lambda_sq, F::ZERO, lambda_sq);
-                for col in cols.iter().take(n) {
-                    a = col.re.mul_add(col.re, a);
-                    bb = col.re.mul_add(col.im, bb);
-                    c = col.im.mul_add(col.im, c);
-                }
-                let det = a.mul_add(c, -(bb * bb));
-                let trace = a + c;
-                let regular = det
-                    .abs()
-                    .lt(F::splat(f32::INFINITY))
-                    .and(det.gt(F::splat(1e-7) * trace * trace));
-                let inv_det = F::ONE.div(det);
-                let w = C::new(
-                    c.mul_add(e_aim.re, -(bb * e_aim.im)) * inv_det,
-                    a.mul_add(e_aim.im, -(bb * e_aim.re)) * inv_det,
-                );
-                let mut step = [F::ZERO; CAP];
-                for j in 0..n {
-                    step[j] = cols[j].dot(w);
-                }
-                // Damped, the matrix is regular in every lane but in degenerate poses: the
-                // fallback is computed only for a block that needs it.
-                if regular.not().any() {
-                    let fallback = transpose_step(&cols, &dots, e, n);
-                    for j in 0..n {
-                        step[j] = regular.select(step[j], fallback[j]);
-                    }
-                }
-                step
-            } else {
-                transpose_step(&cols, &dots, e, n)
-            };
-            let scale = step_scale(&step, n, max_step);
-            // Every turn is within ±max_step: the short polynomial does for up to π/4.
-            let small = max_step.0[0] <= std::f32::consts::FRAC_PI_4;
-            for j in 0..n {
-                let x = step[j] * scale;
-                let turn = if small { cos_sin_small(x) } else { cos_sin(x) };
-                r[j] = b.clamp(j, r[j].mul(turn).renormalize());
-            }
-        }
-
-        /// `iterations` steps of [`plain_jacobian`] (on AVX2 and AVX-512, for steps capped above
-        /// π/4).
-        $(#[target_feature(enable = $feature)])?
-        #[inline]
-        fn plain_jacobians<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            lambda_sq: Option<F>,
-            max_step: f32,
-            iterations: u32,
-            ahead: &mut super::Ahead,
-        ) {
-            for _ in 0..iterations {
-                ahead.next();
-                plain_jacobian(b, r, aim, lambda_sq, F::splat(max_step));
-            }
-        }
-
-        /// CCD: one sweep from the free end to the base, and after every second sweep a pattern
-        /// move (see `solvers::ccd`). Returns the free end.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn ccd<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            active: M,
-            h: &mut History<CAP>,
-        ) -> C {
-            super::align_frame();
+        || {
+            let simd = b.simd;
+            align_frame();
             let n = b.links();
             let mut p = [C::new(F::ZERO, F::ZERO); CAP];
             let mut u = p;
@@ -1188,50 +1255,56 @@ macro_rules! kernels {
                 let pivot = p[j];
                 let to_end = end.sub(pivot);
                 let to_target = aim.sub(pivot);
-                let ok = to_end.norm_sq().gt(tiny).and(to_target.norm_sq().gt(tiny));
+                let ok = simd
+                    .gt(to_end.norm_sq(), tiny)
+                    .and(simd.gt(to_target.norm_sq(), tiny));
                 // The turn that points the free end at the target: (dot, cross) normalised.
                 let w = C::new(to_end.dot(to_target), to_end.cross(to_target));
-                let w = w.scale(rsqrt(w.norm_sq()));
+                let w = w.scale(simd.rsqrt(w.norm_sq()));
                 let old = new[j];
                 let turned = b.clamp(j, old.mul(w).renormalize());
-                let turned = C::select(ok, turned, old);
+                let turned = simd.select_c(ok, turned, old);
                 new[j] = turned;
                 let turn = turned.mul_conj(old);
-                end = C::select(ok, pivot.add(turn.mul(to_end)), end);
+                end = simd.select_c(ok, pivot.add(turn.mul(to_end)), end);
             }
             for j in 0..n {
-                r[j] = C::select(active, new[j], r[j]);
+                r[j] = simd.select_c(active, new[j], r[j]);
             }
             // The pattern move's bookkeeping (scalar `history_steps` and `anchor`).
             let first = active.and(h.has.not());
             let counted = active.and(h.has);
             let steps = h.steps + F::ONE;
-            let due = counted.and(steps.ge(F::splat(2.0)));
-            h.steps = first.or(due).select(F::ZERO, counted.select(steps, h.steps));
+            let due = counted.and(simd.ge(steps, F::splat(2.0)));
+            h.steps = simd.select(first.or(due), F::ZERO, simd.select(counted, steps, h.steps));
             for j in 0..n {
-                h.anchor[j] = C::select(first, r[j], h.anchor[j]);
+                h.anchor[j] = simd.select_c(first, r[j], h.anchor[j]);
             }
             h.has = h.has.or(first);
             if due.any() {
                 pattern_move(b, r, aim, due, h);
                 for j in 0..n {
-                    h.anchor[j] = C::select(due, r[j], h.anchor[j]);
+                    h.anchor[j] = simd.select_c(due, r[j], h.anchor[j]);
                 }
             }
             b.end(r)
-        }
+        },
+    )
+}
 
-        /// Hooke and Jeeves' pattern move for the lanes in `due` (see `solvers::ccd`).
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn pattern_move<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            due: M,
-            h: &History<CAP>,
-        ) {
-            super::align_frame();
+/// Hooke and Jeeves' pattern move for the lanes in `due` (see `solvers::ccd`).
+fn pattern_move<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    due: M,
+    h: &History<CAP>,
+) {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            let simd = b.simd;
+            align_frame();
             let n = b.links();
             let lay = b.lay();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
@@ -1243,9 +1316,9 @@ macro_rules! kernels {
             let mut delta = [F::ZERO; CAP];
             let mut jd = C::new(F::ZERO, F::ZERO);
             for j in 0..n {
-                let free = b.s()[lay.mode(j)].eq(F::ZERO);
+                let free = simd.eq(b.s()[lay.mode(j)], F::ZERO);
                 let from = h.anchor[j];
-                let mid = C::select(
+                let mid = simd.select_c(
                     free,
                     from,
                     C::new(b.s()[lay.mid_re(j)], b.s()[lay.mid_im(j)]),
@@ -1256,19 +1329,15 @@ macro_rules! kernels {
                 jd = cols[j].scale_add(delta[j], jd);
             }
             let denom = jd.norm_sq();
-            let ok = due.and(denom.gt(F::splat(f32::MIN_POSITIVE)));
+            let ok = due.and(simd.gt(denom, F::splat(f32::MIN_POSITIVE)));
             if !ok.any() {
                 return;
             }
-            let mut alpha = e
-                .dot(jd)
-                .div(denom)
-                .max(F::ZERO)
-                .min(F::splat(100.0));
+            let mut alpha = e.dot(jd).div(denom).max(F::ZERO).min(F::splat(100.0));
             let mut pending = ok;
             let saved = *r;
             for _ in 0..8 {
-                pending = pending.and(alpha.gt(F::ZERO));
+                pending = pending.and(simd.gt(alpha, F::ZERO));
                 if !pending.any() {
                     break;
                 }
@@ -1276,90 +1345,106 @@ macro_rules! kernels {
                 for j in 0..n {
                     trial[j] = b.clamp(j, saved[j].mul(cos_sin(alpha * delta[j])).renormalize());
                 }
-                let better = pending.and(b.end(&trial).sub(aim).norm_sq().lt(before_sq));
+                let better = pending.and(simd.lt(b.end(&trial).sub(aim).norm_sq(), before_sq));
                 for j in 0..n {
-                    r[j] = C::select(better, trial[j], r[j]);
+                    r[j] = simd.select_c(better, trial[j], r[j]);
                 }
                 pending = pending.and(better.not());
                 alpha = alpha * F::splat(0.5);
             }
-        }
+        },
+    );
+}
 
-        /// Jacobian transpose along Polak-Ribière conjugate directions with Buss's step length
-        /// (see `solvers::jacobian_transpose`). Returns the free end.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn jacobian_transpose<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            d: &Driver,
-            params: &SolveParams,
-            active: M,
-            h: &mut History<CAP>,
-        ) -> C {
-            super::align_frame();
+/// Jacobian transpose along Polak-Ribière conjugate directions with Buss's step length
+/// (see `solvers::jacobian_transpose`). Returns the free end.
+fn jacobian_transpose<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    d: &Driver,
+    params: &SolveParams,
+    active: M,
+    h: &mut History<CAP>,
+) -> C {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            let simd = b.simd;
+            align_frame();
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let mut dots = [F::ZERO; CAP];
             let (e, end) = b.jacobian(r, d.aim, &mut cols, &mut dots);
             let g = dots;
-            let fresh = h
-                .has
-                .not()
-                .or(h.steps.ge(F::splat(n.max(2) as f32)));
+            let fresh = h.has.not().or(simd.ge(h.steps, F::splat(n.max(2) as f32)));
             let (mut num, mut den) = (F::ZERO, F::ZERO);
             for j in 0..n {
                 num += g[j] * (g[j] - h.gradient[j]);
                 den += h.gradient[j] * h.gradient[j];
             }
-            let beta = den
-                .gt(F::splat(f32::MIN_POSITIVE))
-                .select(num.div(den).max(F::ZERO), F::ZERO);
-            let beta = fresh.select(F::ZERO, beta);
-            let restart = beta.eq(F::ZERO);
+            let beta = simd.select(
+                simd.gt(den, F::splat(f32::MIN_POSITIVE)),
+                num.div(den).max(F::ZERO),
+                F::ZERO,
+            );
+            let beta = simd.select(fresh, F::ZERO, beta);
+            let restart = simd.eq(beta, F::ZERO);
             let mut direction = [F::ZERO; CAP];
             let mut jd = C::new(F::ZERO, F::ZERO);
             for j in 0..n {
-                direction[j] = restart.select(g[j], g[j] + beta * h.direction[j]);
+                direction[j] = simd.select(restart, g[j], g[j] + beta * h.direction[j]);
                 jd = cols[j].scale_add(direction[j], jd);
             }
-            let steps = restart.select(F::ZERO, h.steps) + F::ONE;
+            let steps = simd.select(restart, F::ZERO, h.steps) + F::ONE;
             let denom = jd.norm_sq();
-            let alpha = denom
-                .gt(F::splat(f32::MIN_POSITIVE))
-                .select(e.dot(jd).div(denom), F::ZERO);
+            let alpha = simd.select(
+                simd.gt(denom, F::splat(f32::MIN_POSITIVE)),
+                e.dot(jd).div(denom),
+                F::ZERO,
+            );
             let mut step = [F::ZERO; CAP];
             for j in 0..n {
                 step[j] = alpha * direction[j];
             }
             let error = e.norm_sq().sqrt();
-            let (moved, new, new_end) =
-                b.apply_step(r, end, &step, d.aim, error, F::splat(params.max_step), active);
+            let (moved, new, new_end) = b.apply_step(
+                r,
+                end,
+                &step,
+                d.aim,
+                error,
+                F::splat(params.max_step),
+                active,
+            );
             // No progress along the conjugate direction: start over along the gradient.
-            let steps = moved.select(steps, F::splat(2.0));
+            let steps = simd.select(moved, steps, F::splat(2.0));
             for j in 0..n {
-                h.gradient[j] = active.select(g[j], h.gradient[j]);
-                h.direction[j] = active.select(direction[j], h.direction[j]);
-                r[j] = C::select(active, new[j], r[j]);
+                h.gradient[j] = simd.select(active, g[j], h.gradient[j]);
+                h.direction[j] = simd.select(active, direction[j], h.direction[j]);
+                r[j] = simd.select_c(active, new[j], r[j]);
             }
-            h.steps = active.select(steps, h.steps);
+            h.steps = simd.select(active, steps, h.steps);
             h.has = h.has.or(active);
-            C::select(active, new_end, end)
-        }
+            simd.select_c(active, new_end, end)
+        },
+    )
+}
 
-        /// Damped least squares (see `solvers::dls`), or the pseudo-inverse when `solver` says so
-        /// (see `solvers::pseudo_inverse`). Returns the free end.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn dls<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            d: &Driver,
-            params: &SolveParams,
-            solver: Solver,
-            active: M,
-        ) -> C {
-            super::align_frame();
+/// Damped least squares (see `solvers::dls`), or the pseudo-inverse when `solver` says so
+/// (see `solvers::pseudo_inverse`). Returns the free end.
+fn dls<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    d: &Driver,
+    params: &SolveParams,
+    solver: Solver,
+    active: M,
+) -> C {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            let simd = b.simd;
+            align_frame();
             let n = b.links();
             let mut cols = [C::new(F::ZERO, F::ZERO); CAP];
             let mut dots = [F::ZERO; CAP];
@@ -1370,7 +1455,11 @@ macro_rules! kernels {
             // Aim at most a quarter of the reach ahead.
             let cap = F::splat(0.25) * d.reach;
             let len_sq = e.norm_sq();
-            let e_aim = C::select(len_sq.gt(cap * cap), e.scale(cap.div(len_sq.sqrt())), e);
+            let e_aim = simd.select_c(
+                simd.gt(len_sq, cap * cap),
+                e.scale(cap.div(len_sq.sqrt())),
+                e,
+            );
             let lambda_sq = if pseudo {
                 F::ZERO
             } else {
@@ -1386,8 +1475,8 @@ macro_rules! kernels {
             }
             let det = a * c - bb * bb;
             let trace = a + c;
-            let finite = det.abs().lt(F::splat(f32::INFINITY));
-            let regular = finite.and(det.gt(F::splat(1e-7) * trace * trace));
+            let finite = simd.lt(det.abs(), F::splat(f32::INFINITY));
+            let regular = finite.and(simd.gt(det, F::splat(1e-7) * trace * trace));
             let w = C::new(
                 (c * e_aim.re - bb * e_aim.im).div(det),
                 (a * e_aim.im - bb * e_aim.re).div(det),
@@ -1406,76 +1495,116 @@ macro_rules! kernels {
                 active.and(moved.not())
             };
             if transpose.any() {
-                let step = transpose_step(&cols, &dots, e, n);
-                let (moved2, new2, end2) = b.apply_step(r, end, &step, d.aim, error, max_step, transpose);
+                let step = transpose_step(simd, &cols, &dots, e, n);
+                let (moved2, new2, end2) =
+                    b.apply_step(r, end, &step, d.aim, error, max_step, transpose);
                 let take = if pseudo {
                     // Keep the pseudo-inverse pose when it moved and is no worse.
                     let pi_sq = new_end.sub(d.aim).norm_sq();
                     let jt_sq = end2.sub(d.aim).norm_sq();
-                    let keep_pi = moved.and(moved2.not().or(pi_sq.le(jt_sq)));
+                    let keep_pi = moved.and(moved2.not().or(simd.le(pi_sq, jt_sq)));
                     transpose.and(keep_pi.not())
                 } else {
                     moved2
                 };
                 for j in 0..n {
-                    new[j] = C::select(take, new2[j], new[j]);
+                    new[j] = simd.select_c(take, new2[j], new[j]);
                 }
-                new_end = C::select(take, end2, new_end);
+                new_end = simd.select_c(take, end2, new_end);
             }
             for j in 0..n {
-                r[j] = C::select(active, new[j], r[j]);
+                r[j] = simd.select_c(active, new[j], r[j]);
             }
-            C::select(active, new_end, end)
-        }
+            simd.select_c(active, new_end, end)
+        },
+    )
+}
 
-        /// The closed form for two links (see `solvers::closed_form`): positions from square roots
-        /// only; lanes whose limits exclude both bends are refined by the scalar driver.
-        $(#[target_feature(enable = $feature)])?
-        #[inline(never)]
-        fn closed_form<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            target: C,
-            params: &SolveParams,
-            counters: &mut Counters,
-        ) {
-            super::align_frame();
+/// The two-link closed form's pieces for either bend (see [`closed_form`]).
+struct Bend {
+    /// The direction to the target.
+    heading: C,
+    /// The angle between the first link and the target's direction.
+    cos_inner: F,
+    sin_inner: F,
+    /// The target, relative to the base.
+    target: C,
+    /// The first link's length.
+    l1: F,
+    /// The lanes whose target sits on the base.
+    degenerate: M,
+    /// The first joint's rotation now, which a degenerate lane keeps.
+    first: C,
+}
+
+impl Bend {
+    /// Both rotations of the bend `positive`. (A method, not a closure: a closure in a
+    /// kernel does not inherit its token's target features.)
+    #[inline(always)]
+    fn pose<S: Simd>(&self, simd: S, positive: bool) -> [C; 2] {
+        // θ₁ = heading ∓ inner: Positive turns clockwise from the heading.
+        let sign = if positive {
+            -self.sin_inner
+        } else {
+            self.sin_inner
+        };
+        let r0 = self.heading.mul(C::new(self.cos_inner, sign));
+        let to_end = self.target.sub(r0.scale(self.l1));
+        let len = to_end.norm_sq().sqrt();
+        let ok = simd.gt(len, F::ZERO);
+        let u1 = simd.select_c(ok, to_end.scale(F::ONE.div(len)), r0);
+        let r1 = u1.mul_conj(r0);
+        // On the base: keep the first link, fold the second back.
+        let folded = C::new(F::splat(-1.0), F::ZERO);
+        [
+            simd.select_c(self.degenerate, self.first, r0),
+            simd.select_c(self.degenerate, folded, r1),
+        ]
+    }
+}
+
+/// The closed form for two links (see `solvers::closed_form`): positions from square roots
+/// only; lanes whose limits exclude both bends are refined by the scalar driver.
+fn closed_form<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    target: C,
+    params: &SolveParams,
+    counters: &mut Counters,
+) {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            let simd = b.simd;
+            align_frame();
             let (l1, l2) = (b.length(0), b.length(1));
             let reach = l1 + l2;
             let dist_sq = target.norm_sq();
             let dist = dist_sq.sqrt();
-            let degenerate = dist.le(F::splat(1e-6) * reach);
+            let degenerate = simd.le(dist, F::splat(1e-6) * reach);
             let cos_inner = (dist_sq + l1 * l1 - l2 * l2)
                 .div(F::splat(2.0) * l1 * dist)
                 .max(F::splat(-1.0))
                 .min(F::ONE);
             let sin_inner = (F::ONE - cos_inner * cos_inner).max(F::ZERO).sqrt();
             let heading = C::new(target.re.div(dist), target.im.div(dist));
-            let pose = |positive: bool| -> [C; 2] {
-                // θ₁ = heading ∓ inner: Positive turns clockwise from the heading.
-                let sign = if positive { -sin_inner } else { sin_inner };
-                let r0 = heading.mul(C::new(cos_inner, sign));
-                let to_end = target.sub(r0.scale(l1));
-                let len = to_end.norm_sq().sqrt();
-                let ok = len.gt(F::ZERO);
-                let u1 = C::select(ok, to_end.scale(F::ONE.div(len)), r0);
-                let r1 = u1.mul_conj(r0);
-                // On the base: keep the first link, fold the second back.
-                let folded = C::new(F::splat(-1.0), F::ZERO);
-                [
-                    C::select(degenerate, r[0], r0),
-                    C::select(degenerate, folded, r1),
-                ]
+            let bend = Bend {
+                heading,
+                cos_inner,
+                sin_inner,
+                target,
+                l1,
+                degenerate,
+                first: r[0],
             };
             let positive = params.elbow == crate::Elbow::Positive;
-            let preferred = pose(positive);
-            let other = pose(!positive);
-            let fits = |p: &[C; 2]| b.contains(0, p[0]).and(b.contains(1, p[1]));
-            let fits_preferred = fits(&preferred);
-            let fits_other = fits(&other);
+            let preferred = bend.pose(simd, positive);
+            let other = bend.pose(simd, !positive);
+            let fits_preferred = b.contains(0, preferred[0]).and(b.contains(1, preferred[1]));
+            let fits_other = b.contains(0, other[0]).and(b.contains(1, other[1]));
             let take_other = fits_preferred.not().and(fits_other);
             for j in 0..2 {
-                r[j] = b.clamp(j, C::select(take_other, other[j], preferred[j]));
+                r[j] = b.clamp(j, simd.select_c(take_other, other[j], preferred[j]));
             }
             counters.iterations = [1; WIDTH];
             let neither = fits_preferred.or(fits_other).not();
@@ -1523,174 +1652,9 @@ macro_rules! kernels {
                     r[j].im.0[lane] = sin;
                 }
             }
-        }
-        }
-    };
+        },
+    );
 }
-
-kernels!(
-    portable,
-    rsqrt_exact,
-    generic,
-    fabrik_pass,
-    plain_ccd,
-    plain_jacobians,
-    two_link_lanes,
-    store_plain,
-    block_fk
-);
-/// The grouped kernels' entry points for one instruction set, `$groups` the width's module
-/// of [`crate::batch::groups`] (`ymm` for AVX2, `zmm` for AVX-512), compiled with
-/// `$feature`.
-#[cfg(target_arch = "x86_64")]
-macro_rules! grouped_entries {
-    ($feature:literal, $groups:ident) => {
-        /// `iterations` plain Jacobian steps a group of chains at a time (see
-        /// [`crate::batch::groups`]), for steps of at most π/4; [`plain_jacobians`] for larger.
-        #[target_feature(enable = $feature)]
-        #[inline(never)]
-        fn grouped_jacobian<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            lambda_sq: Option<F>,
-            max_step: f32,
-            iterations: u32,
-            ahead: &mut super::Ahead,
-        ) {
-            super::align_frame();
-            let small = max_step <= std::f32::consts::FRAC_PI_4;
-            if !small {
-                plain_jacobians(b, r, aim, lambda_sq, max_step, iterations, ahead);
-                return;
-            }
-            let damped = lambda_sq.map(|lambda_sq| {
-                crate::batch::groups::$groups::Damping::new(lambda_sq, b.reach(), b.links())
-            });
-            let mut scratch =
-                crate::batch::groups::$groups::JacobianScratch::new(b.s(), b.lay(), b.links());
-            for i in 0..iterations {
-                ahead.next();
-                let renormalize = super::renormalizes(i, iterations);
-                crate::batch::groups::$groups::jacobian_step(
-                    b.s(),
-                    b.lay(),
-                    b.links(),
-                    &b.arcs,
-                    r,
-                    aim,
-                    damped.as_ref(),
-                    max_step,
-                    renormalize,
-                    &mut scratch,
-                );
-            }
-        }
-
-        /// [`Block::fk`] a group of chains at a time (see [`crate::batch::groups`]).
-        #[target_feature(enable = $feature)]
-        #[inline]
-        fn grouped_fk<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &[C; CAP],
-            p: &mut [C; CAP],
-            u: &mut [C; CAP],
-        ) {
-            crate::batch::groups::$groups::fk(b.s(), b.lay(), b.links(), r, p, u);
-        }
-        /// [`store_plain`] a group of chains at a time (see [`crate::batch::groups`]).
-        #[target_feature(enable = $feature)]
-        #[inline]
-        fn grouped_store<const CAP: usize>(
-            n: usize,
-            s: &mut [F],
-            r: &[C; CAP],
-            target: C,
-            params: &SolveParams,
-            iterations: u32,
-        ) {
-            let (n, lay) = shape::<CAP>(n);
-            let s = &mut s[..lay.stride()];
-            crate::batch::groups::$groups::store_plain(
-                s,
-                lay,
-                n,
-                r,
-                target,
-                params.tolerance,
-                iterations,
-            );
-        }
-
-        /// One plain CCD sweep a group of chains at a time (see [`crate::batch::groups`]).
-        #[target_feature(enable = $feature)]
-        #[inline(never)]
-        fn grouped_ccd<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            aim: C,
-            renormalize: bool,
-        ) {
-            super::align_frame();
-            let mut p = [C::new(F::ZERO, F::ZERO); CAP];
-            crate::batch::groups::$groups::ccd_sweep(
-                b.s(),
-                b.lay(),
-                b.links(),
-                &b.arcs,
-                r,
-                &mut p,
-                aim,
-                renormalize,
-                &b.coincident,
-            );
-        }
-
-        /// The two-link closed form a group of limbs at a time (see [`crate::batch::groups`]).
-        #[target_feature(enable = $feature)]
-        #[inline]
-        fn grouped_two_link(slab: &mut [F], positive: bool) {
-            crate::batch::groups::$groups::two_link_slab(slab, positive);
-        }
-
-        /// The plain FABRIK pass a group of chains at a time (see [`crate::batch::groups`]).
-        #[target_feature(enable = $feature)]
-        #[inline]
-        fn grouped_pass<const CAP: usize>(
-            b: &Block<'_, CAP>,
-            r: &mut [C; CAP],
-            p: &mut [C; CAP],
-            u: &mut [C; CAP],
-            aim: C,
-        ) -> C {
-            crate::batch::groups::$groups::fabrik_pass(
-                b.s(),
-                b.lay(),
-                b.links(),
-                &b.arcs,
-                r,
-                p,
-                u,
-                aim,
-                &b.coincident,
-            )
-        }
-    };
-}
-
-#[cfg(target_arch = "x86_64")]
-kernels!(
-    avx2, rsqrt_avx2, avx, grouped_pass, grouped_ccd, grouped_jacobian, grouped_two_link,
-    grouped_store, grouped_fk, "avx2,fma";
-    grouped_entries!("avx2,fma", ymm);
-);
-#[cfg(target_arch = "x86_64")]
-kernels!(
-    avx512, rsqrt_avx512, generic, grouped_pass, grouped_ccd, grouped_jacobian,
-    grouped_two_link, grouped_store, grouped_fk, "avx512f,avx512vl,fma";
-    grouped_entries!("avx512f,avx512vl,fma", zmm);
-);
-
 /// How a block's lanes limit one joint, read once per block so that the kernels test only
 /// what the block needs.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -1799,7 +1763,7 @@ impl Ahead {
 
     /// Asks for the next fields' lines, if any are left.
     #[inline(always)]
-    fn next(&mut self) {
+    pub(crate) fn next(&mut self) {
         self.next_with(prefetch_line);
     }
 
@@ -1899,23 +1863,12 @@ pub(super) fn renormalizes(i: u32, iterations: u32) -> bool {
 /// to the next (the environment's size moves the stack). A realigned frame puts every slot
 /// on its natural alignment, every run.
 #[inline(always)]
-fn align_frame() {
+pub(crate) fn align_frame() {
     #[repr(C, align(64))]
     struct Line([u8; 64]);
     let mut line = Line([0; 64]);
     std::hint::black_box(&mut line);
 }
-
-/// `1/√x`, correctly rounded.
-#[inline(always)]
-fn rsqrt_exact(x: F) -> F {
-    F::ONE.div(x.sqrt())
-}
-
-/// `1/√x` from the hardware's estimate and one Newton step, for the AVX2 and AVX-512
-/// kernels (see `groups::ymm::rsqrt_lanes`).
-#[cfg(target_arch = "x86_64")]
-use crate::batch::groups::{ymm::rsqrt_lanes as rsqrt_avx2, zmm::rsqrt_lanes as rsqrt_avx512};
 
 #[cfg(test)]
 mod tests {
@@ -2017,7 +1970,7 @@ mod tests {
             }
             b
         };
-        let want = run(Isa::Portable);
+        let want = run(Isa::Portable(Portable));
         let reach = |i: usize| {
             let (s, lane) = batch.lane(i).expect("chain in batch");
             (0..batch.layout.n)
@@ -2025,7 +1978,7 @@ mod tests {
                 .sum::<f32>()
         };
         Isa::available()
-            .filter(|&isa| isa != Isa::Portable)
+            .filter(|isa| !matches!(isa, Isa::Portable(_)))
             .map(|isa| {
                 let got = run(isa);
                 let differ = (0..batch.len())
@@ -2092,7 +2045,7 @@ mod tests {
         let slab = two_link_blocks();
         for positive in [true, false] {
             let mut expected = slab.clone();
-            Isa::Portable.two_link_slab(&mut expected, positive);
+            Isa::Portable(Portable).two_link_slab(&mut expected, positive);
             for isa in Isa::available() {
                 let mut got = slab.clone();
                 isa.two_link_slab(&mut got, positive);
@@ -2303,19 +2256,25 @@ mod tests {
 
     #[test]
     fn reciprocal_square_roots_are_within_rounding() {
-        assert!(worst_error(rsqrt_exact) < 1.2e-7);
+        assert!(worst_error(|x| Portable.rsqrt(x)) < 1.2e-7);
         #[cfg(target_arch = "x86_64")]
         {
-            if crate::batch::groups::ymm::supported() {
-                // SAFETY: the CPU has AVX2 and FMA, checked just above.
-                #[allow(unsafe_code)]
-                let worst = worst_error(|x| unsafe { rsqrt_avx2(x) });
+            if let Some(simd) = Avx2::new() {
+                let worst = worst_error(|x| {
+                    simd.vectorize(
+                        #[inline(always)]
+                        || simd.rsqrt(x),
+                    )
+                });
                 assert!(worst < 3e-7, "AVX2 estimate: worst relative error {worst}");
             }
-            if crate::batch::groups::zmm::supported() {
-                // SAFETY: the CPU has AVX-512F, AVX-512VL and FMA, checked just above.
-                #[allow(unsafe_code)]
-                let worst = worst_error(|x| unsafe { rsqrt_avx512(x) });
+            if let Some(simd) = Avx512::new() {
+                let worst = worst_error(|x| {
+                    simd.vectorize(
+                        #[inline(always)]
+                        || simd.rsqrt(x),
+                    )
+                });
                 assert!(
                     worst < 3e-7,
                     "AVX-512 estimate: worst relative error {worst}"

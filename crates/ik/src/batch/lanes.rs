@@ -3,8 +3,8 @@
 //! [`F`] is a plain array of [`WIDTH`] floats whose operators are written as loops over the
 //! lanes, so that the compiler turns each into one (AVX-512) or a few (AVX2, SSE2) vector
 //! instructions. Masks are [`M`], all-ones or all-zero bit patterns per lane, so that a
-//! select compiles to a blend; comparisons and blends come from the traits of [`generic`]
-//! or, for the AVX2 kernels, [`avx`] (see there why). Products that feed a sum are fused
+//! select compiles to a blend; comparisons and blends are the loops of [`generic`] or, on
+//! the AVX2 token, the instructions of [`avx`] (see there why). Products that feed a sum are fused
 //! ([`F::mul_add`]): one rounding fewer, and one instruction on the FMA paths; every path
 //! computes the same values, though the portable one does it more slowly.
 
@@ -16,78 +16,37 @@
 
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
-use generic::{Blend as _, Compare as _};
-
-/// The comparison and blend traits, declared afresh in each instruction set's module (a
-/// type can implement each trait once, and each set implements them its own way).
-macro_rules! mask_traits {
-    () => {
-        /// Lane-wise comparisons; a lane is set where the comparison holds (never for NaN).
-        pub trait Compare {
-            fn lt(self, other: F) -> M;
-            fn le(self, other: F) -> M;
-            fn gt(self, other: F) -> M;
-            fn ge(self, other: F) -> M;
-            fn eq(self, other: F) -> M;
-        }
-
-        /// A blend of floats by a mask.
-        pub trait Blend {
-            /// Lane `i` is `a` where the mask is set, else `b`.
-            fn select(self, a: F, b: F) -> F;
-        }
-
-        /// A blend of complex numbers by a mask.
-        pub trait BlendC {
-            /// Lane `i` is `a` where the mask is set, else `b`.
-            fn select(m: M, a: C, b: C) -> C;
-        }
-
-        impl BlendC for C {
-            #[inline(always)]
-            fn select(m: M, a: C, b: C) -> C {
-                C {
-                    re: m.select(a.re, b.re),
-                    im: m.select(a.im, b.im),
-                }
-            }
-        }
-    };
-}
-
-/// Comparisons and blends as loops over the lanes: any target compiles them.
+/// Comparisons and blends as loops over the lanes: any target compiles them. The kernels
+/// reach them through their token's methods (see `batch::simd`), whose AVX2 token has
+/// its own (see [`avx`]).
 pub mod generic {
-    use super::{C, F, M, WIDTH};
-
-    mask_traits!();
+    use super::{F, M, WIDTH};
 
     macro_rules! compare {
-        ($($name:ident $op:tt),*) => {
-            impl Compare for F {
-                $(
-                    #[inline(always)]
-                    fn $name(self, other: F) -> M {
-                        let mut out = [0_u32; WIDTH];
-                        for ((o, &x), &y) in out.iter_mut().zip(&self.0).zip(&other.0) {
-                            *o = if x $op y { u32::MAX } else { 0 };
-                        }
-                        M(out)
+        ($($name:ident $op:tt $what:literal),*) => {
+            $(
+                #[doc = concat!("Lanes where `a ", $what, " b` (never for NaN).")]
+                #[inline(always)]
+                pub fn $name(a: F, b: F) -> M {
+                    let mut out = [0_u32; WIDTH];
+                    for ((o, &x), &y) in out.iter_mut().zip(&a.0).zip(&b.0) {
+                        *o = if x $op y { u32::MAX } else { 0 };
                     }
-                )*
-            }
+                    M(out)
+                }
+            )*
         };
     }
-    compare!(lt <, le <=, gt >, ge >=, eq ==);
+    compare!(lt < "<", le <= "<=", gt > ">", ge >= ">=", eq == "==");
 
-    impl Blend for M {
-        #[inline(always)]
-        fn select(self, a: F, b: F) -> F {
-            let mut out = [0.0_f32; WIDTH];
-            for (((o, &m), &x), &y) in out.iter_mut().zip(&self.0).zip(&a.0).zip(&b.0) {
-                *o = f32::from_bits((x.to_bits() & m) | (y.to_bits() & !m));
-            }
-            F(out)
+    /// Lane `i` is `a` where the mask is set, else `b`.
+    #[inline(always)]
+    pub fn select(m: M, a: F, b: F) -> F {
+        let mut out = [0.0_f32; WIDTH];
+        for (((o, &m), &x), &y) in out.iter_mut().zip(&m.0).zip(&a.0).zip(&b.0) {
+            *o = f32::from_bits((x.to_bits() & m) | (y.to_bits() & !m));
         }
+        F(out)
     }
 }
 
@@ -96,32 +55,24 @@ pub mod generic {
 /// lives across a branch (a joint with or without limits) it packs those bits into bytes
 /// and widens them back lane by lane, dozens of scalar instructions per use; AVX2 has no
 /// mask registers to hold them. The instructions' own results stay full-width masks.
-///
-/// Only code that runs after the CPU was found to have AVX may use these (the AVX2
-/// kernels, chosen at run time): that is the safety argument of every `unsafe` below.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 pub mod avx {
-    use std::arch::x86_64::{
-        _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ, _mm256_blendv_ps,
-        _mm256_cmp_ps, _mm256_loadu_ps, _mm256_storeu_ps,
-    };
+    use std::arch::x86_64::{_mm256_blendv_ps, _mm256_cmp_ps, _mm256_loadu_ps, _mm256_storeu_ps};
 
-    use super::{C, F, M, WIDTH};
-
-    mask_traits!();
+    use super::{F, M, WIDTH};
 
     // The loops below take the lanes eight at a time.
     const _: () = assert!(WIDTH.is_multiple_of(8));
 
+    /// The comparison `PREDICATE` (one of the `_CMP_*` predicates) lane by lane.
     #[target_feature(enable = "avx")]
     #[inline]
-    fn compare<const PREDICATE: i32>(a: F, b: F) -> M {
+    pub fn compare<const PREDICATE: i32>(a: F, b: F) -> M {
         let mut out = M::FALSE;
         for i in (0..WIDTH).step_by(8) {
             // SAFETY: lanes `i..i + 8` lie within each array (WIDTH is a multiple of 8),
-            // loaded and stored unaligned (a mask's `u32`s as the compare's `f32` bits);
-            // the target feature is AVX.
+            // loaded and stored unaligned (a mask's `u32`s as the compare's `f32` bits).
             unsafe {
                 let x = _mm256_loadu_ps(a.0.as_ptr().add(i));
                 let y = _mm256_loadu_ps(b.0.as_ptr().add(i));
@@ -132,9 +83,10 @@ pub mod avx {
         out
     }
 
+    /// Lane `i` is `a` where the mask is set, else `b`.
     #[target_feature(enable = "avx")]
     #[inline]
-    fn blend(m: M, a: F, b: F) -> F {
+    pub fn blend(m: M, a: F, b: F) -> F {
         let mut out = [0.0_f32; WIDTH];
         for i in (0..WIDTH).step_by(8) {
             // SAFETY: as in `compare`.
@@ -146,30 +98,6 @@ pub mod avx {
             }
         }
         F(out)
-    }
-
-    macro_rules! compare {
-        ($($name:ident $predicate:ident),*) => {
-            impl Compare for F {
-                $(
-                    #[inline(always)]
-                    fn $name(self, other: F) -> M {
-                        // SAFETY: only the AVX2 kernels use this module (see above).
-                        unsafe { compare::<$predicate>(self, other) }
-                    }
-                )*
-            }
-        };
-    }
-    // Ordered and quiet: false for NaN, as Rust's operators.
-    compare!(lt _CMP_LT_OQ, le _CMP_LE_OQ, gt _CMP_GT_OQ, ge _CMP_GE_OQ, eq _CMP_EQ_OQ);
-
-    impl Blend for M {
-        #[inline(always)]
-        fn select(self, a: F, b: F) -> F {
-            // SAFETY: only the AVX2 kernels use this module (see above).
-            unsafe { blend(self, a, b) }
-        }
     }
 }
 
@@ -345,7 +273,7 @@ impl M {
     /// 1.0 where set, 0.0 elsewhere.
     #[inline(always)]
     pub fn to_f(self) -> F {
-        self.select(F::ONE, F::ZERO)
+        generic::select(self, F::ONE, F::ZERO)
     }
 }
 
@@ -473,8 +401,8 @@ const TINY_ANGLE: f32 = 1.0 / 8192.0;
 /// transpose's driver 25% slower.
 #[inline(always)]
 fn square_unless_tiny(r: F) -> F {
-    let tiny = r.abs().lt(F::splat(TINY_ANGLE));
-    let part = tiny.select(F::ZERO, r);
+    let tiny = generic::lt(r.abs(), F::splat(TINY_ANGLE));
+    let part = generic::select(tiny, F::ZERO, r);
     part * part
 }
 
@@ -560,23 +488,23 @@ pub fn atan2(y: F, x: F) -> F {
     let ay = y.abs();
     let big = ax.max(ay);
     let small = ax.min(ay);
-    let safe = big.gt(F::ZERO);
-    let a = safe.select(small.div(big), F::ZERO); // in [0, 1]
+    let safe = generic::gt(big, F::ZERO);
+    let a = generic::select(safe, small.div(big), F::ZERO); // in [0, 1]
     // Reduce [tan(π/8), 1] to [-tan(π/8), tan(π/8)]: atan a = π/4 + atan((a - 1)/(a + 1)).
-    let upper = a.gt(F::splat(TAN_PI_8));
-    let t = upper.select((a - F::ONE).div(a + F::ONE), a);
+    let upper = generic::gt(a, F::splat(TAN_PI_8));
+    let t = generic::select(upper, (a - F::ONE).div(a + F::ONE), a);
     let z = t * t;
     let p = t + t
         * z
         * (F::splat(-3.333_294_9e-1)
             + z * (F::splat(1.997_771_1e-1)
                 + z * (F::splat(-1.387_768_6e-1) + z * F::splat(8.053_744_5e-2))));
-    let mut r = upper.select(p + F::splat(FRAC_PI_4), p);
-    r = ay.gt(ax).select(F::splat(FRAC_PI_2) - r, r);
-    r = x.lt(F::ZERO).select(F::splat(PI) - r, r);
+    let mut r = generic::select(upper, p + F::splat(FRAC_PI_4), p);
+    r = generic::select(generic::gt(ay, ax), F::splat(FRAC_PI_2) - r, r);
+    r = generic::select(generic::lt(x, F::ZERO), F::splat(PI) - r, r);
     // The sign of y, with atan2(±0, negative) = π (the scalar convention of (-π, π]).
-    let negative = y.lt(F::ZERO);
-    negative.select(-r, r)
+    let negative = generic::lt(y, F::ZERO);
+    generic::select(negative, -r, r)
 }
 
 #[cfg(test)]
@@ -587,6 +515,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx_masks_match_the_generic_ones() {
+        use std::arch::x86_64::{_CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ};
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
         }
@@ -606,24 +535,30 @@ mod tests {
             a.0[i] = specials[i % specials.len()];
             b.0[i] = specials[(i / specials.len() + i) % specials.len()];
         }
-        let pairs: [(M, M); 5] = [
-            (generic::Compare::lt(a, b), avx::Compare::lt(a, b)),
-            (generic::Compare::le(a, b), avx::Compare::le(a, b)),
-            (generic::Compare::gt(a, b), avx::Compare::gt(a, b)),
-            (generic::Compare::ge(a, b), avx::Compare::ge(a, b)),
-            (generic::Compare::eq(a, b), avx::Compare::eq(a, b)),
-        ];
+        #[allow(unsafe_code)]
+        // SAFETY: the CPU has AVX, checked above.
+        let pairs: [(M, M); 5] = unsafe {
+            [
+                (generic::lt(a, b), avx::compare::<_CMP_LT_OQ>(a, b)),
+                (generic::le(a, b), avx::compare::<_CMP_LE_OQ>(a, b)),
+                (generic::gt(a, b), avx::compare::<_CMP_GT_OQ>(a, b)),
+                (generic::ge(a, b), avx::compare::<_CMP_GE_OQ>(a, b)),
+                (generic::eq(a, b), avx::compare::<_CMP_EQ_OQ>(a, b)),
+            ]
+        };
         for (want, got) in pairs {
             assert_eq!(want, got);
-            let blended = avx::Blend::select(got, a, b);
-            let expected = generic::Blend::select(want, a, b);
+            #[allow(unsafe_code)]
+            // SAFETY: as above.
+            let blended = unsafe { avx::blend(got, a, b) };
+            let expected = generic::select(want, a, b);
             for (x, y) in blended.0.iter().zip(&expected.0) {
                 assert_eq!(x.to_bits(), y.to_bits());
             }
         }
         // Each special meets itself and the next three in the list (NaN among them), so the
         // masks are neither all set nor all clear.
-        assert!(generic::Compare::lt(a, b).any() && generic::Compare::eq(a, b).any());
+        assert!(generic::lt(a, b).any() && generic::eq(a, b).any());
     }
 
     #[test]

@@ -72,6 +72,7 @@ use crate::{Chain, IkError, JointLimit, SolveParams, SolveReport, Solver};
 mod groups;
 mod kernel;
 mod lanes;
+mod simd;
 pub mod two_link;
 
 pub use two_link::TwoLinkBatch;
