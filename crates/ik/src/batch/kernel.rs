@@ -616,12 +616,7 @@ fn iterate_block<S: Simd, const CAP: usize>(
     // Jacobian solvers); they skip its roots and divide.
     match solver {
         Solver::Fabrik => plain_fabrik(&block, &mut r, target, iterations, ahead),
-        Solver::Ccd => {
-            for i in 0..iterations {
-                ahead.next();
-                simd.ccd_sweep(&block, &mut r, target, renormalizes(i, iterations));
-            }
-        }
+        Solver::Ccd => plain_ccd(&block, &mut r, target, iterations, ahead),
         _ => {
             let (aim, _) = aim_of(&block, solver, target);
             let lambda_sq = match solver {
@@ -984,6 +979,26 @@ fn fabrik<S: Simd, const CAP: usize>(
             simd.select_c(active, new_end, end)
         },
     )
+}
+
+/// `iterations` plain CCD sweeps.
+fn plain_ccd<S: Simd, const CAP: usize>(
+    b: &Block<'_, S, CAP>,
+    r: &mut [C; CAP],
+    aim: C,
+    iterations: u32,
+    ahead: &mut Ahead,
+) {
+    b.simd.vectorize(
+        #[inline(always)]
+        || {
+            align_frame();
+            for i in 0..iterations {
+                ahead.next();
+                b.simd.ccd_sweep(b, r, aim, renormalizes(i, iterations));
+            }
+        },
+    );
 }
 
 /// `iterations` plain FABRIK passes. The joint positions and link directions that one

@@ -113,7 +113,13 @@ pub(crate) trait Simd: Copy + Debug + Eq + Send + Sync + 'static {
         iterations: u32,
         ahead: &mut Ahead,
     ) {
-        kernel::jacobian_steps(b, r, aim, lambda_sq, max_step, iterations, ahead);
+        // Out of line, as the grouped sets' own kernels are: inlined into the driver for
+        // every link count, it made one function of over a megabyte that took the
+        // optimiser minutes.
+        self.vectorize(
+            #[inline(always)]
+            || kernel::jacobian_steps(b, r, aim, lambda_sq, max_step, iterations, ahead),
+        );
     }
 
     /// The closed form on compact two-link blocks ([`kernel::two_link_lanes`]).
