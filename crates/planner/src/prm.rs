@@ -625,7 +625,7 @@ impl Roadmap {
     /// edges filtered by length and obstacles, and connected components.
     ///
     /// # Performance
-    /// About 8 to 12 ms for 10,000 milestones and 450 obstacles on two cores (see
+    /// About 7 to 12 ms for 10,000 milestones and 450 obstacles on two cores (see
     /// `BENCHMARKS.md`), most of it spade's triangulation. On walls of 4,096 milestones or
     /// more, and when the machine has a second core, a scoped second thread tests the
     /// sampling candidates against the obstacles, computes each milestone's clearance and

@@ -1015,7 +1015,7 @@ pub(crate) fn jacobian_step<W: Wide, const CAP: usize, const G: usize>(
                 // errors were all short saved a few operations once a solve had got near,
                 // but the branch mispredicted while errors shrank past the cap: without it
                 // a 10-iteration solve from random poses is no slower at 1,000 and 10,000
-                // chains and 9% faster at 100,000 (paired runs, BENCHMARKS.md).
+                // chains and 9% faster at 100,000 (paired runs, benches/HISTORY.md).
                 let e_sq = e.norm_sq();
                 let shorten = V::get(simd, &damping.reach_cap, g)
                     .mul(e_sq.rsqrt())

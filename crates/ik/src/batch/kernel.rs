@@ -1721,7 +1721,7 @@ impl Arcs {
 /// 18 MB), a block's first iteration waited on the memory, one joint's arcs after another.
 /// Asked all at once before each block, a 3-link block's 66 lines would outnumber the
 /// core's line-fill buffers, and the requests that found none would hold up the work
-/// behind them; spreading them over the iterations is what BENCHMARKS.md measured as
+/// behind them; spreading them over the iterations is what benches/HISTORY.md measured as
 /// faster ("Batched IK", the prefetch).
 pub(crate) struct Ahead {
     /// The block's first field, as bytes; dangling where nothing is to be asked for (then
