@@ -14,7 +14,7 @@ for name in wgpu egui; do
     fi
 done
 forbidden='^(wgpu|wgpu-core|wgpu-hal|egui|eframe|egui-wgpu|egui-winit|winit|rodio|cpal|gltf|naga)$'
-for crate in ik planner agents; do
+for crate in ik stick-solo-planner stick-solo-agents; do
     deps=$(cargo tree -p "$crate" --all-features --edges normal,build --prefix none --format '{p}' --locked \
         | awk '{print $1}' | sort -u)
     bad=$(printf '%s\n' "$deps" | grep -E "$forbidden" || true)
@@ -24,8 +24,8 @@ for crate in ik planner agents; do
     fi
 done
 # Nothing depends on render but the app.
-users=$(cargo tree -i render --workspace --all-features --edges normal,build,dev --prefix none --depth 1 \
-    --format '{p}' --locked | awk '{print $1}' | sort -u | grep -v -E '^(render|sandbox)$' || true)
+users=$(cargo tree -i stick-solo-render --workspace --all-features --edges normal,build,dev --prefix none --depth 1 \
+    --format '{p}' --locked | awk '{print $1}' | sort -u | grep -v -E '^(stick-solo-render|sandbox)$' || true)
 if [ -n "$users" ]; then
     echo "$(echo $users) depend on render; only the sandbox app may" >&2
     fail=1

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Does what CI does, in the same order: formatting, lints, docs, benches compile, tests.
+# Does what CI does, in the same order: formatting, lints, docs, packaging, benches compile,
+# tests.
 # Run it from anywhere: `bash scripts/check.sh`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,6 +18,12 @@ bash scripts/check-architecture.sh
 
 step "cargo doc (-D warnings)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --locked
+
+step "the library crates package for crates.io (ik, stick-solo-planner)"
+# Packs each crate as a user would download it and builds it alone: a file outside the
+# crate, a missing README or a path-only dependency fails here. `--allow-dirty` lets the
+# script run on a work tree with changes; CI's clean clone has none.
+cargo package -p ik -p stick-solo-planner --locked --allow-dirty
 
 step "benches compile"
 cargo bench --workspace --all-features --locked --no-run

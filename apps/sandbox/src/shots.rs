@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use agents::{Scenario, World};
-use render::{Camera, DrawOptions, Frame, Image, Models, Offscreen, Particles};
+use render::{Camera, DrawOptions, Frame, Models, Offscreen, Particles};
 
 /// Where `sandbox render` writes.
 #[derive(Debug, Clone, PartialEq)]
@@ -200,70 +200,6 @@ pub fn advance(world: &mut World, particles: &mut Particles, t: f32) {
     }
 }
 
-/// Writes an image as a PNG, atomically (a temporary file renamed into place).
-///
-/// # Errors
-/// A message naming the file.
-pub fn write_png(path: &Path, image: &Image) -> Result<(), String> {
-    let tmp = path.with_extension("png.partial");
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    {
-        let file = std::fs::File::create(&tmp).map_err(|e| fail(&e))?;
-        let mut enc = png::Encoder::new(std::io::BufWriter::new(file), image.width, image.height);
-        enc.set_color(png::ColorType::Rgba);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().map_err(|e| fail(&e))?;
-        w.write_image_data(&image.rgba).map_err(|e| fail(&e))?;
-        w.finish().map_err(|e| fail(&e))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| fail(&e))
-}
-
-/// Reads a PNG as 8-bit RGBA (grey, RGB, palette and 16-bit images are converted), the
-/// one PNG reader of the app and its tests.
-///
-/// ```
-/// let path = std::env::temp_dir().join("stick-solo-doc-read.png");
-/// let image = render::Image { width: 2, height: 1, rgba: vec![255, 0, 0, 255, 0, 0, 255, 255] };
-/// sandbox::shots::write_png(&path, &image)?;
-/// assert_eq!(sandbox::shots::read_png(&path)?, image);
-/// # Ok::<(), String>(())
-/// ```
-///
-/// # Errors
-/// A message naming the file.
-pub fn read_png(path: &Path) -> Result<Image, String> {
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let file = std::fs::File::open(path).map_err(|e| fail(&e))?;
-    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
-    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-    let mut reader = decoder.read_info().map_err(|e| fail(&e))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| fail(&"too large to read"))?;
-    let mut buf = vec![0; size];
-    let info = reader.next_frame(&mut buf).map_err(|e| fail(&e))?;
-    buf.truncate(info.buffer_size());
-    let rgba = match info.color_type {
-        png::ColorType::Rgba => buf,
-        png::ColorType::Rgb => buf
-            .chunks_exact(3)
-            .flat_map(|p| [p[0], p[1], p[2], 255])
-            .collect(),
-        png::ColorType::GrayscaleAlpha => buf
-            .chunks_exact(2)
-            .flat_map(|p| [p[0], p[0], p[0], p[1]])
-            .collect(),
-        png::ColorType::Grayscale => buf.iter().flat_map(|&g| [g, g, g, 255]).collect(),
-        png::ColorType::Indexed => return Err(fail(&"an unexpanded palette")),
-    };
-    Ok(Image {
-        width: info.width,
-        height: info.height,
-        rgba,
-    })
-}
-
 /// What `render` wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rendered {
@@ -335,7 +271,7 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
     match &options.output {
         Output::Png(path) => {
             let image = shoot(&world, &particles, &camera)?;
-            write_png(path, &image)?;
+            image.save_png(path).map_err(|e| e.to_string())?;
             Ok(Rendered {
                 frames: 1,
                 last_time: world.time(),
@@ -383,7 +319,9 @@ pub fn render(options: &RenderOptions) -> Result<Rendered, String> {
                     enc.write_frame(&f)
                         .map_err(|e| format!("{}: {e}", dir.display()))?;
                 } else {
-                    write_png(&dir.join(format!("frame-{frames:05}.png")), &image)?;
+                    image
+                        .save_png(&dir.join(format!("frame-{frames:05}.png")))
+                        .map_err(|e| e.to_string())?;
                 }
                 frames += 1;
                 if world.is_over() && over_at.is_none() {

@@ -165,7 +165,7 @@ fn validate_accepts_every_shipped_wall() {
 }
 
 fn decode_png(path: &Path) -> (u32, u32, Vec<u8>) {
-    let image = sandbox::shots::read_png(path).unwrap();
+    let image = render::Image::load_png(path).unwrap();
     (image.width, image.height, image.rgba)
 }
 

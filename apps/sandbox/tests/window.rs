@@ -31,7 +31,7 @@ fn the_window_runs_under_xvfb_and_its_screenshot_is_not_blank() {
     if log.contains("(Cpu)") {
         assert!(log.contains("fast mode"), "{log}");
     }
-    let info = sandbox::shots::read_png(&out).unwrap();
+    let info = render::Image::load_png(&out).unwrap();
     let buf = &info.rgba;
     assert!(
         info.width >= 640 && info.height >= 400,

@@ -2,7 +2,7 @@
 //! generated suite (see `agents::pose`): one line per climber, then the worst of each.
 //!
 //! ```text
-//! cargo run --release -p agents --example pose -- [WALLS] [SEEDS]
+//! cargo run --release -p stick-solo-agents --example pose -- [WALLS] [SEEDS]
 //! ```
 //!
 //! climbs every shipped wall with arms on it with seeds 1 to SEEDS (default 3), then the

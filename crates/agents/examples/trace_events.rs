@@ -1,4 +1,4 @@
-//! Prints the events of a scenario's climb: `cargo run -p agents --example trace_events WALL [SEED]`.
+//! Prints the events of a scenario's climb: `cargo run -p stick-solo-agents --example trace_events WALL [SEED]`.
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);

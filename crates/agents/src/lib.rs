@@ -56,3 +56,8 @@ pub use world::{
     Agent, AgentStats, MAX_JOINT_STEP, NO_PROGRESS_LIMIT, Phase, Progress, QUEUE_LIMIT,
     StuckReason, TICK, World, energy_color,
 };
+
+/// The README's example, run as a doctest so that it stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -174,7 +174,7 @@ fn a_climber_held_up_by_one_that_never_moves_on_gives_up_with_the_reason() {
 }
 
 /// The thousand-climber target, ignored for its minute in release:
-/// `cargo test --release -p agents --test crowds -- --ignored --nocapture`.
+/// `cargo test --release -p stick-solo-agents --test crowds -- --ignored --nocapture`.
 #[test]
 #[ignore = "a minute in release: a thousand climbers to the top"]
 fn a_thousand_climbers_all_finish_with_exclusive_holds() {

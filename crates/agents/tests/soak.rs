@@ -2,7 +2,7 @@
 //! up to one simulated hour. Ignored (minutes in release); run it with
 //!
 //! ```text
-//! cargo test --release -p agents --test soak -- --ignored --nocapture
+//! cargo test --release -p stick-solo-agents --test soak -- --ignored --nocapture
 //! ```
 //!
 //! It checks that no joint is ever NaN, that memory stays flat once the crowd is on the

@@ -74,7 +74,7 @@ fn every_body_climbs_a_wall_of_every_kind_and_direction() {
 
 /// The suite as BENCHMARKS.md reports it: 200 walls, seeds 1 to 3, every body, at least
 /// 99% each. About 8 minutes on two cores:
-/// `cargo test --release -p agents --all-features --test suite -- --ignored`.
+/// `cargo test --release -p stick-solo-agents --all-features --test suite -- --ignored`.
 #[test]
 #[ignore = "the whole suite takes minutes; run it with --ignored"]
 fn the_whole_suite() {

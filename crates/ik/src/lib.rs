@@ -46,3 +46,8 @@ pub mod solvers;
 pub use chain::{Chain, JointLimit, wrap_angle};
 pub use error::IkError;
 pub use solvers::{Elbow, SolveParams, SolveReport, Solver, UnknownSolver};
+
+/// The README's example, run as a doctest so that it stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

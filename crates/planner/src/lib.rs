@@ -61,3 +61,8 @@ pub use prm::{
     BuildStage, Changes, CostFn, Edge, MAX_MILESTONES, MilestoneId, Roadmap, RoadmapParams,
     Sampling, Wall, length_cost,
 };
+
+/// The README's example, run as a doctest so that it stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

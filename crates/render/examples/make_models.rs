@@ -1,7 +1,7 @@
 //! Writes the shipped body-part and hold models to a folder (default `assets/models`).
 //!
 //! ```text
-//! cargo run -p render --example make_models -- assets/models
+//! cargo run -p stick-solo-render --example make_models -- assets/models
 //! ```
 
 use render::{Part, models};

@@ -48,6 +48,14 @@ pub enum RenderError {
         /// Height in pixels.
         height: u32,
     },
+    /// An image file cannot be read or written.
+    #[error("image {}: {message}", .path.display())]
+    ImageFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// The GPU reported an error while drawing or reading back.
     #[error("graphics device error: {0}")]
     Gpu(String),

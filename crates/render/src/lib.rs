@@ -24,6 +24,7 @@ mod camera;
 mod error;
 mod gpu;
 pub mod models;
+mod png_io;
 mod scene;
 
 pub use camera::Camera;
@@ -37,3 +38,8 @@ pub use scene::{DUST_PER_SLIP, DrawOptions, Frame, FrameCounts, Particles, WATER
 
 /// The `wgpu` this crate draws with (the version egui-wgpu uses).
 pub use wgpu;
+
+/// The README's example, run as a doctest so that it stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -19,7 +19,7 @@ fn every_shipped_model_loads_and_is_what_the_generator_writes() {
         let name = part.file_name().trim_end_matches(".glb");
         assert!(
             on_disk == models::write_glb(&models::generate(part), name),
-            "{} differs from the generator: run `cargo run -p render --example make_models`",
+            "{} differs from the generator: run `cargo run -p stick-solo-render --example make_models`",
             part.file_name()
         );
         let mesh = loaded.mesh(part);

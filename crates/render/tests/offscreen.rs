@@ -1,7 +1,7 @@
 //! Offscreen renders of shipped walls on whatever adapter there is (on CI: Mesa's
 //! lavapipe), checked by what must be in them and against reference images.
 //!
-//! `UPDATE_REFERENCE=1 cargo test -p render --test offscreen` rewrites the references.
+//! `UPDATE_REFERENCE=1 cargo test -p stick-solo-render --test offscreen` rewrites the references.
 
 #![allow(clippy::unwrap_used)]
 
@@ -222,30 +222,6 @@ fn reference(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn read_png(path: &Path) -> Image {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    buf.truncate(info.buffer_size());
-    Image {
-        width: info.width,
-        height: info.height,
-        rgba: buf,
-    }
-}
-
-fn write_png(path: &Path, image: &Image) {
-    let file = std::fs::File::create(path).unwrap();
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), image.width, image.height);
-    enc.set_color(png::ColorType::Rgba);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.write_header()
-        .unwrap()
-        .write_image_data(&image.rgba)
-        .unwrap();
-}
-
 /// The share of pixels where some channel differs by more than `tolerance`.
 fn differing(a: &Image, b: &Image, tolerance: u8) -> f64 {
     assert_eq!((a.width, a.height), (b.width, b.height));
@@ -303,18 +279,18 @@ fn renders_match_the_reference_images() {
         let image = shot(&mut off, &world, options);
         let path = reference(&file.replace(".ron", ".png"));
         if update || !path.exists() {
-            write_png(&path, &image);
+            image.save_png(&path).unwrap();
             assert!(
                 update,
                 "{}: no reference image yet; wrote one, check it in",
                 path.display()
             );
         }
-        let expected = read_png(&path);
+        let expected = Image::load_png(&path).unwrap();
         let share = differing(&image, &expected, 24);
         if share > 0.01 {
             let got = std::env::temp_dir().join(file.replace(".ron", "-got.png"));
-            write_png(&got, &image);
+            image.save_png(&got).unwrap();
             panic!(
                 "{file}: {:.2}% of pixels differ from {} (see {})",
                 share * 100.0,

@@ -90,7 +90,7 @@ fn save_shot(path: &std::path::Path, image: &egui::ColorImage) -> Result<PathBuf
         height: image.size[1] as u32,
         rgba,
     };
-    crate::shots::write_png(path, &img)?;
+    img.save_png(path).map_err(|e| e.to_string())?;
     Ok(path.to_path_buf())
 }
 
