@@ -1592,6 +1592,10 @@ impl Roadmap {
     /// Adds an obstacle: edges it touches are removed, and milestones it covers isolated
     /// (they stay, being the user's holds, and reconnect when it goes).
     ///
+    /// A covered milestone stays a vertex of the triangulation, so its neighbours do not
+    /// gain the Delaunay edges across it that a wall built without it would have: remove
+    /// it ([`Roadmap::remove_milestone`]) to get them.
+    ///
     /// # Errors
     /// The obstacle's validation error.
     pub fn add_obstacle(&mut self, obstacle: Obstacle) -> Result<(usize, Changes), PlannerError> {
