@@ -161,7 +161,9 @@ impl Body {
                     chain.set_angles(&bent)?;
                     let anatomy = anatomical_limits(role, leg.len());
                     chain.set_limits(&anatomy)?;
-                    let _ =
+                    // Where the foot is out of reach the leg stays stretched towards it,
+                    // which is the pose wanted; only an error counts.
+                    let _reach =
                         ik::Solver::Fabrik.solve(&mut chain, foot, &ik::SolveParams::default())?;
                     let end = chain.end_effector();
                     limbs.push(Limb {
@@ -287,7 +289,8 @@ fn arms(
         }
         let anatomy = anatomical_limits(role, arm.len());
         let mut chain = Chain::new(neck, arm, &angles)?.with_limits(&anatomy)?;
-        let _ = ik::Solver::Fabrik.solve(&mut chain, at, &ik::SolveParams::default())?;
+        // Out of reach, the arm stays stretched towards the hold; only an error counts.
+        let _reach = ik::Solver::Fabrik.solve(&mut chain, at, &ik::SolveParams::default())?;
         limbs.push(Limb {
             chain,
             grip: Some(Grip::Hold(hold)),

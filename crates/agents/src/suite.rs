@@ -275,22 +275,28 @@ impl SuiteReport {
         n
     }
 
-    /// A table of finish rates per body and per direction.
+    /// A table of finish rates per body and per direction (the report's `Display`).
     #[must_use]
     pub fn table(&self) -> String {
-        use std::fmt::Write;
+        self.to_string()
+    }
+}
+
+/// The finish rates per body and per direction, and the suite's totals.
+impl std::fmt::Display for SuiteReport {
+    fn fmt(&self, out: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut names: Vec<&str> = Vec::new();
         for r in &self.results {
             if !names.contains(&r.body) {
                 names.push(r.body);
             }
         }
-        let mut out = String::new();
-        let _ = write!(out, "{:<12}", "body");
+        write!(out, "{:<12}", "body")?;
         for d in Direction::ALL {
-            let _ = write!(out, " {:>11}", d.id());
+            write!(out, " {:>11}", d.id())?;
         }
-        let _ = writeln!(out, " {:>13}", "all");
+        write!(out, " {:>13}", "all")?;
+        writeln!(out)?;
         let cell = |(a, b): (usize, usize)| {
             if b == 0 {
                 "-".to_owned()
@@ -299,16 +305,16 @@ impl SuiteReport {
             }
         };
         for name in &names {
-            let _ = write!(out, "{name:<12}");
+            write!(out, "{name:<12}")?;
             for d in Direction::ALL {
-                let _ = write!(
+                write!(
                     out,
                     " {:>11}",
                     cell(self.rate(|r| r.body == *name && r.direction == d))
-                );
+                )?;
             }
             let (a, b) = self.rate(|r| r.body == *name);
-            let _ = writeln!(
+            write!(
                 out,
                 " {:>13}",
                 format!(
@@ -316,7 +322,8 @@ impl SuiteReport {
                     cell((a, b)),
                     100.0 * a as f32 / b.max(1) as f32
                 )
-            );
+            )?;
+            writeln!(out)?;
         }
         let touches: u32 = self.results.iter().map(|r| r.touches).sum();
         let longest = self
@@ -325,13 +332,14 @@ impl SuiteReport {
             .map(|r| r.longest_without_progress)
             .fold(0.0, f32::max);
         let aborted: u32 = self.results.iter().map(|r| r.aborted_moves).sum();
-        let _ = writeln!(
+        write!(
             out,
             "{} climbs, {touches} ticks touching an obstacle, {aborted} planned motions stopped short, at most {longest:.1} s without progress, {:.1} s wall clock",
             self.results.len(),
             self.wall_seconds
-        );
-        out
+        )?;
+        writeln!(out)?;
+        Ok(())
     }
 }
 

@@ -272,12 +272,24 @@ pub struct Agent {
     loosened: bool,
 }
 
+/// Checks what a climber's own planner said to an update (a block, an unblock, a move)
+/// made where the tick cannot return an error. A milestone that the wall's editor removed
+/// since has taken its edges with it, so there is nothing left to update; any other error
+/// means the planner was handed another roadmap, a bug.
+fn planner_updated(result: Result<(), planner::PlannerError>, what: &str) {
+    match result {
+        Ok(()) | Err(planner::PlannerError::UnknownMilestone(_)) => {}
+        Err(e) => debug_assert!(false, "{what}: {e}"),
+    }
+}
+
 impl Agent {
     /// Forgives the moves its body refused (they may go another way now) and counts the
     /// route repaired.
     fn forgive_refused(&mut self, roadmap: &Roadmap) {
         for (x, y) in std::mem::take(&mut self.refused) {
-            let _ = self.planner.unblock_edge(roadmap, x, y);
+            let unblocked = self.planner.unblock_edge(roadmap, x, y);
+            planner_updated(unblocked, "unblocking a refused move");
         }
         self.stats.replans += 1;
         self.since_progress = 0;
@@ -286,7 +298,8 @@ impl Agent {
     /// Forgives the holds it routed round because other climbers kept them.
     fn forgive_avoided(&mut self, roadmap: &Roadmap) {
         for h in std::mem::take(&mut self.avoided) {
-            let _ = self.planner.unblock(roadmap, h);
+            let unblocked = self.planner.unblock(roadmap, h);
+            planner_updated(unblocked, "unblocking an avoided hold");
         }
     }
 
@@ -1029,7 +1042,8 @@ impl World {
     /// finish. The first is the winner if it finished.
     #[must_use]
     pub fn standings(&self) -> Vec<usize> {
-        let goal = self.roadmap.position(self.finish).unwrap_or(Vec2::ZERO);
+        // Without a finish hold (an edit in progress) nobody is nearer than anybody.
+        let goal = self.roadmap.position(self.finish);
         let mut order: Vec<usize> = (0..self.agents.len()).collect();
         let key = |i: &usize| {
             let a = &self.agents[*i];
@@ -1037,7 +1051,7 @@ impl World {
                 .body
                 .limbs
                 .iter()
-                .map(|l| l.chain.end_effector().distance(goal))
+                .map(|l| goal.map_or(f32::INFINITY, |g| l.chain.end_effector().distance(g)))
                 .fold(f32::INFINITY, f32::min);
             (a.stats.finish_seconds.unwrap_or(f32::INFINITY), reach)
         };
@@ -1061,12 +1075,14 @@ impl World {
 
     /// Appends one line per limb with the time, agent, limb and every joint position.
     pub fn write_trace(&self, out: &mut String) {
-        use std::fmt::Write;
         for (i, a) in self.agents.iter().enumerate() {
             for (l, limb) in a.body.limbs.iter().enumerate() {
-                let _ = write!(out, "{} {i} {l}", self.ticks);
+                out.push_str(&[self.ticks.to_string(), i.to_string(), l.to_string()].join(" "));
                 for p in limb.chain.joint_positions() {
-                    let _ = write!(out, " {},{}", p.x, p.y);
+                    out.push(' ');
+                    out.push_str(&p.x.to_string());
+                    out.push(',');
+                    out.push_str(&p.y.to_string());
                 }
                 out.push('\n');
             }
@@ -1784,7 +1800,8 @@ impl World {
                     a.retries = 0;
                     a.loosened = false;
                 }
-                let _ = a.planner.move_to(&self.roadmap, h);
+                let moved = a.planner.move_to(&self.roadmap, h);
+                planner_updated(moved, "moving to the hold reached");
                 if h == finish {
                     a.phase = Phase::Done;
                     a.stats.finish_seconds = Some(self.ticks as f32 * TICK);
@@ -1816,7 +1833,8 @@ impl World {
             })
             .unwrap_or_default();
         a.known_slippery.push(hold);
-        let _ = a.planner.block(&self.roadmap, hold);
+        let blocked = a.planner.block(&self.roadmap, hold);
+        planner_updated(blocked, "blocking a slippery hold");
         a.stats.replans += 1;
         a.plan.clear();
         a.hop = None;
@@ -1883,7 +1901,8 @@ impl World {
     fn fall(&mut self, i: usize, remaining: Vec2, regrip: MilestoneId) {
         let a = &mut self.agents[i];
         let step = remaining.clamp_length_max(a.spec.tuning.fall_speed * TICK);
-        let _ = a.body.translate(step);
+        let moved = a.body.translate(step);
+        debug_assert!(moved.is_ok(), "a fall moves by a finite step: {moved:?}");
         let left = remaining - step;
         if left.length() > 1e-4 {
             a.phase = Phase::Fall {
@@ -1901,13 +1920,15 @@ impl World {
             Some(k) => a.body.limbs[k].chain.end_effector(),
             None => a.body.limbs[0].chain.base(),
         };
-        let _ = a.body.translate(p - anchor);
+        let moved = a.body.translate(p - anchor);
+        debug_assert!(moved.is_ok(), "a regrip moves by a finite step: {moved:?}");
         if let Some(k) = a.fall_anchor.take() {
             a.body.limbs[k].grip = Some(Grip::Hold(regrip));
         }
         a.at = regrip;
         a.since_progress = 0;
-        let _ = a.planner.move_to(&self.roadmap, regrip);
+        let moved = a.planner.move_to(&self.roadmap, regrip);
+        planner_updated(moved, "moving to the regripped hold");
         a.phase = Phase::Idle;
         if let Some(slot) = self.occupancy.get_mut(regrip.index()) {
             *slot = Some(i);
@@ -1944,8 +1965,10 @@ fn check_route(
     finish: MilestoneId,
 ) -> Result<(), AgentError> {
     let mut rng = Pcg64::seed_from_u64(0x0A11_0F7E);
-    let mut refused: Option<(f32, MilestoneId, MilestoneId, HopRefusal)> = None;
-    let goal = roadmap.position(finish).unwrap_or(Vec2::ZERO);
+    let mut refused: Option<(f32, Vec2, Vec2, HopRefusal)> = None;
+    let goal = roadmap
+        .position(finish)
+        .ok_or(planner::PlannerError::UnknownMilestone(finish))?;
     let found = roadmap.astar_lazy(start, finish, |a, b| {
         let (Some(pa), Some(pb)) = (roadmap.position(a), roadmap.position(b)) else {
             return false;
@@ -1956,7 +1979,7 @@ fn check_route(
         if let Err(reason) = verdict {
             let d = pb.distance(goal);
             if refused.is_none_or(|r| d < r.0) {
-                refused = Some((d, a, b, reason));
+                refused = Some((d, pa, pb, reason));
             }
         }
         verdict.is_ok()
@@ -1964,16 +1987,10 @@ fn check_route(
     if found.is_some() {
         return Ok(());
     }
-    let p = |m: MilestoneId| roadmap.position(m).unwrap_or(Vec2::ZERO);
     Err(AgentError::Invalid(match refused {
         Some((_, a, b, reason)) => format!(
             "agent '{}': no route its body can climb from {:?} to the finish; the move nearest the finish it cannot make is ({:.1}, {:.1}) to ({:.1}, {:.1}): {reason}",
-            spec.name,
-            spec.start,
-            p(a).x,
-            p(a).y,
-            p(b).x,
-            p(b).y
+            spec.name, spec.start, a.x, a.y, b.x, b.y
         ),
         None => format!(
             "agent '{}': no route from its start hold {:?} to the finish hold",

@@ -8,40 +8,57 @@ use proptest::prelude::*;
 /// A generated wall with its climbers replaced and its settings and names varied.
 fn scenario() -> impl Strategy<Value = Scenario> {
     (
-        (0..WallKind::ALL.len(), 0..Direction::ALL.len(), any::<u64>(), 10.0f32..16.0),
+        (
+            0..WallKind::ALL.len(),
+            0..Direction::ALL.len(),
+            any::<u64>(),
+            10.0f32..16.0,
+        ),
         prop::collection::vec(0..BodySpec::KINDS.len(), 1..4),
         // Names and descriptions with quotes, backslashes, newlines and non-ASCII text.
         "[a-zA-Z0-9 \"\\\\\n\t'é🧗]{0,24}",
         "[a-zA-Z0-9 \"\\\\\n\t'é🧗]{0,40}",
-        (0.0f32..1.0, 0.0f32..1.0, -3.2f32..3.2, 0.0f32..1.0, any::<bool>()),
+        (
+            0.0f32..1.0,
+            0.0f32..1.0,
+            -3.2f32..3.2,
+            0.0f32..1.0,
+            any::<bool>(),
+        ),
     )
-        .prop_map(|((kind, direction, seed, reach), bodies, name, description, settings)| {
-            let params = WallParams {
-                kind: WallKind::ALL[kind],
-                direction: Direction::ALL[direction],
-                seed,
-                reach,
-            };
-            let mut s = generate(&params).expect("the generator makes a valid wall");
-            let template = s.agents[0].clone();
-            s.agents = bodies
-                .iter()
-                .enumerate()
-                .map(|(i, &b)| {
-                    let mut a = template.clone();
-                    a.name = format!("{name} {i}");
-                    a.body = BodySpec::example(BodySpec::KINDS[b]).expect("a shipped kind");
-                    a
-                })
-                .collect();
-            s.name = name;
-            s.description = description;
-            let (slip, strength, direction, gusts, exclusive) = settings;
-            s.slip_probability = slip;
-            s.wind = WindSpec { strength, direction, gusts };
-            s.exclusive_holds = exclusive;
-            s
-        })
+        .prop_map(
+            |((kind, direction, seed, reach), bodies, name, description, settings)| {
+                let params = WallParams {
+                    kind: WallKind::ALL[kind],
+                    direction: Direction::ALL[direction],
+                    seed,
+                    reach,
+                };
+                let mut s = generate(&params).expect("the generator makes a valid wall");
+                let template = s.agents[0].clone();
+                s.agents = bodies
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &b)| {
+                        let mut a = template.clone();
+                        a.name = format!("{name} {i}");
+                        a.body = BodySpec::example(BodySpec::KINDS[b]).expect("a shipped kind");
+                        a
+                    })
+                    .collect();
+                s.name = name;
+                s.description = description;
+                let (slip, strength, direction, gusts, exclusive) = settings;
+                s.slip_probability = slip;
+                s.wind = WindSpec {
+                    strength,
+                    direction,
+                    gusts,
+                };
+                s.exclusive_holds = exclusive;
+                s
+            },
+        )
 }
 
 proptest! {

@@ -290,6 +290,8 @@ impl DStarLite {
         self.nodes.resize(n, Node::default());
         for (i, node) in self.nodes.iter_mut().enumerate() {
             *node = Node {
+                // A removed id's node has no edges, so the search never reaches it and
+                // its position is never read.
                 pos: roadmap
                     .position(MilestoneId(i as u32))
                     .unwrap_or(Vec2::ZERO),

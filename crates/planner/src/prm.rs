@@ -1663,14 +1663,13 @@ impl Roadmap {
         let (lo, hi) = old.bounds();
         let ids: Vec<MilestoneId> = self.milestones().collect();
         for &a in &ids {
-            if self.is_covered(a) {
-                let p = self.position(a).unwrap_or(Vec2::ZERO);
-                if self.obstacles.containing(p).is_none() {
-                    if let Some(s) = self.slots[a.index()].as_mut() {
-                        s.inside_obstacle = false;
-                    }
-                    changes.milestones.push(a);
+            if let Some(p) = self.position(a).filter(|_| self.is_covered(a))
+                && self.obstacles.containing(p).is_none()
+            {
+                if let Some(s) = self.slots[a.index()].as_mut() {
+                    s.inside_obstacle = false;
                 }
+                changes.milestones.push(a);
             }
         }
         let pad = Vec2::splat(self.params.max_edge);
@@ -1682,10 +1681,9 @@ impl Roadmap {
                 (a.data().id, b.data().id)
             })
             .filter(|&(a, b)| {
-                let (pa, pb) = (
-                    self.position(a).unwrap_or(Vec2::ZERO),
-                    self.position(b).unwrap_or(Vec2::ZERO),
-                );
+                let (Some(pa), Some(pb)) = (self.position(a), self.position(b)) else {
+                    return false;
+                };
                 let (elo, ehi) = (pa.min(pb), pa.max(pb));
                 elo.cmple(hi + pad).all() && ehi.cmpge(lo - pad).all()
             })

@@ -231,7 +231,8 @@ impl World {
             self.replan_each(|a, roadmap, finish| {
                 a.planner = planner::DStarLite::new(roadmap, a.at, finish)?;
                 for &s in &a.known_slippery {
-                    let _ = a.planner.block(roadmap, s);
+                    let blocked = a.planner.block(roadmap, s);
+                    super::planner_updated(blocked, "blocking a known slippery hold");
                 }
                 a.refused.clear();
                 if !roadmap.connected(a.at, finish) {
