@@ -354,6 +354,17 @@ mod x86 {
         };
     }
 
+    /// The comparisons of the AVX2 token, one `vcmpps` predicate each.
+    macro_rules! avx_compares {
+        ($($name:ident $predicate:ident,)*) => {$(
+            #[inline(always)]
+            fn $name(self, a: F, b: F) -> M {
+                // SAFETY: as in `vectorize` (AVX2 implies AVX).
+                unsafe { avx::compare::<{ std::arch::x86_64::$predicate }>(a, b) }
+            }
+        )*};
+    }
+
     impl Simd for Avx2 {
         #[inline(always)]
         fn vectorize<R>(self, f: impl FnOnce() -> R) -> R {
@@ -373,44 +384,17 @@ mod x86 {
         }
 
         // AVX's `vcmpps` and `vblendvps`, whose masks stay full-width (see `lanes::avx`).
-        #[inline(always)]
-        fn lt(self, a: F, b: F) -> M {
-            use std::arch::x86_64::_CMP_LT_OQ;
-            // SAFETY: as in `vectorize` (AVX2 implies AVX).
-            unsafe { avx::compare::<_CMP_LT_OQ>(a, b) }
-        }
-
-        #[inline(always)]
-        fn le(self, a: F, b: F) -> M {
-            use std::arch::x86_64::_CMP_LE_OQ;
-            // SAFETY: as in `lt`.
-            unsafe { avx::compare::<_CMP_LE_OQ>(a, b) }
-        }
-
-        #[inline(always)]
-        fn gt(self, a: F, b: F) -> M {
-            use std::arch::x86_64::_CMP_GT_OQ;
-            // SAFETY: as in `lt`.
-            unsafe { avx::compare::<_CMP_GT_OQ>(a, b) }
-        }
-
-        #[inline(always)]
-        fn ge(self, a: F, b: F) -> M {
-            use std::arch::x86_64::_CMP_GE_OQ;
-            // SAFETY: as in `lt`.
-            unsafe { avx::compare::<_CMP_GE_OQ>(a, b) }
-        }
-
-        #[inline(always)]
-        fn eq(self, a: F, b: F) -> M {
-            use std::arch::x86_64::_CMP_EQ_OQ;
-            // SAFETY: as in `lt`.
-            unsafe { avx::compare::<_CMP_EQ_OQ>(a, b) }
+        avx_compares! {
+            lt _CMP_LT_OQ,
+            le _CMP_LE_OQ,
+            gt _CMP_GT_OQ,
+            ge _CMP_GE_OQ,
+            eq _CMP_EQ_OQ,
         }
 
         #[inline(always)]
         fn select(self, m: M, a: F, b: F) -> F {
-            // SAFETY: as in `lt`.
+            // SAFETY: as in `vectorize` (AVX2 implies AVX).
             unsafe { avx::blend(m, a, b) }
         }
 
