@@ -295,8 +295,7 @@ impl std::fmt::Display for SuiteReport {
         for d in Direction::ALL {
             write!(out, " {:>11}", d.id())?;
         }
-        write!(out, " {:>13}", "all")?;
-        writeln!(out)?;
+        writeln!(out, " {:>13}", "all")?;
         let cell = |(a, b): (usize, usize)| {
             if b == 0 {
                 "-".to_owned()
@@ -314,7 +313,7 @@ impl std::fmt::Display for SuiteReport {
                 )?;
             }
             let (a, b) = self.rate(|r| r.body == *name);
-            write!(
+            writeln!(
                 out,
                 " {:>13}",
                 format!(
@@ -323,7 +322,6 @@ impl std::fmt::Display for SuiteReport {
                     100.0 * a as f32 / b.max(1) as f32
                 )
             )?;
-            writeln!(out)?;
         }
         let touches: u32 = self.results.iter().map(|r| r.touches).sum();
         let longest = self
@@ -332,14 +330,12 @@ impl std::fmt::Display for SuiteReport {
             .map(|r| r.longest_without_progress)
             .fold(0.0, f32::max);
         let aborted: u32 = self.results.iter().map(|r| r.aborted_moves).sum();
-        write!(
+        writeln!(
             out,
             "{} climbs, {touches} ticks touching an obstacle, {aborted} planned motions stopped short, at most {longest:.1} s without progress, {:.1} s wall clock",
             self.results.len(),
             self.wall_seconds
-        )?;
-        writeln!(out)?;
-        Ok(())
+        )
     }
 }
 
