@@ -492,25 +492,25 @@ pub(crate) fn inner_reach(lengths: &[f32]) -> f32 {
 /// Forward kinematics relative to the base: `out` gets `n + 1` points starting at zero.
 pub(crate) fn fk_local(lengths: &[f32], angles: &[f32], out: &mut Vec<Vec2>) {
     out.clear();
-    let mut p = Vec2::ZERO;
-    let mut phi = 0.0_f32;
-    out.push(p);
-    for (&l, &a) in lengths.iter().zip(angles) {
-        phi += a;
-        let (s, c) = phi.sin_cos();
-        p += l * Vec2::new(c, s);
-        out.push(p);
-    }
+    out.push(Vec2::ZERO);
+    out.extend(link_ends(lengths, angles));
 }
 
 /// The free end relative to the base.
 pub(crate) fn end_local(lengths: &[f32], angles: &[f32]) -> Vec2 {
+    link_ends(lengths, angles).fold(Vec2::ZERO, |_, end| end)
+}
+
+/// The end of each link relative to the base. A scalar chain holds angles, so each link's
+/// direction comes from one `sin_cos` of its absolute angle (the batch holds rotations and
+/// composes them with [`crate::maths::rotate`]).
+fn link_ends<'a>(lengths: &'a [f32], angles: &'a [f32]) -> impl Iterator<Item = Vec2> + 'a {
     let mut p = Vec2::ZERO;
     let mut phi = 0.0_f32;
-    for (&l, &a) in lengths.iter().zip(angles) {
+    lengths.iter().zip(angles).map(move |(&l, &a)| {
         phi += a;
         let (s, c) = phi.sin_cos();
         p += l * Vec2::new(c, s);
-    }
-    p
+        p
+    })
 }

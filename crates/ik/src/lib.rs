@@ -41,6 +41,7 @@
 pub mod batch;
 mod chain;
 mod error;
+mod maths;
 pub mod solvers;
 
 pub use chain::{Chain, JointLimit, wrap_angle};

@@ -41,6 +41,7 @@ use crate::batch::Layout;
 use crate::batch::kernel::Arcs;
 use crate::batch::lanes::{C, F, WIDTH};
 use crate::batch::simd::{Avx2, Avx512, Simd};
+use crate::maths::{AIM_AHEAD, Gram, Masks, Real, ratio_or_zero, rotate};
 
 /// A token whose instruction set has registers of [`LANES`](Self::LANES) floats, and the
 /// register operations the grouped kernels are built on, each one instruction or a few.
@@ -274,6 +275,55 @@ impl<W: Wide> V<W> {
     }
 }
 
+// The shared formulas of `crate::maths` on one group's lanes.
+impl<W: Wide> std::ops::Add for V<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        V::add(self, o)
+    }
+}
+
+impl<W: Wide> std::ops::Mul for V<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        V::mul(self, o)
+    }
+}
+
+impl<W: Wide> Real for V<W> {
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        V::div(self, o)
+    }
+    #[inline(always)]
+    fn madd(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, b)
+    }
+    #[inline(always)]
+    fn msub(self, a: Self, b: Self) -> Self {
+        self.mul_sub(a, b)
+    }
+}
+
+impl<W: Wide> Masks<V<W>> for W {
+    type M = V<W>;
+    #[inline(always)]
+    fn splat(self, x: f32) -> V<W> {
+        V::splat(self, x)
+    }
+    #[inline(always)]
+    fn gt(self, a: V<W>, b: V<W>) -> V<W> {
+        a.gt(b)
+    }
+    /// A comparison's mask clears every bit of the lanes it does not hold.
+    #[inline(always)]
+    fn zero_unless(self, m: V<W>, x: V<W>) -> V<W> {
+        m.and(x)
+    }
+}
+
 impl<W: Wide> Vc<W> {
     #[inline(always)]
     fn get(simd: W, c: &C, g: usize) -> Self {
@@ -342,10 +392,8 @@ impl<W: Wide> Vc<W> {
     /// `self · o`, as the generic `C::mul`.
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
-        Self {
-            re: self.re.mul_sub(o.re, self.im.mul(o.im)),
-            im: self.re.mul_add(o.im, self.im.mul(o.re)),
-        }
+        let (re, im) = rotate((self.re, self.im), (o.re, o.im));
+        Self { re, im }
     }
 
     /// `self · conj(o)`, as the generic `C::mul_conj`.
@@ -887,7 +935,7 @@ impl Damping {
         let always_regular = regular.all();
         Self {
             lambda_sq,
-            reach_cap: F::splat(0.25) * reach,
+            reach_cap: F::splat(AIM_AHEAD) * reach,
             always_regular,
         }
     }
@@ -1020,19 +1068,15 @@ pub(crate) fn jacobian_step<W: Wide, const CAP: usize, const G: usize>(
                 let shorten = V::get(simd, &damping.reach_cap, g)
                     .mul(e_sq.rsqrt())
                     .min(V::splat(simd, 1.0));
-                let (mut a, mut bb, mut c) = (lambda_sq, zero, lambda_sq);
+                let mut gram = Gram::damped(lambda_sq, zero);
                 for col in &w.cols[..n] {
                     let col = Vc::get(simd, col, g);
-                    a = col.re.mul_add(col.re, a);
-                    bb = col.re.mul_add(col.im, bb);
-                    c = col.im.mul_add(col.im, c);
+                    gram.add_column(col.re, col.im);
                 }
-                let det = a.mul_sub(c, bb.mul(bb));
+                let det = gram.det();
                 // (JJᵀ + λ²I)⁻¹ e is `towards / det`.
-                let towards = Vc {
-                    re: c.mul_sub(e.re, bb.mul(e.im)),
-                    im: a.mul_sub(e.im, bb.mul(e.re)),
-                };
+                let (re, im) = gram.adjugate_times(e.re, e.im);
+                let towards = Vc { re, im };
                 for (d, col) in d.iter_mut().zip(&w.cols[..n]) {
                     *d = Vc::get(simd, col, g).dot(towards);
                 }
@@ -1040,10 +1084,7 @@ pub(crate) fn jacobian_step<W: Wide, const CAP: usize, const G: usize>(
                 if damping.always_regular {
                     coef
                 } else {
-                    let trace = a.add(c);
-                    // The generic test also asks for a finite determinant, which this one
-                    // implies: it is at most trace²/4, and an infinite trace fails it.
-                    let regular = det.gt(V::splat(simd, 1e-7).mul(trace).mul(trace));
+                    let regular = gram.regular(simd, det);
                     if regular.all() {
                         coef
                     } else {
@@ -1109,11 +1150,7 @@ fn transpose_group<W: Wide, const CAP: usize>(
         *step = V::get(simd, dots, g);
         jjte = Vc::get(simd, col, g).scale_add(*step, jjte);
     }
-    let denom = jjte.norm_sq();
-    // Zero where `JJᵀe` vanishes: the comparison's mask clears every bit of those lanes.
-    denom
-        .gt(V::splat(simd, f32::MIN_POSITIVE))
-        .and(e.dot(jjte).div(denom))
+    ratio_or_zero(simd, e.dot(jjte), jjte.norm_sq())
 }
 
 /// The generic `two_link_lanes` (the closed form on compact two-link blocks, see
@@ -1277,7 +1314,7 @@ mod tests {
                         }
                         let (det, trace) = (a * c - b * b, a + c);
                         assert!(
-                            det.is_finite() && det > 1e-7 * trace * trace,
+                            det.is_finite() && det > crate::maths::SINGULAR * trace * trace,
                             "{n} links, case {case}: det {det}, trace {trace}"
                         );
                     }

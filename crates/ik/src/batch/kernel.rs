@@ -21,6 +21,7 @@ use super::lanes::{C, F, M, WIDTH, atan2, cos_sin, cos_sin_small};
 #[cfg(target_arch = "x86_64")]
 use super::simd::{Avx2, Avx512};
 use super::simd::{Portable, Simd};
+use crate::maths::{AIM_AHEAD, Gram, HALVINGS, ON_LIMIT, PATTERN_REACH, ratio_or_zero};
 use crate::solvers::{Links, drive};
 use crate::{JointLimit, SolveParams, Solver};
 
@@ -428,32 +429,33 @@ impl<'a, S: Simd, const CAP: usize> Block<'a, S, CAP> {
     /// The free end (forward kinematics with rotations: no trigonometry).
     #[inline(always)]
     fn end(&self, r: &[C; CAP]) -> C {
+        self.walk(r, |_, _, _| {})
+    }
+
+    /// Forward kinematics with rotations: calls `visit(j, start of link j, its direction)`
+    /// for each link and returns the free end.
+    #[inline(always)]
+    fn walk(&self, r: &[C; CAP], mut visit: impl FnMut(usize, C, C)) -> C {
         // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
-        let mut u = r[0];
-        let mut p = u.scale(self.length(0));
+        let mut dir = r[0];
+        visit(0, C::new(F::ZERO, F::ZERO), dir);
+        let mut pos = dir.scale(self.length(0));
         for (j, &rj) in r.iter().enumerate().take(self.links()).skip(1) {
-            u = u.mul(rj);
-            p = u.scale_add(self.length(j), p);
+            dir = dir.mul(rj);
+            visit(j, pos, dir);
+            pos = dir.scale_add(self.length(j), pos);
         }
-        p
+        pos
     }
 
     /// Joint positions `p[0..n]` (the base is the origin), each link's absolute direction,
     /// and the free end.
     #[inline(always)]
     pub(crate) fn fk(&self, r: &[C; CAP], p: &mut [C; CAP], u: &mut [C; CAP]) -> C {
-        // The first link's direction is its rotation (1 · r₀ = r₀ exactly).
-        let mut dir = r[0];
-        p[0] = C::new(F::ZERO, F::ZERO);
-        u[0] = dir;
-        let mut pos = dir.scale(self.length(0));
-        for j in 1..self.links() {
-            p[j] = pos;
-            dir = dir.mul(r[j]);
+        self.walk(r, |j, start, dir| {
+            p[j] = start;
             u[j] = dir;
-            pos = dir.scale_add(self.length(j), pos);
-        }
-        pos
+        })
     }
 
     /// The scalar `jacobian`: columns `ẑ × (end - pᵢ)`, zeroed for joints on a limit that
@@ -473,8 +475,8 @@ impl<'a, S: Simd, const CAP: usize> Block<'a, S, CAP> {
             dots[j] = g;
             cols[j] = if self.arcs[j].limited {
                 let (lo, hi) = self.ends(j);
-                let near = F::splat(1e-6);
-                // |sin(max - a)| <= 1e-6 with cos(max - a) > 0: a >= max - 1e-6 (a is in the arc).
+                let near = F::splat(ON_LIMIT);
+                // |sin(max - a)| <= ε with cos(max - a) > 0: a >= max - ε (a is in the arc).
                 let at_max = simd
                     .le(r[j].cross(hi).abs(), near)
                     .and(simd.gt(r[j].dot(hi), F::ZERO));
@@ -499,7 +501,7 @@ impl<'a, S: Simd, const CAP: usize> Block<'a, S, CAP> {
 
     /// The scalar `apply_step`: turns every joint by `step[j]` (scaled so none turns more
     /// than `max_step`), halving the step until the free end comes closer to `aim` than
-    /// `error`, at most 8 times. Lanes not in `pending` are left alone. Returns the lanes
+    /// `error`, at most [`HALVINGS`] times. Lanes not in `pending` are left alone. Returns the lanes
     /// that moved, the new pose and its free end (the old `end` where nothing moved).
     fn apply_step(
         &self,
@@ -521,7 +523,7 @@ impl<'a, S: Simd, const CAP: usize> Block<'a, S, CAP> {
                 let mut out = *r;
                 let mut out_end = end;
                 let mut moved = M::FALSE;
-                for _ in 0..8 {
+                for _ in 0..HALVINGS {
                     if !pending.any() {
                         break;
                     }
@@ -1132,12 +1134,7 @@ fn transpose_step<S: Simd, const CAP: usize>(
     for j in 0..n {
         jjte = cols[j].scale_add(step[j], jjte);
     }
-    let denom = jjte.norm_sq();
-    let alpha = simd.select(
-        simd.gt(denom, F::splat(f32::MIN_POSITIVE)),
-        e.dot(jjte).div(denom),
-        F::ZERO,
-    );
+    let alpha = ratio_or_zero(simd, e.dot(jjte), jjte.norm_sq());
     for s in step.iter_mut().take(n) {
         *s = alpha * *s;
     }
@@ -1179,29 +1176,23 @@ fn plain_jacobian<S: Simd, const CAP: usize>(
     let mut dots = [F::ZERO; CAP];
     let (e, _) = b.jacobian(r, aim, &mut cols, &mut dots);
     let step = if let Some(lambda_sq) = lambda_sq {
-        let cap = F::splat(0.25) * b.reach();
+        let cap = F::splat(AIM_AHEAD) * b.reach();
         let len_sq = e.norm_sq();
         let e_aim = simd.select_c(
             simd.gt(len_sq, cap * cap),
             e.scale(cap * simd.rsqrt(len_sq)),
             e,
         );
-        let (mut a, mut bb, mut c) = (lambda_sq, F::ZERO, lambda_sq);
+        let mut gram = Gram::damped(lambda_sq, F::ZERO);
         for col in cols.iter().take(n) {
-            a = col.re.mul_add(col.re, a);
-            bb = col.re.mul_add(col.im, bb);
-            c = col.im.mul_add(col.im, c);
+            gram.add_column(col.re, col.im);
         }
-        let det = a.mul_add(c, -(bb * bb));
-        let trace = a + c;
-        let regular = simd
-            .lt(det.abs(), F::splat(f32::INFINITY))
-            .and(simd.gt(det, F::splat(1e-7) * trace * trace));
+        let det = gram.det();
+        let regular = gram.regular(simd, det);
+        // One divide, two products: (JJᵀ + λ²I)⁻¹ e.
         let inv_det = F::ONE.div(det);
-        let w = C::new(
-            c.mul_add(e_aim.re, -(bb * e_aim.im)) * inv_det,
-            a.mul_add(e_aim.im, -(bb * e_aim.re)) * inv_det,
-        );
+        let (wx, wy) = gram.adjugate_times(e_aim.re, e_aim.im);
+        let w = C::new(wx * inv_det, wy * inv_det);
         let mut step = [F::ZERO; CAP];
         for j in 0..n {
             step[j] = cols[j].dot(w);
@@ -1348,10 +1339,14 @@ fn pattern_move<S: Simd, const CAP: usize>(
             if !ok.any() {
                 return;
             }
-            let mut alpha = e.dot(jd).div(denom).max(F::ZERO).min(F::splat(100.0));
+            let mut alpha = e
+                .dot(jd)
+                .div(denom)
+                .max(F::ZERO)
+                .min(F::splat(PATTERN_REACH));
             let mut pending = ok;
             let saved = *r;
-            for _ in 0..8 {
+            for _ in 0..HALVINGS {
                 pending = pending.and(simd.gt(alpha, F::ZERO));
                 if !pending.any() {
                     break;
@@ -1397,11 +1392,7 @@ fn jacobian_transpose<S: Simd, const CAP: usize>(
                 num += g[j] * (g[j] - h.gradient[j]);
                 den += h.gradient[j] * h.gradient[j];
             }
-            let beta = simd.select(
-                simd.gt(den, F::splat(f32::MIN_POSITIVE)),
-                num.div(den).max(F::ZERO),
-                F::ZERO,
-            );
+            let beta = ratio_or_zero(simd, num, den).max(F::ZERO);
             let beta = simd.select(fresh, F::ZERO, beta);
             let restart = simd.eq(beta, F::ZERO);
             let mut direction = [F::ZERO; CAP];
@@ -1411,12 +1402,7 @@ fn jacobian_transpose<S: Simd, const CAP: usize>(
                 jd = cols[j].scale_add(direction[j], jd);
             }
             let steps = simd.select(restart, F::ZERO, h.steps) + F::ONE;
-            let denom = jd.norm_sq();
-            let alpha = simd.select(
-                simd.gt(denom, F::splat(f32::MIN_POSITIVE)),
-                e.dot(jd).div(denom),
-                F::ZERO,
-            );
+            let alpha = ratio_or_zero(simd, e.dot(jd), jd.norm_sq());
             let mut step = [F::ZERO; CAP];
             for j in 0..n {
                 step[j] = alpha * direction[j];
@@ -1467,8 +1453,7 @@ fn dls<S: Simd, const CAP: usize>(
             let error = e.norm_sq().sqrt();
             let max_step = F::splat(params.max_step);
             let pseudo = solver == Solver::PseudoInverse;
-            // Aim at most a quarter of the reach ahead.
-            let cap = F::splat(0.25) * d.reach;
+            let cap = F::splat(AIM_AHEAD) * d.reach;
             let len_sq = e.norm_sq();
             let e_aim = simd.select_c(
                 simd.gt(len_sq, cap * cap),
@@ -1482,20 +1467,14 @@ fn dls<S: Simd, const CAP: usize>(
                 lambda * lambda
             };
             // Jᵀ (JJᵀ + λ²I)⁻¹ e, with the 2x2 inverse in closed form.
-            let (mut a, mut bb, mut c) = (lambda_sq, F::ZERO, lambda_sq);
+            let mut gram = Gram::damped(lambda_sq, F::ZERO);
             for col in cols.iter().take(n) {
-                a += col.re * col.re;
-                bb += col.re * col.im;
-                c += col.im * col.im;
+                gram.add_column(col.re, col.im);
             }
-            let det = a * c - bb * bb;
-            let trace = a + c;
-            let finite = simd.lt(det.abs(), F::splat(f32::INFINITY));
-            let regular = finite.and(simd.gt(det, F::splat(1e-7) * trace * trace));
-            let w = C::new(
-                (c * e_aim.re - bb * e_aim.im).div(det),
-                (a * e_aim.im - bb * e_aim.re).div(det),
-            );
+            let det = gram.det();
+            let regular = gram.regular(simd, det);
+            let (wx, wy) = gram.adjugate_times(e_aim.re, e_aim.im);
+            let w = C::new(wx.div(det), wy.div(det));
             let mut step = [F::ZERO; CAP];
             for j in 0..n {
                 step[j] = cols[j].dot(w);
@@ -1673,7 +1652,7 @@ fn closed_form<S: Simd, const CAP: usize>(
 /// How a block's lanes limit one joint, read once per block so that the kernels test only
 /// what the block needs.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub(super) struct Arcs {
+pub(crate) struct Arcs {
     /// Some lane limits the joint.
     pub(super) limited: bool,
     /// Every lane limits it to an arc of at most π (mode 1): inside is after the lower end

@@ -16,6 +16,8 @@
 
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
+use crate::maths::{Real, rotate};
+
 /// Comparisons and blends as loops over the lanes: any target compiles them. The kernels
 /// reach them through their token's methods (see `batch::simd`), whose AVX2 token has
 /// its own (see [`avx`]).
@@ -184,6 +186,21 @@ impl F {
     }
 }
 
+impl Real for F {
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        F::div(self, o)
+    }
+    #[inline(always)]
+    fn madd(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, b)
+    }
+    #[inline(always)]
+    fn msub(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, -b)
+    }
+}
+
 impl Add for F {
     type Output = Self;
     #[inline(always)]
@@ -293,10 +310,8 @@ impl C {
     /// `self · other`: rotation by both.
     #[inline(always)]
     pub fn mul(self, o: Self) -> Self {
-        Self {
-            re: self.re.mul_add(o.re, -(self.im * o.im)),
-            im: self.re.mul_add(o.im, self.im * o.re),
-        }
+        let (re, im) = rotate((self.re, self.im), (o.re, o.im));
+        Self { re, im }
     }
 
     /// `self · conj(other)`: the rotation from `other` to `self`.

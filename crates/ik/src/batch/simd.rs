@@ -20,6 +20,7 @@ use std::fmt::Debug;
 use super::kernel::{self, Ahead, Block};
 use super::lanes::{C, F, M, generic};
 use crate::SolveParams;
+use crate::maths::Masks;
 
 /// An instruction set the batch kernels run on, as a token (see the module).
 pub(crate) trait Simd: Copy + Debug + Eq + Send + Sync + 'static {
@@ -153,6 +154,23 @@ pub(crate) trait Simd: Copy + Debug + Eq + Send + Sync + 'static {
         u: &mut [C; CAP],
     ) {
         b.fk(r, p, u);
+    }
+}
+
+// The shared formulas of `crate::maths` take a token for their comparisons and selects.
+impl<S: Simd> Masks<F> for S {
+    type M = M;
+    #[inline(always)]
+    fn splat(self, x: f32) -> F {
+        F::splat(x)
+    }
+    #[inline(always)]
+    fn gt(self, a: F, b: F) -> M {
+        Simd::gt(self, a, b)
+    }
+    #[inline(always)]
+    fn zero_unless(self, m: M, x: F) -> F {
+        self.select(m, x, F::ZERO)
     }
 }
 

@@ -18,6 +18,7 @@ use glam::Vec2;
 
 use super::{Links, Scratch, jacobian};
 use crate::chain::{constrain, end_local, fk_local, joint_delta};
+use crate::maths::{HALVINGS, PATTERN_REACH};
 
 /// One CCD sweep, and after every second sweep a pattern move.
 pub(crate) fn iterate(links: Links<'_>, angles: &mut [f32], target: Vec2, scratch: &mut Scratch) {
@@ -81,14 +82,11 @@ fn pattern_move(links: Links<'_>, angles: &mut [f32], target: Vec2, scratch: &mu
         .sum();
     let denom = jd.length_squared();
     if denom > f32::MIN_POSITIVE {
-        // Slow zigzags shrink the error by a ratio near 1 per sweep, so the best
-        // extrapolation can be many times the last change: allow up to 100x, and halve it
-        // until it helps.
-        let mut alpha = (e.dot(jd) / denom).clamp(0.0, 100.0);
+        let mut alpha = (e.dot(jd) / denom).clamp(0.0, PATTERN_REACH);
         scratch.saved.clear();
         scratch.saved.extend_from_slice(angles);
         let mut improved = false;
-        for _ in 0..8 {
+        for _ in 0..HALVINGS {
             if alpha <= 0.0 {
                 break;
             }

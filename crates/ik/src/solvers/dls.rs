@@ -16,7 +16,7 @@
 
 use glam::Vec2;
 
-use super::{Links, Scratch, SolveParams, apply_step, damped_step, jacobian, transpose_step};
+use super::{Links, Scratch, SolveParams, aimed_error, apply_step, damped_step, transpose_step};
 
 /// One damped-least-squares update.
 pub(crate) fn iterate(
@@ -26,10 +26,7 @@ pub(crate) fn iterate(
     params: &SolveParams,
     scratch: &mut Scratch,
 ) {
-    let e = jacobian(links, angles, target, scratch);
-    // Aim at most a quarter of the reach ahead (Buss and Kim's target clamping): the
-    // linearisation only holds near the current pose.
-    let e_aim = e.clamp_length_max(0.25 * links.reach());
+    let (e, e_aim) = aimed_error(links, angles, target, scratch);
     let lambda = params.damping * links.reach();
     // Near a singularity the Gauss-Newton step may not reduce the error at all (it asks
     // for motion the chain cannot make); the transpose step always can.

@@ -25,6 +25,8 @@
 
 use glam::Vec2;
 
+use crate::maths::{Scalar, ratio_or_zero};
+
 use super::{Links, Scratch, SolveParams, apply_step, jacobian};
 
 /// One Jacobian-transpose update.
@@ -52,11 +54,7 @@ pub(crate) fn iterate(
             num += g * (g - old);
             den += old * old;
         }
-        if den > f32::MIN_POSITIVE {
-            (num / den).max(0.0)
-        } else {
-            0.0
-        }
+        ratio_or_zero(Scalar, num, den).max(0.0)
     };
     if beta == 0.0 {
         scratch.direction.clone_from(&scratch.step);
@@ -75,12 +73,7 @@ pub(crate) fn iterate(
         .zip(&scratch.direction)
         .map(|(c, d)| *c * *d)
         .sum();
-    let denom = jd.length_squared();
-    let alpha = if denom > f32::MIN_POSITIVE {
-        e.dot(jd) / denom
-    } else {
-        0.0
-    };
+    let alpha = ratio_or_zero(Scalar, e.dot(jd), jd.length_squared());
     scratch.step.clear();
     scratch
         .step

@@ -8,6 +8,7 @@
 use glam::Vec2;
 
 use crate::chain::{end_local, fk_local, inner_reach, validate_point};
+use crate::maths::{AIM_AHEAD, Gram, HALVINGS, ON_LIMIT, Scalar, ratio_or_zero};
 use crate::{Chain, IkError, JointLimit};
 
 pub mod ccd;
@@ -552,7 +553,7 @@ fn plain_iteration(
             } else {
                 (params.damping * reach).powi(2)
             };
-            if !damped_step(e.clamp_length_max(0.25 * reach), lambda_sq, scratch) {
+            if !damped_step(e.clamp_length_max(AIM_AHEAD * reach), lambda_sq, scratch) {
                 transpose_step(e, scratch);
             }
             apply_plain_step(links, angles, params.max_step, scratch);
@@ -625,7 +626,7 @@ pub(crate) fn jacobian(
         let column = (end - scratch.positions[i]).perp();
         let blocked = l.is_some_and(|limit| {
             let g = column.dot(e);
-            (g > 0.0 && a >= limit.max - 1e-6) || (g < 0.0 && a <= limit.min + 1e-6)
+            (g > 0.0 && a >= limit.max - ON_LIMIT) || (g < 0.0 && a <= limit.min + ON_LIMIT)
         });
         scratch
             .columns
@@ -634,10 +635,22 @@ pub(crate) fn jacobian(
     e
 }
 
+/// The Jacobian columns and error as [`jacobian`] gives them, and the error clamped to
+/// [`AIM_AHEAD`] of the reach: what the Gauss-Newton steps aim at.
+pub(crate) fn aimed_error(
+    links: Links<'_>,
+    angles: &[f32],
+    target: Vec2,
+    scratch: &mut Scratch,
+) -> (Vec2, Vec2) {
+    let e = jacobian(links, angles, target, scratch);
+    (e, e.clamp_length_max(AIM_AHEAD * links.reach()))
+}
+
 /// Applies `scratch.step` (one entry per joint), scaled down so that no joint turns by more
 /// than `max_step`, moving every angle into its limits. The linearised step can overshoot
 /// (a far target makes the free end swing past it), so the step is halved until it brings
-/// the free end closer than `error` (backtracking line search); after 8 halvings the pose
+/// the free end closer than `error` (backtracking line search); after [`HALVINGS`] halvings the pose
 /// is left as it was and `false` returned.
 pub(crate) fn apply_step(
     links: Links<'_>,
@@ -656,7 +669,7 @@ pub(crate) fn apply_step(
     };
     scratch.saved.clear();
     scratch.saved.extend_from_slice(angles);
-    for _ in 0..8 {
+    for _ in 0..HALVINGS {
         for ((a, (&old, &s)), &l) in angles
             .iter_mut()
             .zip(scratch.saved.iter().zip(&scratch.step))
@@ -676,19 +689,17 @@ pub(crate) fn apply_step(
 /// `Jᵀ (JJᵀ + λ²I)⁻¹ e` into `scratch.step`, with the 2x2 inverse in closed form.
 /// Returns `false` (and leaves no step) when the matrix is numerically singular.
 pub(crate) fn damped_step(e: Vec2, lambda_sq: f32, scratch: &mut Scratch) -> bool {
-    let (mut a, mut b, mut c) = (lambda_sq, 0.0_f32, lambda_sq);
+    let mut gram = Gram::damped(lambda_sq, 0.0);
     for col in &scratch.columns {
-        a += col.x * col.x;
-        b += col.x * col.y;
-        c += col.y * col.y;
+        gram.add_column(col.x, col.y);
     }
-    let det = a * c - b * b;
-    let trace = a + c;
-    if !det.is_finite() || det <= 1e-7 * trace * trace {
+    let det = gram.det();
+    if !gram.regular(Scalar, det) {
         return false;
     }
     // (JJᵀ)⁻¹ e
-    let w = Vec2::new(c * e.x - b * e.y, a * e.y - b * e.x) / det;
+    let (wx, wy) = gram.adjugate_times(e.x, e.y);
+    let w = Vec2::new(wx, wy) / det;
     scratch.step.clear();
     scratch
         .step
@@ -706,12 +717,7 @@ pub(crate) fn transpose_step(e: Vec2, scratch: &mut Scratch) {
         scratch.step.push(g);
         jjte += *col * g;
     }
-    let denom = jjte.length_squared();
-    let alpha = if denom > f32::MIN_POSITIVE {
-        e.dot(jjte) / denom
-    } else {
-        0.0
-    };
+    let alpha = ratio_or_zero(Scalar, e.dot(jjte), jjte.length_squared());
     for s in &mut scratch.step {
         *s *= alpha;
     }

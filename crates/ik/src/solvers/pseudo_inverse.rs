@@ -17,7 +17,7 @@
 
 use glam::Vec2;
 
-use super::{Links, Scratch, SolveParams, apply_step, damped_step, jacobian, transpose_step};
+use super::{Links, Scratch, SolveParams, aimed_error, apply_step, damped_step, transpose_step};
 use crate::chain::end_local;
 
 /// One pseudo-inverse update.
@@ -28,10 +28,7 @@ pub(crate) fn iterate(
     params: &SolveParams,
     scratch: &mut Scratch,
 ) {
-    let e = jacobian(links, angles, target, scratch);
-    // Aim at most a quarter of the reach ahead (Buss and Kim's target clamping): the
-    // linearisation only holds near the current pose.
-    let e_aim = e.clamp_length_max(0.25 * links.reach());
+    let (e, e_aim) = aimed_error(links, angles, target, scratch);
     // Near a singularity the Gauss-Newton step asks for motion the chain can hardly make
     // and, scaled down, barely helps; the transpose step always can. Both are tried and
     // the better one kept (a safeguard in the spirit of trust-region dogleg methods).
