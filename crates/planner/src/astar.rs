@@ -130,6 +130,17 @@ impl Roadmap {
         scale * (1.0 - 1e-6)
     }
 
+    /// The goal's position, once both ends are known milestones.
+    fn search_ends(&self, start: MilestoneId, goal: MilestoneId) -> Result<Vec2, PlannerError> {
+        let goal_position = self
+            .position(goal)
+            .ok_or(PlannerError::UnknownMilestone(goal))?;
+        if !self.contains(start) {
+            return Err(PlannerError::UnknownMilestone(start));
+        }
+        Ok(goal_position)
+    }
+
     /// A shortest path from milestone `start` to milestone `goal`, or `None` when no route
     /// joins them (answered from the components without a search).
     ///
@@ -167,12 +178,7 @@ impl Roadmap {
         goal: MilestoneId,
         blocked: impl Fn(MilestoneId) -> bool,
     ) -> Result<Option<Path>, PlannerError> {
-        let goal_position = self
-            .position(goal)
-            .ok_or(PlannerError::UnknownMilestone(goal))?;
-        if !self.contains(start) {
-            return Err(PlannerError::UnknownMilestone(start));
-        }
+        let goal_position = self.search_ends(start, goal)?;
         if !self.connected(start, goal) || blocked(start) || blocked(goal) {
             return Ok(None);
         }
@@ -232,12 +238,7 @@ impl Roadmap {
         goal: MilestoneId,
         mut usable: impl FnMut(MilestoneId, MilestoneId) -> bool,
     ) -> Result<Option<Path>, PlannerError> {
-        let goal_position = self
-            .position(goal)
-            .ok_or(PlannerError::UnknownMilestone(goal))?;
-        if !self.contains(start) {
-            return Err(PlannerError::UnknownMilestone(start));
-        }
+        let goal_position = self.search_ends(start, goal)?;
         if !self.connected(start, goal) {
             return Ok(None);
         }

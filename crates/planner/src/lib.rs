@@ -50,6 +50,7 @@
 pub mod astar;
 pub mod dstar_lite;
 mod error;
+mod grid;
 pub mod obstacles;
 pub mod prm;
 

@@ -12,6 +12,7 @@
 use glam::Vec2;
 
 use crate::PlannerError;
+use crate::grid::Grid;
 
 /// An obstacle's shape.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -199,16 +200,8 @@ pub struct Obstacles {
     list: Vec<Obstacle>,
     /// Each obstacle's inflated box, `(min, max)`.
     boxes: Vec<(Vec2, Vec2)>,
-    grid: Grid,
-}
-
-#[derive(Debug, Clone, Default)]
-struct Grid {
-    origin: Vec2,
-    cell: f32,
-    cols: i32,
-    rows: i32,
-    cells: Vec<Vec<u32>>,
+    /// The broad phase: each obstacle in the cells its box touches.
+    grid: Grid<u32>,
     /// Obstacles whose boxes are too large for the grid: tested by every query.
     everywhere: Vec<u32>,
 }
@@ -232,6 +225,7 @@ impl Obstacles {
             list,
             boxes: Vec::new(),
             grid: Grid::default(),
+            everywhere: Vec::new(),
         };
         set.rebuild_grid();
         Ok(set)
@@ -288,9 +282,9 @@ impl Obstacles {
 
     fn rebuild_grid(&mut self) {
         self.boxes = self.list.iter().map(Obstacle::bounds).collect();
-        let mut grid = Grid::default();
+        self.everywhere.clear();
         if self.list.is_empty() {
-            self.grid = grid;
+            self.grid = Grid::default();
             return;
         }
         let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
@@ -307,22 +301,12 @@ impl Obstacles {
         let (sx, sy) = (f64::from(span.x), f64::from(span.y));
         let min_cell = (sx * sy / 65_536.0).sqrt().max(sx.max(sy) / 65_536.0) as f32;
         let cell = mean_extent.max(min_cell).max(1e-3);
-        grid.origin = lo;
-        grid.cell = cell;
-        grid.cols = ((span.x / cell).ceil() as i32).max(1);
-        grid.rows = ((span.y / cell).ceil() as i32).max(1);
-        grid.cells = vec![Vec::new(); (grid.cols * grid.rows) as usize];
+        let mut grid = Grid::new(lo, span, cell);
         for (i, &(a, b)) in self.boxes.iter().enumerate() {
-            let (c0, r0) = grid.cell_of(a);
-            let (c1, r1) = grid.cell_of(b);
-            if (c1 - c0 + 1) * (r1 - r0 + 1) > 256 {
-                grid.everywhere.push(i as u32);
-                continue;
-            }
-            for r in r0..=r1 {
-                for c in c0..=c1 {
-                    grid.cells[(r * grid.cols + c) as usize].push(i as u32);
-                }
+            if grid.cells_touched(a, b) > 256 {
+                self.everywhere.push(i as u32);
+            } else {
+                grid.insert_box(i as u32, a, b);
             }
         }
         self.grid = grid;
@@ -338,32 +322,29 @@ impl Obstacles {
             let (a, b) = self.boxes[i];
             a.x <= hi.x && a.y <= hi.y && b.x >= lo.x && b.y >= lo.y
         };
-        for &i in &self.grid.everywhere {
+        for &i in &self.everywhere {
             if overlaps(i as usize) && f(i as usize) {
                 return true;
             }
         }
         let g = &self.grid;
         let (c0, r0) = g.cell_of(lo);
-        let (c1, r1) = g.cell_of(hi);
-        let single = c0 == c1 && r0 == r1;
-        for r in r0..=r1 {
-            for c in c0..=c1 {
-                for &i in &g.cells[(r * g.cols + c) as usize] {
-                    let i = i as usize;
-                    if !overlaps(i) {
+        let single = (c0, r0) == g.cell_of(hi);
+        for ((c, r), items) in g.cells_in(lo, hi) {
+            for &i in items {
+                let i = i as usize;
+                if !overlaps(i) {
+                    continue;
+                }
+                // Visit an obstacle only from the first cell of the query it occupies.
+                if !single {
+                    let (oc, or) = g.cell_of(self.boxes[i].0);
+                    if (oc.max(c0), or.max(r0)) != (c, r) {
                         continue;
                     }
-                    // Visit an obstacle only from the first cell of the query it occupies.
-                    if !single {
-                        let (oc, or) = g.cell_of(self.boxes[i].0);
-                        if (oc.max(c0), or.max(r0)) != (c, r) {
-                            continue;
-                        }
-                    }
-                    if f(i) {
-                        return true;
-                    }
+                }
+                if f(i) {
+                    return true;
                 }
             }
         }
@@ -393,7 +374,7 @@ impl Obstacles {
         let cap = if self.list.is_empty() {
             cap
         } else {
-            cap.min(self.grid.cell)
+            cap.min(self.grid.cell_size())
         };
         let mut best = cap;
         let reach = Vec2::splat(cap);
@@ -412,17 +393,6 @@ impl Obstacles {
     }
 }
 
-impl Grid {
-    fn cell_of(&self, p: Vec2) -> (i32, i32) {
-        // Clamped to >= 0 before the cast, truncation is floor (and needs no libm call).
-        let q = ((p - self.origin) / self.cell).max(Vec2::ZERO);
-        (
-            (q.x as i32).min(self.cols - 1),
-            (q.y as i32).min(self.rows - 1),
-        )
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -437,9 +407,9 @@ mod tests {
             ])
             .unwrap();
             assert!(
-                obs.grid.cells.len() <= 4 * 65_536,
+                obs.grid.cell_count() <= 4 * 65_536,
                 "{far}: {}",
-                obs.grid.cells.len()
+                obs.grid.cell_count()
             );
             assert_eq!(obs.containing(Vec2::new(50.0, 0.5)), Some(0));
             assert_eq!(obs.containing(Vec2::new(0.0, 0.0)), None);
