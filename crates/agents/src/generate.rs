@@ -21,6 +21,7 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
 use crate::AgentError;
+use crate::error::{Invalid, Item, invalid};
 use crate::scenario::FORMAT_VERSION;
 use crate::scenario::{
     AgentSpec, BodySpec, Bounds, HoldKind, HoldSpec, ObstacleSpec, RoadmapSpec, Scenario, Tuning,
@@ -81,16 +82,24 @@ impl WallKind {
     }
 }
 
+/// The one of `all` whose `id` is `s`, or a message naming `what` and the ids there are.
+fn parse_id<T: Copy>(
+    all: &[T],
+    id: fn(T) -> &'static str,
+    what: &str,
+    s: &str,
+) -> Result<T, String> {
+    all.iter().copied().find(|&k| id(k) == s).ok_or_else(|| {
+        let ids: Vec<&str> = all.iter().map(|&k| id(k)).collect();
+        format!("unknown {what} `{s}`; expected one of {}", ids.join(", "))
+    })
+}
+
 impl std::str::FromStr for WallKind {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL.into_iter().find(|k| k.id() == s).ok_or_else(|| {
-            format!(
-                "unknown wall kind `{s}`; expected one of {}",
-                Self::ALL.map(Self::id).join(", ")
-            )
-        })
+        parse_id(&Self::ALL, Self::id, "wall kind", s)
     }
 }
 
@@ -136,12 +145,7 @@ impl std::str::FromStr for Direction {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL.into_iter().find(|k| k.id() == s).ok_or_else(|| {
-            format!(
-                "unknown direction `{s}`; expected one of {}",
-                Self::ALL.map(Self::id).join(", ")
-            )
-        })
+        parse_id(&Self::ALL, Self::id, "direction", s)
     }
 }
 
@@ -562,7 +566,7 @@ pub fn default_climber(reach: f32, start: (f32, f32)) -> AgentSpec {
             neck_offset: reach * 3.0 / 7.0,
             leg_offset: (reach * 3.0 / 14.0, reach * 6.0 / 14.0),
         },
-        solver: "jacobian_transpose".into(),
+        solver: ik::Solver::JacobianTranspose,
         start,
         energy: 100.0,
         color: None,
@@ -577,10 +581,12 @@ pub fn default_climber(reach: f32, start: (f32, f32)) -> AgentSpec {
 /// seen, but checked) a layout whose route could not be laid.
 pub fn generate(params: &WallParams) -> Result<Scenario, AgentError> {
     if !(params.reach.is_finite() && (4.0..=100.0).contains(&params.reach)) {
-        return Err(AgentError::Invalid(format!(
-            "reach {} must be a number from 4 to 100",
-            params.reach
-        )));
+        return Err(
+            Invalid::new(Item::Generator, "must be a number from 4 to 100")
+                .field("reach")
+                .value(params.reach)
+                .into(),
+        );
     }
     // A layout whose obstacles shut the way is drawn again (with the next stream).
     for attempt in 0..32_u64 {
@@ -594,12 +600,15 @@ pub fn generate(params: &WallParams) -> Result<Scenario, AgentError> {
             return Ok(wall);
         }
     }
-    Err(AgentError::Invalid(format!(
-        "no solvable layout of a {} wall climbing {} for reach {}",
-        params.kind.id(),
-        params.direction.id(),
-        params.reach
-    )))
+    Err(invalid(
+        Item::Generator,
+        format!(
+            "no solvable layout of a {} wall climbing {} for reach {}",
+            params.kind.id(),
+            params.direction.id(),
+            params.reach
+        ),
+    ))
 }
 
 fn attempt_layout(params: &WallParams, rng: &mut Pcg64) -> Option<Scenario> {

@@ -38,6 +38,7 @@ mod error;
 mod events;
 mod gait;
 pub mod generate;
+mod locate;
 mod motion;
 pub mod pose;
 pub mod scenario;
@@ -45,7 +46,7 @@ pub mod suite;
 mod world;
 
 pub use body::{Body, Grip, Limb, MAX_FOLD, anatomical_limits, reversed};
-pub use error::AgentError;
+pub use error::{AgentError, Invalid, Item, Location, Problem};
 pub use events::{Event, EventKind};
 pub use gait::{HopRefusal, LimbRole, Side};
 pub use scenario::{

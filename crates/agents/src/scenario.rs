@@ -10,6 +10,7 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 use crate::AgentError;
+use crate::error::{Invalid, Item};
 
 /// The scenario format version this crate reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
@@ -351,8 +352,24 @@ fn default_energy() -> f32 {
     100.0
 }
 
-fn default_solver() -> String {
-    "jacobian_transpose".to_owned()
+fn default_solver() -> ik::Solver {
+    ik::Solver::JacobianTranspose
+}
+
+/// A solver as its id in the file (`dls`, `ccd`, see [`ik::Solver::id`]).
+mod solver_id {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error};
+
+    // serde's `with` passes a reference.
+    #[expect(clippy::trivially_copy_pass_by_ref, reason = "serde's signature")]
+    pub(super) fn serialize<S: Serializer>(solver: &ik::Solver, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(solver.id())
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<ik::Solver, D::Error> {
+        let id = std::borrow::Cow::<str>::deserialize(d)?;
+        id.parse().map_err(D::Error::custom)
+    }
 }
 
 /// One climber.
@@ -365,8 +382,8 @@ pub struct AgentSpec {
     pub body: BodySpec,
     /// IK solver id: `closed_form`, `jacobian_transpose`, `pseudo_inverse`, `dls`, `ccd`,
     /// `fabrik` (default: `jacobian_transpose`).
-    #[serde(default = "default_solver")]
-    pub solver: String,
+    #[serde(default = "default_solver", with = "solver_id")]
+    pub solver: ik::Solver,
     /// The hold it starts on (must be one of the holds).
     pub start: Point,
     /// Starting (and full) energy (default: `100`).
@@ -477,7 +494,7 @@ impl Scenario {
                 .map(|(i, h)| AgentSpec {
                     name: format!("c{i}"),
                     body: body.clone(),
-                    solver: "jacobian_transpose".into(),
+                    solver: ik::Solver::JacobianTranspose,
                     start: h.pos,
                     energy: 100.0,
                     color: None,
@@ -529,7 +546,20 @@ impl Scenario {
             column: e.span.start.col,
             message: e.code.to_string(),
         })?;
-        scenario.validate()?;
+        scenario.validate().map_err(|e| match e {
+            AgentError::Invalid(mut invalid) => {
+                // The file gives the place: the field's key, or the item's first character.
+                if let Some((line, column)) = crate::locate::locate(text, &invalid.path()) {
+                    invalid.at = Some(crate::Location {
+                        file: PathBuf::from(origin),
+                        line,
+                        column,
+                    });
+                }
+                AgentError::Invalid(invalid)
+            }
+            other => other,
+        })?;
         Ok(scenario)
     }
 
@@ -609,12 +639,14 @@ impl Scenario {
     /// # Errors
     /// The first problem found, naming the item.
     pub fn validate(&self) -> Result<(), AgentError> {
-        use AgentError::Invalid;
         if self.version != FORMAT_VERSION {
-            return Err(Invalid(format!(
-                "unsupported version {}; this build reads version {FORMAT_VERSION}",
-                self.version
-            )));
+            return Err(Invalid::new(
+                Item::Scenario,
+                format!("is unsupported; this build reads version {FORMAT_VERSION}"),
+            )
+            .field("version")
+            .value(self.version)
+            .into());
         }
         let finite = |p: Point| p.0.is_finite() && p.1.is_finite();
         if !finite(self.bounds.min)
@@ -622,35 +654,48 @@ impl Scenario {
             || self.bounds.min.0 >= self.bounds.max.0
             || self.bounds.min.1 >= self.bounds.max.1
         {
-            return Err(Invalid(
-                "bounds: `min` must be finite and below and left of `max`".into(),
-            ));
+            return Err(Invalid::new(
+                Item::Bounds,
+                "`min` must be finite and below and left of `max`",
+            )
+            .into());
         }
         let (b0, b1) = (self.bounds.min, self.bounds.max);
         if [b0.0, b0.1, b1.0, b1.1].iter().any(|c| c.abs() > MAX_COORD) {
-            return Err(Invalid(format!(
-                "bounds ({}, {}) to ({}, {}) reach past ±{MAX_COORD}, the largest coordinate a wall may use",
+            return Err(Invalid::new(
+                Item::Scenario,
+                format!("reach past ±{MAX_COORD}, the largest coordinate a wall may use"),
+            )
+            .field("bounds")
+            .value(format!(
+                "({}, {}) to ({}, {})",
                 num(b0.0),
                 num(b0.1),
                 num(b1.0),
                 num(b1.1)
-            )));
+            ))
+            .into());
         }
         let diagonal = v(b1).distance(v(b0));
         self.check_obstacles_near_bounds(diagonal)?;
         for (i, h) in self.holds.iter().enumerate() {
             if !finite(h.pos) {
-                return Err(Invalid(format!(
-                    "hold {i}: position {:?} is not finite",
-                    h.pos
-                )));
+                return Err(Invalid::new(Item::Hold(i), "is not finite")
+                    .field("pos")
+                    .value(format!("{:?}", h.pos))
+                    .into());
             }
-            let (b0, b1) = (self.bounds.min, self.bounds.max);
             if h.pos.0 < b0.0 || h.pos.0 > b1.0 || h.pos.1 < b0.1 || h.pos.1 > b1.1 {
-                return Err(Invalid(format!(
-                    "hold {i} at ({}, {}) lies outside the bounds ({}, {}) to ({}, {})",
-                    h.pos.0, h.pos.1, b0.0, b0.1, b1.0, b1.1
-                )));
+                return Err(Invalid::new(
+                    Item::Hold(i),
+                    format!(
+                        "lies outside the bounds ({}, {}) to ({}, {})",
+                        b0.0, b0.1, b1.0, b1.1
+                    ),
+                )
+                .field("pos")
+                .value(format!("({}, {})", h.pos.0, h.pos.1))
+                .into());
             }
         }
         match self
@@ -660,25 +705,36 @@ impl Scenario {
             .count()
         {
             0 => {
-                return Err(Invalid(
-                    "no finish hold: mark one hold `kind: Finish`".into(),
-                ));
+                return Err(Invalid::new(
+                    Item::Scenario,
+                    "no finish hold: mark one hold `kind: Finish`",
+                )
+                .into());
             }
             1 => {}
-            n => return Err(Invalid(format!("{n} finish holds; a wall has exactly one"))),
+            n => {
+                return Err(Invalid::new(
+                    Item::Scenario,
+                    format!("{n} finish holds; a wall has exactly one"),
+                )
+                .into());
+            }
         }
         if self.roadmap.samples > MAX_SAMPLES {
-            return Err(Invalid(format!(
-                "roadmap: {} samples is more than the {MAX_SAMPLES} this build allows",
-                self.roadmap.samples
-            )));
+            return Err(Invalid::new(
+                Item::Roadmap,
+                format!("is more than the {MAX_SAMPLES} this build allows"),
+            )
+            .field("samples")
+            .value(self.roadmap.samples)
+            .into());
         }
         self.check_roadmap_size()?;
         if !(0.0..=1.0).contains(&self.slip_probability) {
-            return Err(Invalid(format!(
-                "slip_probability {} must be between 0 and 1",
-                self.slip_probability
-            )));
+            return Err(Invalid::new(Item::Scenario, "must be between 0 and 1")
+                .field("slip_probability")
+                .value(self.slip_probability)
+                .into());
         }
         let w = self.wind;
         if !(w.strength.is_finite()
@@ -687,71 +743,77 @@ impl Scenario {
             && (0.0..=MAX_WIND).contains(&w.strength)
             && (0.0..=MAX_WIND).contains(&w.gusts))
         {
-            return Err(Invalid(format!(
-                "wind: strength {} and gusts {} must each be from 0 to {MAX_WIND}, direction {} finite",
-                num(w.strength),
-                num(w.gusts),
-                num(w.direction)
-            )));
+            return Err(Invalid::new(
+                Item::Wind,
+                format!(
+                    "strength {} and gusts {} must each be from 0 to {MAX_WIND}, direction {} finite",
+                    num(w.strength),
+                    num(w.gusts),
+                    num(w.direction)
+                ),
+            )
+            .into());
         }
         if self.agents.is_empty() {
-            return Err(Invalid("no agents: add at least one climber".into()));
+            return Err(Invalid::new(Item::Scenario, "no agents: add at least one climber").into());
         }
         if self.agents.len() > MAX_AGENTS {
-            return Err(Invalid(format!(
-                "{} agents is more than the {MAX_AGENTS} a scenario may hold",
-                self.agents.len()
-            )));
+            return Err(Invalid::new(
+                Item::Scenario,
+                format!(
+                    "{} agents is more than the {MAX_AGENTS} a scenario may hold",
+                    self.agents.len()
+                ),
+            )
+            .into());
         }
         let obstacles = self.planner_obstacles()?;
         let mut names = std::collections::HashSet::with_capacity(self.agents.len());
         let holds = HoldIndex::new(&self.holds);
-        for a in &self.agents {
+        for (index, a) in self.agents.iter().enumerate() {
+            let item = || Item::Agent {
+                index,
+                name: a.name.clone(),
+            };
             if !names.insert(a.name.as_str()) {
-                return Err(Invalid(format!(
-                    "agent '{}': the name is used twice",
-                    a.name
-                )));
+                return Err(Invalid::new(item(), "the name is used twice").into());
             }
-            let solver: ik::Solver = a
-                .solver
-                .parse()
-                .map_err(|e: ik::UnknownSolver| Invalid(format!("agent '{}': {e}", a.name)))?;
-            check_body(&a.name, &a.body, solver, diagonal)?;
+            check_body(&item(), &a.body, a.solver, diagonal)?;
             if !(a.energy.is_finite() && a.energy > 0.0 && a.energy <= MAX_ENERGY) {
-                return Err(Invalid(format!(
-                    "agent '{}': energy {} must be above 0 and at most {}",
-                    a.name,
-                    num(a.energy),
-                    num(MAX_ENERGY)
-                )));
+                return Err(Invalid::new(
+                    item(),
+                    format!("must be above 0 and at most {}", num(MAX_ENERGY)),
+                )
+                .field("energy")
+                .value(num(a.energy))
+                .into());
             }
-            check_tuning(&a.name, &a.tuning, a.energy, diagonal)?;
+            check_tuning(&item(), &a.tuning, a.energy, diagonal)?;
             if let Some(c) = a.color
                 && !c.iter().all(|x| (0.0..=1.0).contains(x))
             {
-                return Err(Invalid(format!(
-                    "agent '{}': color ({}, {}, {}) must have each part from 0 to 1",
-                    a.name, c[0], c[1], c[2]
-                )));
+                return Err(Invalid::new(item(), "must have each part from 0 to 1")
+                    .field("color")
+                    .value(format!("({}, {}, {})", c[0], c[1], c[2]))
+                    .into());
             }
             if !finite(a.start) {
-                return Err(Invalid(format!(
-                    "agent '{}': start {:?} is not finite",
-                    a.name, a.start
-                )));
+                return Err(Invalid::new(item(), "is not finite")
+                    .field("start")
+                    .value(format!("{:?}", a.start))
+                    .into());
             }
             if let Some(k) = obstacles.iter().position(|o| o.contains(v(a.start))) {
-                return Err(Invalid(format!(
-                    "agent '{}': starts at {:?}, inside obstacle {k}",
-                    a.name, a.start
-                )));
+                return Err(Invalid::new(item(), format!("is inside obstacle {k}"))
+                    .field("start")
+                    .value(format!("{:?}", a.start))
+                    .into());
             }
             if holds.at(a.start).is_none() {
-                return Err(Invalid(format!(
-                    "agent '{}': start {:?} is not one of the holds",
-                    a.name, a.start
-                )));
+                return Err(Invalid::new(item(), "is not one of the holds")
+                    .field("start")
+                    .value(format!("{:?}", a.start))
+                    .into());
             }
         }
         Ok(())
@@ -779,11 +841,15 @@ impl Scenario {
         let disc = std::f64::consts::PI * reach * reach;
         let edges = n * (n / area * disc).min(n) / 2.0;
         if edges > MAX_EDGES as f64 {
-            return Err(AgentError::Invalid(format!(
-                "roadmap: with extra_edges, about {edges:.1e} edges (about {n:.0} milestones, each within max_edge {} of {:.0} others) is more than the {MAX_EDGES} this build allows; lower samples or max_edge, raise min_spacing, or set extra_edges: false",
-                r.max_edge,
-                (n / area * disc).min(n)
-            )));
+            return Err(Invalid::new(
+                Item::Roadmap,
+                format!(
+                    "with extra_edges, about {edges:.1e} edges (about {n:.0} milestones, each within max_edge {} of {:.0} others) is more than the {MAX_EDGES} this build allows; lower samples or max_edge, raise min_spacing, or set extra_edges: false",
+                    r.max_edge,
+                    (n / area * disc).min(n)
+                ),
+            )
+            .into());
         }
         Ok(())
     }
@@ -809,21 +875,24 @@ impl Scenario {
                 } => (std::slice::from_ref(center), [*radius, *margin]),
             };
             if let Some(p) = points.iter().find(|&&p| !near(p)) {
-                return Err(AgentError::Invalid(format!(
-                    "obstacle {i}: ({}, {}) lies far outside the bounds ({}, {}) to ({}, {}); obstacles must lie within one wall's width and height of them",
-                    num(p.0),
-                    num(p.1),
-                    b0.x,
-                    b0.y,
-                    b1.x,
-                    b1.y
-                )));
+                return Err(Invalid::new(
+                    Item::Obstacle(i),
+                    format!(
+                        "lies far outside the bounds ({}, {}) to ({}, {}); obstacles must lie within one wall's width and height of them",
+                        b0.x, b0.y, b1.x, b1.y
+                    ),
+                )
+                .value(format!("({}, {})", num(p.0), num(p.1)))
+                .into());
             }
             if let Some(r) = sizes.iter().find(|r| r.abs() > diagonal) {
-                return Err(AgentError::Invalid(format!(
-                    "obstacle {i}: size {} is larger than the wall's diagonal {diagonal:.1}",
-                    num(*r)
-                )));
+                return Err(Invalid::new(
+                    Item::Obstacle(i),
+                    format!("is larger than the wall's diagonal {diagonal:.1}"),
+                )
+                .field("size")
+                .value(num(*r))
+                .into());
             }
         }
         Ok(())
@@ -832,7 +901,7 @@ impl Scenario {
     /// The obstacles as the planner's.
     ///
     /// # Errors
-    /// [`AgentError::Invalid`] naming the obstacle.
+    /// [`AgentError::Invalid`] naming the obstacle, with the planner's reason.
     pub fn planner_obstacles(&self) -> Result<Vec<planner::Obstacle>, AgentError> {
         self.obstacles
             .iter()
@@ -848,7 +917,7 @@ impl Scenario {
                         margin,
                     } => planner::Obstacle::circle(v(center), radius, margin),
                 }
-                .map_err(|e| AgentError::Invalid(format!("obstacle {i}: {e}")))
+                .map_err(|e| Invalid::new(Item::Obstacle(i), e).into())
             })
             .collect()
     }
@@ -857,64 +926,67 @@ impl Scenario {
 /// The most links a limb may have: what the batched IK takes.
 pub const MAX_LINKS: usize = ik::batch::ChainBatch::MAX_LINKS;
 
-fn check_links(name: &str, what: &str, links: &[f32], diagonal: f32) -> Result<(), AgentError> {
+fn check_links(item: &Item, what: &str, links: &[f32], diagonal: f32) -> Result<(), AgentError> {
+    let invalid = |problem: String| Invalid::new(item.clone(), problem).field(what);
     if links.is_empty() {
-        return Err(AgentError::Invalid(format!(
-            "agent '{name}': {what} has no links"
-        )));
+        return Err(invalid("has no links".into()).into());
     }
     if links.len() > MAX_LINKS {
-        return Err(AgentError::Invalid(format!(
-            "agent '{name}': {what} has {} links; a limb has at most {MAX_LINKS}",
+        return Err(invalid(format!(
+            "has {} links; a limb has at most {MAX_LINKS}",
             links.len()
-        )));
+        ))
+        .into());
     }
     if let Some((i, l)) = links
         .iter()
         .enumerate()
         .find(|(_, l)| !(l.is_finite() && **l > 0.0))
     {
-        return Err(AgentError::Invalid(format!(
-            "agent '{name}': {what} link {i} has length {l}; lengths must be finite and > 0"
-        )));
+        return Err(invalid(format!(
+            "has link {i} of length {l}; lengths must be finite and > 0"
+        ))
+        .into());
     }
     let reach: f32 = links.iter().sum();
     if reach > diagonal {
-        return Err(AgentError::Invalid(format!(
-            "agent '{name}': {what} reaches {}, more than the wall's diagonal {diagonal:.1}",
+        return Err(invalid(format!(
+            "reaches {}, more than the wall's diagonal {diagonal:.1}",
             num(reach)
-        )));
+        ))
+        .into());
     }
     Ok(())
 }
 
 fn check_body(
-    name: &str,
+    item: &Item,
     body: &BodySpec,
     solver: ik::Solver,
     diagonal: f32,
 ) -> Result<(), AgentError> {
-    let positive = |what: &str, x: f32| {
+    let positive = |what: &str, x: f32| -> Result<(), AgentError> {
+        let invalid =
+            |problem: String| Invalid::new(item.clone(), problem).field(format!("body.{what}"));
         if !(x.is_finite() && x > 0.0) {
-            Err(AgentError::Invalid(format!(
-                "agent '{name}': {what} {x} must be finite and > 0"
-            )))
+            Err(invalid("must be finite and > 0".into()).value(x).into())
         } else if x > diagonal {
-            Err(AgentError::Invalid(format!(
-                "agent '{name}': {what} {} is more than the wall's diagonal {diagonal:.1}",
-                num(x)
-            )))
+            Err(
+                invalid(format!("is more than the wall's diagonal {diagonal:.1}"))
+                    .value(num(x))
+                    .into(),
+            )
         } else {
             Ok(())
         }
     };
     let limb = match body {
         BodySpec::Cartwheel { links } | BodySpec::Worm { links } => {
-            check_links(name, "the body", links, diagonal)?;
+            check_links(item, "body.links", links, diagonal)?;
             links.len()
         }
         BodySpec::TwoArm { arm, neck_offset } => {
-            check_links(name, "the arm", arm, diagonal)?;
+            check_links(item, "body.arm", arm, diagonal)?;
             positive("neck_offset", *neck_offset)?;
             arm.len()
         }
@@ -925,36 +997,49 @@ fn check_body(
             neck_offset,
             leg_offset,
         } => {
-            check_links(name, "the arm", arm, diagonal)?;
-            check_links(name, "the leg", leg, diagonal)?;
+            check_links(item, "body.arm", arm, diagonal)?;
+            check_links(item, "body.leg", leg, diagonal)?;
             positive("body", *body)?;
             positive("neck_offset", *neck_offset)?;
+            let offset = || {
+                Invalid::new(item.clone(), "")
+                    .field("body.leg_offset")
+                    .value(format!("({}, {})", num(leg_offset.0), num(leg_offset.1)))
+            };
             if !(leg_offset.0.is_finite() && leg_offset.1.is_finite()) {
-                return Err(AgentError::Invalid(format!(
-                    "agent '{name}': leg_offset is not finite"
-                )));
+                return Err(Invalid {
+                    problem: "is not finite".into(),
+                    ..offset()
+                }
+                .into());
             }
             if leg_offset.0.abs() > diagonal || leg_offset.1.abs() > diagonal {
-                return Err(AgentError::Invalid(format!(
-                    "agent '{name}': leg_offset ({}, {}) reaches past the wall's diagonal {diagonal:.1}",
-                    num(leg_offset.0),
-                    num(leg_offset.1)
-                )));
+                return Err(Invalid {
+                    problem: format!("reaches past the wall's diagonal {diagonal:.1}").into(),
+                    ..offset()
+                }
+                .into());
             }
             if solver == ik::Solver::ClosedForm && leg.len() != 2 {
-                return Err(AgentError::Invalid(format!(
-                    "agent '{name}': solver closed_form needs 2-link limbs; the leg has {}",
-                    leg.len()
-                )));
+                return Err(Invalid::new(
+                    item.clone(),
+                    format!("needs 2-link limbs; the leg has {}", leg.len()),
+                )
+                .field("solver")
+                .value(solver.id())
+                .into());
             }
             arm.len()
         }
     };
     if !solver.fits(limb) {
-        return Err(AgentError::Invalid(format!(
-            "agent '{name}': solver {} needs 2-link limbs; this body's limb has {limb}",
-            solver.id()
-        )));
+        return Err(Invalid::new(
+            item.clone(),
+            format!("needs 2-link limbs; this body's limb has {limb}"),
+        )
+        .field("solver")
+        .value(solver.id())
+        .into());
     }
     Ok(())
 }
@@ -962,7 +1047,7 @@ fn check_body(
 /// Checks each tuning value against its range (the table in `docs/wall-format.md`): speeds
 /// above 0 and at most one radian, or one wall diagonal, a tick; fractions from 0 to 1; the
 /// rest threshold below the climber's energy, so a rest ends.
-fn check_tuning(name: &str, t: &Tuning, energy: f32, diagonal: f32) -> Result<(), AgentError> {
+fn check_tuning(item: &Item, t: &Tuning, energy: f32, diagonal: f32) -> Result<(), AgentError> {
     let per_tick = 60.0 * diagonal;
     // (field, value, lowest, whether the lowest is allowed, highest, whether it is allowed)
     let ranges = [
@@ -980,14 +1065,19 @@ fn check_tuning(name: &str, t: &Tuning, energy: f32, diagonal: f32) -> Result<()
         let above = if lo_ok { x >= lo } else { x > lo };
         let below = if hi_ok { x <= hi } else { x < hi };
         if !(x.is_finite() && above && below) {
-            return Err(AgentError::Invalid(format!(
-                "agent '{name}': tuning.{field} {} must be {} {} and {} {}",
-                num(x),
-                if lo_ok { "at least" } else { "above" },
-                num(lo),
-                if hi_ok { "at most" } else { "below" },
-                num(hi)
-            )));
+            return Err(Invalid::new(
+                item.clone(),
+                format!(
+                    "must be {} {} and {} {}",
+                    if lo_ok { "at least" } else { "above" },
+                    num(lo),
+                    if hi_ok { "at most" } else { "below" },
+                    num(hi)
+                ),
+            )
+            .field(format!("tuning.{field}"))
+            .value(num(x))
+            .into());
         }
     }
     Ok(())

@@ -146,7 +146,7 @@ pub fn with_body(wall: &Scenario, body: &SuiteBody) -> Scenario {
         .map(|(k, (spec, solver))| AgentSpec {
             name: format!("{}{k}", spec.kind_name()),
             body: spec.clone(),
-            solver: solver.id().to_owned(),
+            solver: *solver,
             start,
             energy: 100.0,
             color: None,

@@ -19,6 +19,7 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
 use crate::body::{Body, Grip};
+use crate::error::{Invalid, Item, invalid};
 use crate::gait::{self, Ctx, Gait, HopRefusal, Motion, Torso};
 use crate::motion::{self, SWEEP_CLEARANCE, Scene, Waypoints};
 use crate::scenario::{AgentSpec, HoldKind, Scenario, v};
@@ -660,14 +661,10 @@ impl World {
             report(Progress::Roadmap(s));
         })
         .map_err(|e| match e {
-            planner::PlannerError::HoldInsideObstacle { hold, obstacle, .. } => {
-                AgentError::Invalid(format!(
-                    "hold {hold} lies inside obstacle {obstacle} (margin included)"
-                ))
-            }
-            planner::PlannerError::DuplicateHold { hold, existing, .. } => AgentError::Invalid(
-                format!("hold {hold} is at the same place as hold {}", existing.0),
-            ),
+            // The planner names the hold by its index among the milestones, which the holds
+            // start: the scenario's index.
+            planner::PlannerError::HoldInsideObstacle { hold, .. }
+            | planner::PlannerError::DuplicateHold { hold, .. } => invalid(Item::Hold(hold), e),
             other => AgentError::Planner(other),
         })?;
         let finish = MilestoneId(
@@ -675,7 +672,7 @@ impl World {
                 .holds
                 .iter()
                 .position(|h| h.kind == HoldKind::Finish)
-                .ok_or_else(|| AgentError::Invalid("no finish hold".into()))? as u32,
+                .ok_or_else(|| invalid(Item::Scenario, "no finish hold"))? as u32,
         );
         let mut rng = Pcg64::seed_from_u64(seed ^ 0x5111_9933_A5A5_0F0F);
         let holds = crate::scenario::HoldIndex::new(&scenario.holds);
@@ -718,17 +715,21 @@ impl World {
                 index,
                 of: scenario.agents.len(),
             });
+            let item = || Item::Agent {
+                index,
+                name: spec.name.clone(),
+            };
             let start = MilestoneId(starts[index] as u32);
             if !roadmap.connected(start, finish) {
-                return Err(AgentError::Invalid(format!(
-                    "agent '{}': no route from its start hold {:?} to the finish hold; check max_edge and the obstacles",
-                    spec.name, spec.start
-                )));
+                return Err(invalid(
+                    item(),
+                    format!(
+                        "no route from its start hold {:?} to the finish hold; check max_edge and the obstacles",
+                        spec.start
+                    ),
+                ));
             }
-            let solver: Solver = spec
-                .solver
-                .parse()
-                .map_err(|e: ik::UnknownSolver| AgentError::Invalid(e.to_string()))?;
+            let solver = spec.solver;
             let position = roadmap
                 .position(start)
                 .ok_or(AgentError::UnknownAgent(index))?;
@@ -764,10 +765,13 @@ impl World {
                 )
             };
             let body = place(&free).or_else(|_| place(&|_| true)).map_err(|e| {
-                AgentError::Invalid(format!(
-                    "agent '{}': no pose on its start hold ({}, {}) clears the obstacles: {e}",
-                    spec.name, position.x, position.y
-                ))
+                invalid(
+                    item(),
+                    format!(
+                        "no pose on its start hold ({}, {}) clears the obstacles: {e}",
+                        position.x, position.y
+                    ),
+                )
             })?;
             if scenario.exclusive_holds {
                 for limb in &body.limbs {
@@ -778,7 +782,7 @@ impl World {
                     }
                 }
             }
-            check_route(&roadmap, spec, solver, memo, start, finish)?;
+            check_route(&roadmap, item(), spec, solver, memo, start, finish)?;
             let planner = DStarLite::new(&roadmap, start, finish)?;
             agents.push(Agent {
                 gait: Gait::of(&spec.body, first_hand),
@@ -905,9 +909,10 @@ impl World {
     /// [`AgentError::UnknownAgent`] or [`AgentError::Invalid`] for a non-finite value.
     pub fn set_energy(&mut self, agent: usize, energy: f32) -> Result<(), AgentError> {
         if !energy.is_finite() {
-            return Err(AgentError::Invalid(format!(
-                "energy {energy} is not finite"
-            )));
+            return Err(Invalid::new(Item::Scenario, "is not finite")
+                .field("energy")
+                .value(energy)
+                .into());
         }
         let a = self
             .agents
@@ -925,9 +930,12 @@ impl World {
     /// [`AgentError::Invalid`] for a negative or non-finite value.
     pub fn set_wind(&mut self, strength: f32, direction: f32) -> Result<(), AgentError> {
         if !(strength.is_finite() && strength >= 0.0 && direction.is_finite()) {
-            return Err(AgentError::Invalid(format!(
-                "wind strength {strength} and direction {direction} must be finite, strength >= 0"
-            )));
+            return Err(invalid(
+                Item::Wind,
+                format!(
+                    "strength {strength} and direction {direction} must be finite, strength >= 0"
+                ),
+            ));
         }
         self.scenario.wind.strength = strength;
         self.scenario.wind.direction = direction;
@@ -1958,6 +1966,7 @@ fn kept_by_other(slots: &[Option<usize>], h: MilestoneId, i: usize) -> bool {
 /// at all ([`gait::hop_feasible`]).
 fn check_route(
     roadmap: &Roadmap,
+    item: Item,
     spec: &AgentSpec,
     solver: Solver,
     memo: &mut HopMemo,
@@ -1987,16 +1996,19 @@ fn check_route(
     if found.is_some() {
         return Ok(());
     }
-    Err(AgentError::Invalid(match refused {
-        Some((_, a, b, reason)) => format!(
-            "agent '{}': no route its body can climb from {:?} to the finish; the move nearest the finish it cannot make is ({:.1}, {:.1}) to ({:.1}, {:.1}): {reason}",
-            spec.name, spec.start, a.x, a.y, b.x, b.y
-        ),
-        None => format!(
-            "agent '{}': no route from its start hold {:?} to the finish hold",
-            spec.name, spec.start
-        ),
-    }))
+    Err(invalid(
+        item,
+        match refused {
+            Some((_, a, b, reason)) => format!(
+                "no route its body can climb from {:?} to the finish; the move nearest the finish it cannot make is ({:.1}, {:.1}) to ({:.1}, {:.1}): {reason}",
+                spec.start, a.x, a.y, b.x, b.y
+            ),
+            None => format!(
+                "no route from its start hold {:?} to the finish hold",
+                spec.start
+            ),
+        },
+    ))
 }
 
 #[cfg(test)]

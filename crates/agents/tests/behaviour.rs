@@ -235,7 +235,7 @@ fn bad_files_give_their_own_clear_messages() {
     let cases: Vec<(String, &str)> = vec![
         (
             GOOD.replace("version: 1", "version: 9"),
-            "unsupported version 9",
+            "version 9 is unsupported; this build reads version 1",
         ),
         (
             GOOD.replace("(pos: (0, -20), kind: Finish)", "(pos: (0, -20))"),
@@ -251,15 +251,15 @@ fn bad_files_give_their_own_clear_messages() {
         ),
         (
             GOOD.replace("body: Cartwheel", "solver: \"newton\", body: Cartwheel"),
-            "agent 'a': unknown solver `newton`",
+            "good.ron:8:35: unknown solver `newton`",
         ),
         (
             GOOD.replace("links: [6, 6]", "links: [6, 0]"),
-            "agent 'a': the body link 1 has length 0",
+            "agent 'a': body.links has link 1 of length 0",
         ),
         (
             GOOD.replace("links: [6, 6]", "links: []"),
-            "agent 'a': the body has no links",
+            "agent 'a': body.links has no links",
         ),
         (
             GOOD.replace(
@@ -278,7 +278,7 @@ fn bad_files_give_their_own_clear_messages() {
         ),
         (
             GOOD.replace("center: (30, 30), radius: 5", "center: (0, -40), radius: 2"),
-            "agent 'a': starts at (0.0, -40.0), inside obstacle 0",
+            "agent 'a': start (0.0, -40.0) is inside obstacle 0",
         ),
         (
             GOOD.replace(
@@ -316,14 +316,14 @@ fn bad_files_give_their_own_clear_messages() {
         ),
         (
             GOOD.replace("links: [6, 6]", "links: [6, 3e38]"),
-            "agent 'a': the body reaches 3e38, more than the wall's diagonal 141.4",
+            "agent 'a': body.links reaches 3e38, more than the wall's diagonal 141.4",
         ),
         (
             GOOD.replace(
                 "links: [6, 6]",
                 &format!("links: [{}]", ["1"; 33].join(", ")),
             ),
-            "agent 'a': the body has 33 links; a limb has at most 32",
+            "agent 'a': body.links has 33 links; a limb has at most 32",
         ),
         (
             GOOD.replace(
@@ -349,7 +349,7 @@ fn bad_files_give_their_own_clear_messages() {
         ),
         (
             GOOD.replace("(pos: (0, -30))", "(pos: (NaN, -30))"),
-            "hold 1: position (NaN, -30.0) is not finite",
+            "hold 1: pos (NaN, -30.0) is not finite",
         ),
         (
             GOOD.replace(

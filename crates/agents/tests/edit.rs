@@ -5,6 +5,7 @@
 
 use agents::{BodySpec, HoldKind, HoldSpec, ObstacleSpec, Scenario, World};
 use glam::Vec2;
+use ik::Solver;
 
 const LADDER: &str = r#"(
     version: 1,
@@ -123,7 +124,10 @@ fn edits_that_would_break_the_wall_are_refused_with_what_is_wrong() {
     );
     says(world.remove_hold(4), "is the finish");
     says(world.remove_hold(0), "where agent 'stick' starts");
-    says(world.remove_hold(17), "there is no hold 17");
+    says(
+        world.remove_hold(17),
+        "hold 17: does not exist; the wall has",
+    );
     says(world.set_hold_kind(4, HoldKind::Normal), "is the finish");
     says(
         world.add_obstacle(ObstacleSpec::Circle {
@@ -150,7 +154,7 @@ fn edits_that_would_break_the_wall_are_refused_with_what_is_wrong() {
                 margin: 0.0,
             },
         ),
-        "no obstacle 3",
+        "obstacle 3: does not exist",
     );
     says(
         world.set_body(
@@ -229,7 +233,7 @@ fn a_new_body_and_solver_take_effect_live() {
         .unwrap();
     world.set_solver(0, ik::Solver::Ccd).unwrap();
     assert_eq!(world.agents()[0].body().limbs[0].chain.len(), 3);
-    assert_eq!(world.scenario().agents[0].solver, "ccd");
+    assert_eq!(world.scenario().agents[0].solver, Solver::Ccd);
     while !world.is_over() && world.time() < 120.0 {
         world.tick();
     }

@@ -48,7 +48,7 @@ fn climb(file: &str) {
     for solver in solvers {
         let mut s = scenario.clone();
         for a in &mut s.agents {
-            solver.id().clone_into(&mut a.solver);
+            a.solver = solver;
         }
         for seed in SEEDS {
             let mut world = World::new(s.clone(), seed).unwrap();

@@ -12,6 +12,7 @@ use super::{Agent, Phase, World};
 use rand::RngExt;
 
 use crate::body::Grip;
+use crate::error::{Invalid, Item, invalid};
 use crate::scenario::{BodySpec, HoldKind, HoldSpec, ObstacleSpec, v};
 use crate::{AgentError, EventKind};
 
@@ -30,10 +31,10 @@ impl World {
 
     fn hold_id(&self, index: usize) -> Result<MilestoneId, AgentError> {
         self.hold_milestone(index).ok_or_else(|| {
-            AgentError::Invalid(format!(
-                "there is no hold {index} (the wall has {})",
-                self.hold_ids.len()
-            ))
+            invalid(
+                Item::Hold(index),
+                format!("does not exist; the wall has {} holds", self.hold_ids.len()),
+            )
         })
     }
 
@@ -131,10 +132,13 @@ impl World {
             .gripper(id)
             .or_else(|| self.agents.iter().find(|a| a.at == id))
         {
-            return Err(AgentError::Invalid(format!(
-                "hold {index} is held by agent '{}'; it can move once it is let go",
-                a.name()
-            )));
+            return Err(invalid(
+                Item::Hold(index),
+                format!(
+                    "is held by agent '{}'; it can move once it is let go",
+                    a.name()
+                ),
+            ));
         }
         let mut candidate = self.scenario.clone();
         let from = candidate.holds[index].pos;
@@ -165,24 +169,25 @@ impl World {
         let id = self.hold_id(index)?;
         let hold = self.scenario.holds[index];
         if hold.kind == HoldKind::Finish {
-            return Err(AgentError::Invalid(format!(
-                "hold {index} is the finish; make another hold the finish first"
-            )));
+            return Err(invalid(
+                Item::Hold(index),
+                "is the finish; make another hold the finish first",
+            ));
         }
         if let Some(a) = self.scenario.agents.iter().find(|a| a.start == hold.pos) {
-            return Err(AgentError::Invalid(format!(
-                "hold {index} is where agent '{}' starts",
-                a.name
-            )));
+            return Err(invalid(
+                Item::Hold(index),
+                format!("is where agent '{}' starts", a.name),
+            ));
         }
         if let Some(a) = self
             .gripper(id)
             .or_else(|| self.agents.iter().find(|a| a.at == id))
         {
-            return Err(AgentError::Invalid(format!(
-                "hold {index} is held by agent '{}'",
-                a.name()
-            )));
+            return Err(invalid(
+                Item::Hold(index),
+                format!("is held by agent '{}'", a.name()),
+            ));
         }
         let mut candidate = self.scenario.clone();
         candidate.holds.remove(index);
@@ -210,9 +215,10 @@ impl World {
             return Ok(());
         }
         if old == HoldKind::Finish {
-            return Err(AgentError::Invalid(format!(
-                "hold {index} is the finish; make another hold the finish instead"
-            )));
+            return Err(invalid(
+                Item::Hold(index),
+                "is the finish; make another hold the finish instead",
+            ));
         }
         let mut candidate = self.scenario.clone();
         if kind == HoldKind::Finish {
@@ -277,7 +283,7 @@ impl World {
         let slot = candidate
             .obstacles
             .get_mut(index)
-            .ok_or_else(|| AgentError::Invalid(format!("there is no obstacle {index}")))?;
+            .ok_or_else(|| invalid(Item::Obstacle(index), "does not exist"))?;
         *slot = obstacle;
         let planned = self.check_obstacles(&candidate, index)?;
         let changes = self.roadmap.replace_obstacle(index, planned)?;
@@ -291,7 +297,7 @@ impl World {
     /// [`AgentError::Invalid`] for an unknown index.
     pub fn remove_obstacle(&mut self, index: usize) -> Result<ObstacleSpec, AgentError> {
         if index >= self.scenario.obstacles.len() {
-            return Err(AgentError::Invalid(format!("there is no obstacle {index}")));
+            return Err(invalid(Item::Obstacle(index), "does not exist"));
         }
         let (_, changes) = self.roadmap.remove_obstacle(index)?;
         let old = self.scenario.obstacles.remove(index);
@@ -306,22 +312,27 @@ impl World {
         candidate: &crate::Scenario,
         index: usize,
     ) -> Result<planner::Obstacle, AgentError> {
-        candidate.validate()?;
+        // A covered hold first: the message names the hold, where validation would name
+        // only the climber starting on it.
         let planned = candidate.planner_obstacles()?[index];
         for (h, hold) in candidate.holds.iter().enumerate() {
             if planned.contains(v(hold.pos)) {
-                return Err(AgentError::Invalid(format!(
-                    "obstacle {index} would cover hold {h} at ({:.1}, {:.1})",
-                    hold.pos.0, hold.pos.1
-                )));
+                return Err(invalid(
+                    Item::Obstacle(index),
+                    format!(
+                        "would cover hold {h} at ({:.1}, {:.1})",
+                        hold.pos.0, hold.pos.1
+                    ),
+                ));
             }
         }
+        candidate.validate()?;
         for a in &self.agents {
             if a.body.segments().any(|(p, q)| planned.blocks(p, q)) {
-                return Err(AgentError::Invalid(format!(
-                    "obstacle {index} would go through agent '{}'",
-                    a.name()
-                )));
+                return Err(invalid(
+                    Item::Obstacle(index),
+                    format!("would go through agent '{}'", a.name()),
+                ));
             }
         }
         Ok(planned)
@@ -334,18 +345,16 @@ impl World {
     /// closed form needs 2-link limbs); [`AgentError::UnknownAgent`].
     pub fn set_solver(&mut self, agent: usize, solver: Solver) -> Result<(), AgentError> {
         let mut candidate = self.scenario.clone();
-        solver.id().clone_into(
-            &mut candidate
-                .agents
-                .get_mut(agent)
-                .ok_or(AgentError::UnknownAgent(agent))?
-                .solver,
-        );
+        candidate
+            .agents
+            .get_mut(agent)
+            .ok_or(AgentError::UnknownAgent(agent))?
+            .solver = solver;
         candidate.validate()?;
         self.scenario = candidate;
         let a = &mut self.agents[agent];
         a.solver = solver;
-        solver.id().clone_into(&mut a.spec.solver);
+        a.spec.solver = solver;
         Ok(())
     }
 
@@ -394,10 +403,13 @@ impl World {
             p,
         )
         .map_err(|e| {
-            AgentError::Invalid(format!(
-                "agent '{}': the new body has no pose on its hold clear of the obstacles: {e}",
-                a.spec.name
-            ))
+            invalid(
+                Item::Agent {
+                    index: agent,
+                    name: a.spec.name.clone(),
+                },
+                format!("the new body has no pose on its hold clear of the obstacles: {e}"),
+            )
         })?;
         self.scenario = candidate;
         self.free_holds(agent);
@@ -419,12 +431,14 @@ impl World {
 
 fn hold_error(index: usize, e: planner::PlannerError) -> AgentError {
     match e {
-        planner::PlannerError::InsideObstacle { obstacle, .. } => {
-            AgentError::Invalid(format!("hold {index} would lie inside obstacle {obstacle}"))
-        }
-        planner::PlannerError::DuplicateHold { .. } => AgentError::Invalid(format!(
-            "hold {index} would be at the same place as another milestone"
-        )),
+        planner::PlannerError::InsideObstacle { obstacle, .. } => invalid(
+            Item::Hold(index),
+            format!("would lie inside obstacle {obstacle}"),
+        ),
+        planner::PlannerError::DuplicateHold { .. } => invalid(
+            Item::Hold(index),
+            "would be at the same place as another milestone",
+        ),
         other => AgentError::Planner(other),
     }
 }
@@ -437,9 +451,19 @@ impl World {
     /// [`AgentError::Invalid`] for a channel outside 0 to 1; [`AgentError::UnknownAgent`].
     pub fn set_color(&mut self, agent: usize, color: [f32; 3]) -> Result<(), AgentError> {
         if !color.iter().all(|c| (0.0..=1.0).contains(c)) {
-            return Err(AgentError::Invalid(format!(
-                "colour {color:?}: each channel must be 0 to 1"
-            )));
+            return Err(Invalid::new(
+                Item::Agent {
+                    index: agent,
+                    name: self
+                        .agents
+                        .get(agent)
+                        .map_or_else(String::new, |a| a.spec.name.clone()),
+                },
+                "must have each channel from 0 to 1",
+            )
+            .field("color")
+            .value(format!("{color:?}"))
+            .into());
         }
         let a = self
             .agents
