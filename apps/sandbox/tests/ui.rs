@@ -95,7 +95,10 @@ fn switching_the_solver_takes_effect() {
         h.state().session.world.agents()[0].solver(),
         ik::Solver::Ccd
     );
-    assert_eq!(h.state().session.world.scenario().agents[0].solver, "ccd");
+    assert_eq!(
+        h.state().session.world.scenario().agents[0].solver,
+        ik::Solver::Ccd
+    );
 }
 
 #[test]
@@ -128,12 +131,12 @@ fn adding_a_hold_with_the_mouse_grows_the_roadmap_and_undo_takes_it_back() {
     let (m0, h0) = (count(&h), holds(&h));
     h.get_by_label("Add hold").click();
     h.run();
-    let rect = h.state().view_rect;
+    let rect = h.state().canvas.view_rect;
     let at = rect.center() + egui::vec2(13.0, -17.0);
     let world_at = {
         let s = h.state();
-        let r = s.view_rect;
-        s.camera.screen_to_world(
+        let r = s.canvas.view_rect;
+        s.canvas.camera.screen_to_world(
             glam::Vec2::new(at.x - r.min.x, at.y - r.min.y),
             [r.width(), r.height()],
         )
@@ -232,7 +235,7 @@ fn drawing_a_circle_obstacle_with_the_mouse_cuts_roadmap_edges() {
     let before = edges(&h);
     h.get_by_label("Draw circle").click();
     h.run();
-    let c = h.state().view_rect.center() + egui::vec2(-120.0, 60.0);
+    let c = h.state().canvas.view_rect.center() + egui::vec2(-120.0, 60.0);
     h.drag_at(c);
     h.run();
     for k in 1..=6 {
@@ -253,8 +256,9 @@ fn drawing_a_circle_obstacle_with_the_mouse_cuts_roadmap_edges() {
         panic!("a circle")
     };
     let k = s
+        .canvas
         .camera
-        .pixels_per_unit([s.view_rect.width(), s.view_rect.height()]);
+        .pixels_per_unit([s.canvas.view_rect.width(), s.canvas.view_rect.height()]);
     assert!(
         (radius - 30.0 / k).abs() < 0.5,
         "radius {radius} for 30 px at {k} px per unit"
@@ -598,7 +602,7 @@ fn moving_the_finish_says_so_and_errors_print_one_decimal() {
     let other = (0..h.state().session.world.scenario().holds.len())
         .find(|&i| i != finish)
         .unwrap();
-    h.state_mut().selection = sandbox::app::ui::Selection::Hold(other);
+    h.state_mut().canvas.selection = sandbox::app::ui::Selection::Hold(other);
     h.run();
     h.get_by_label("finish").click();
     h.run();
@@ -654,9 +658,9 @@ fn drawn_obstacles_take_the_margin_the_environment_panel_shows() {
     h.run();
     h.run();
     // Draw a circle in an empty corner of the view.
-    h.state_mut().tool = sandbox::app::ui::Tool::Circle;
+    h.state_mut().canvas.tool = sandbox::app::ui::Tool::Circle;
     h.run();
-    let view = h.state().view_rect;
+    let view = h.state().canvas.view_rect;
     let at = view.left_top() + egui::vec2(60.0, 60.0);
     h.drag_at(at);
     h.run();
@@ -713,30 +717,30 @@ fn harness_sized(file: &str, size: egui::Vec2) -> Harness<'static, SandboxUi> {
 #[test]
 fn the_panel_holds_still_when_sections_open_or_something_is_selected() {
     let mut h = harness_sized("two-arm-obstacles.ron", egui::vec2(1280.0, 800.0));
-    let view = h.state().view_rect;
+    let view = h.state().canvas.view_rect;
     let slider = egui::accesskit::Role::Slider;
     let wind = h.get_by_role_and_label(slider, "wind strength").rect();
     // Opening a section does not widen the panel or move the wall view.
     h.get_by_label("Overlays").click();
     h.run();
     h.run();
-    assert_eq!(h.state().view_rect, view);
+    assert_eq!(h.state().canvas.view_rect, view);
     // Selecting a hold, then an obstacle, does not move the controls below.
-    h.state_mut().selection = sandbox::app::ui::Selection::Hold(0);
+    h.state_mut().canvas.selection = sandbox::app::ui::Selection::Hold(0);
     h.run();
     h.run();
     assert_eq!(
         h.get_by_role_and_label(slider, "wind strength").rect(),
         wind
     );
-    h.state_mut().selection = sandbox::app::ui::Selection::Obstacle(0);
+    h.state_mut().canvas.selection = sandbox::app::ui::Selection::Obstacle(0);
     h.run();
     h.run();
     assert_eq!(
         h.get_by_role_and_label(slider, "wind strength").rect(),
         wind
     );
-    h.state_mut().selection = sandbox::app::ui::Selection::None;
+    h.state_mut().canvas.selection = sandbox::app::ui::Selection::None;
     h.run();
     h.run();
     assert_eq!(
@@ -783,7 +787,7 @@ fn the_wheel_over_a_plot_scrolls_the_panel_unless_the_plots_are_unlocked() {
     );
     assert_eq!(bounds(&h), shown, "the plot did not pan");
     // Unlocked, the plot under the pointer takes the wheel.
-    h.state_mut().plots_zoom = true;
+    h.state_mut().panels.plots.zoom = true;
     h.run();
     let (before, shown) = (label(&h), bounds(&h));
     wheel(&mut h, before.center_bottom() + egui::vec2(0.0, 40.0));

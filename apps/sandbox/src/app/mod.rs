@@ -1,6 +1,8 @@
 //! The sandbox window: an eframe app whose UI ([`ui::SandboxUi`]) lives in this library
 //! so tests can drive it without a display.
 
+pub mod canvas;
+pub mod panels;
 pub mod session;
 pub mod sound;
 pub mod ui;
@@ -146,7 +148,7 @@ impl eframe::App for SandboxApp {
                                 "view on {} ({:?}): {}",
                                 info.name,
                                 info.device_type,
-                                if self.ui.fast {
+                                if self.ui.canvas.fast {
                                     "fast mode, half resolution, no particles or sampled stones"
                                 } else {
                                     "full quality"

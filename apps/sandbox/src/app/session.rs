@@ -137,6 +137,14 @@ pub struct Session {
     last_autosave: Option<(Instant, Scenario)>,
     /// This frame's events (for sounds).
     pub events: Vec<Event>,
+    /// Which world this is: a new number each time it changes (see [`Session::revision`]).
+    revision: u64,
+}
+
+/// A number no session's world has had yet.
+fn next_revision() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl std::fmt::Debug for Session {
@@ -183,6 +191,7 @@ impl Session {
             autosave_path: None,
             last_autosave: None,
             events: Vec::new(),
+            revision: next_revision(),
         })
     }
 
@@ -255,6 +264,13 @@ impl Session {
         }
     }
 
+    /// Changes whenever the world does (a live edit, a rebuild, an undo or redo, a restart,
+    /// another wall): what shows the world compares it with the value it last saw.
+    #[must_use]
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
     /// Whether the wall differs from the one last saved or opened.
     #[must_use]
     pub fn is_dirty(&self) -> bool {
@@ -288,6 +304,7 @@ impl Session {
         match f(&mut self.world) {
             Ok(v) => {
                 self.succeeded();
+                self.revision = next_revision();
                 if *self.world.scenario() != before {
                     self.undo.push(before);
                     if self.undo.len() > UNDO_LIMIT {
@@ -312,6 +329,7 @@ impl Session {
             Ok(w) => {
                 self.succeeded();
                 self.world = w;
+                self.revision = next_revision();
                 self.particles.clear();
                 self.series.clear();
                 self.undo.push(before);
@@ -330,6 +348,7 @@ impl Session {
             Ok(w) => {
                 self.succeeded();
                 self.world = w;
+                self.revision = next_revision();
                 self.particles.clear();
                 self.series.clear();
                 true
