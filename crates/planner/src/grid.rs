@@ -52,13 +52,19 @@ impl<T: Copy + PartialEq> Grid<T> {
     }
 
     /// The cell (column, row) of `p`, clamped to the grid.
-    #[expect(clippy::cast_possible_truncation, reason = "clamped to the grid first")]
+    #[expect(
+        clippy::cast_possible_truncation,
+        reason = "saturating, then clamped to the grid"
+    )]
+    #[inline]
     pub(crate) fn cell_of(&self, p: Vec2) -> (i32, i32) {
-        let q = (p - self.origin) / self.cell;
-        // Clamp in f32 first: the casts saturate, and negatives go to the border.
-        let c = q.x.clamp(0.0, (self.cols - 1) as f32) as i32;
-        let r = q.y.clamp(0.0, (self.rows - 1) as f32) as i32;
-        (c, r)
+        // Clamped to >= 0 before the cast (NaN too), truncation is floor; the cast saturates
+        // and the `min` takes it to the border.
+        let q = ((p - self.origin) / self.cell).max(Vec2::ZERO);
+        (
+            (q.x as i32).min(self.cols - 1),
+            (q.y as i32).min(self.rows - 1),
+        )
     }
 
     fn index(&self, (c, r): (i32, i32)) -> usize {
@@ -94,12 +100,36 @@ impl<T: Copy + PartialEq> Grid<T> {
         (c1 - c0 + 1) * (r1 - r0 + 1)
     }
 
-    /// Each cell the box `lo`..`hi` touches, with its (column, row), row by row.
-    pub(crate) fn cells_in(&self, lo: Vec2, hi: Vec2) -> impl Iterator<Item = ((i32, i32), &[T])> {
-        let ((c0, r0), (c1, r1)) = (self.cell_of(lo), self.cell_of(hi));
-        (r0..=r1).flat_map(move |r| {
-            (c0..=c1).map(move |c| ((c, r), self.cells[self.index((c, r))].as_slice()))
-        })
+    /// Calls `f` with each cell the box `lo`..`hi` touches, with its (column, row), row by
+    /// row, until `f` returns `true`; returns whether it did. Plain loops: the broad phases
+    /// call this for every edge a build tests.
+    #[inline]
+    pub(crate) fn any_cell_in(
+        &self,
+        lo: Vec2,
+        hi: Vec2,
+        f: impl FnMut((i32, i32), &[T]) -> bool,
+    ) -> bool {
+        self.any_cell_between(self.cell_of(lo), self.cell_of(hi), f)
+    }
+
+    /// As [`Grid::any_cell_in`], for the cells from `(c0, r0)` to `(c1, r1)` the caller has
+    /// already found.
+    #[inline]
+    pub(crate) fn any_cell_between(
+        &self,
+        (c0, r0): (i32, i32),
+        (c1, r1): (i32, i32),
+        mut f: impl FnMut((i32, i32), &[T]) -> bool,
+    ) -> bool {
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                if f((c, r), &self.cells[(r * self.cols + c) as usize]) {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// Every item stored within `radius` of `p`, and maybe a little farther (the caller
@@ -107,9 +137,10 @@ impl<T: Copy + PartialEq> Grid<T> {
     pub(crate) fn near(&self, p: Vec2, radius: f32, out: &mut Vec<T>) {
         out.clear();
         let reach = Vec2::splat(radius);
-        for (_, items) in self.cells_in(p - reach, p + reach) {
+        self.any_cell_in(p - reach, p + reach, |_, items| {
             out.extend_from_slice(items);
-        }
+            false
+        });
     }
 
     /// A grid over `points` holding each one's item from `item(index)`, every cell
@@ -161,11 +192,13 @@ mod tests {
             grid.cells_touched(Vec2::new(1.0, 1.0), Vec2::new(5.0, 3.0)),
             6
         );
-        let hits: Vec<(i32, i32)> = grid
-            .cells_in(Vec2::ZERO, Vec2::splat(10.0))
-            .filter(|(_, items)| items.contains(&7))
-            .map(|(cell, _)| cell)
-            .collect();
+        let mut hits = Vec::new();
+        grid.any_cell_in(Vec2::ZERO, Vec2::splat(10.0), |cell, items| {
+            if items.contains(&7) {
+                hits.push(cell);
+            }
+            false
+        });
         assert_eq!(hits, [(0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1)]);
         // NaN goes to a border cell, not out of bounds.
         assert_eq!(grid.cell_of(Vec2::NAN), (0, 0));

@@ -329,8 +329,9 @@ impl Obstacles {
         }
         let g = &self.grid;
         let (c0, r0) = g.cell_of(lo);
-        let single = (c0, r0) == g.cell_of(hi);
-        for ((c, r), items) in g.cells_in(lo, hi) {
+        let end = g.cell_of(hi);
+        let single = (c0, r0) == end;
+        g.any_cell_between((c0, r0), end, |(c, r), items| {
             for &i in items {
                 let i = i as usize;
                 if !overlaps(i) {
@@ -347,8 +348,8 @@ impl Obstacles {
                     return true;
                 }
             }
-        }
-        false
+            false
+        })
     }
 
     /// The first obstacle (by index) whose inflated shape contains `p`.
