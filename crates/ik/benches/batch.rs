@@ -16,6 +16,10 @@
 //!   [`TwoLinkBatch`] (no limits), `soa_out_of_reach` the same with every target beyond
 //!   the limb's reach, and `chain_batch` [`ChainBatch::solve`] with the closed form (limits,
 //!   elbow choice, reports).
+//! - `ik_posture/<solver>/<run>/<plain|posture>`: the same 10,000 chains without and with a
+//!   [`ik::Posture`] (its comfortable branch and 8 settle steps): 10 plain iterations
+//!   batched (`iterate_soa`), the whole driver batched (`solve_soa`) and one chain at a
+//!   time (`solve_scalar`); throughput in chains.
 //!
 //! Throughput is in limb-iterations (chains × iterations), so criterion's "elem/s" reads
 //! as the inverse of the time per limb-iteration. Each solve starts from the same poses:
@@ -321,11 +325,59 @@ fn bench_two_link(c: &mut Criterion) {
     group.finish();
 }
 
+/// What a posture costs: the same 10,000 chains with no posture (`plain`) and each with a
+/// rest pose (`posture`, the default 8 settle steps), 10 plain iterations (`iterate`) and
+/// the whole driver (`solve`), scalar and batched.
+fn bench_posture(c: &mut Criterion) {
+    use ik::Posture;
+    let mut group = c.benchmark_group("ik_posture");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    let params = SolveParams::default();
+    let chains = 10_000;
+    let plain = cases(3, chains, 11);
+    let rested: Vec<(Chain, Vec2)> = plain
+        .iter()
+        .map(|(chain, target)| {
+            let rest = Posture::new(&[0.5, 0.8, 0.6]).expect("valid rest pose");
+            (chain.clone().with_posture(rest).expect("3 joints"), *target)
+        })
+        .collect();
+    group.throughput(Throughput::Elements(chains as u64));
+    for solver in [Solver::Fabrik, Solver::DampedLeastSquares] {
+        for (name, set) in [("plain", &plain), ("posture", &rested)] {
+            let batch = batch_of(set);
+            let id = |what: &str| BenchmarkId::new(format!("{}/{what}", solver.id()), name);
+            group.bench_function(id("iterate_soa"), |b| {
+                on_fresh(b, &batch, |batch| {
+                    batch.iterate(solver, ITERATIONS, &params).expect("valid");
+                });
+            });
+            group.bench_function(id("solve_soa"), |b| {
+                on_fresh(b, &batch, |batch| {
+                    batch.solve(solver, &params).expect("valid");
+                });
+            });
+            group.bench_function(id("solve_scalar"), |b| {
+                on_fresh(b, set, |set| {
+                    for (chain, target) in set.iter_mut() {
+                        black_box(solver.solve(chain, *target, &params).expect("valid"));
+                    }
+                });
+            });
+        }
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
     bench_batch,
     bench_driver,
     bench_frame,
-    bench_two_link
+    bench_two_link,
+    bench_posture
 );
 criterion_main!(benches);

@@ -3,7 +3,7 @@
 use glam::Vec2;
 use std::f32::consts::{PI, TAU};
 
-use crate::IkError;
+use crate::{IkError, Posture};
 
 /// Wraps an angle into `(-π, π]`.
 ///
@@ -137,6 +137,7 @@ pub struct Chain {
     lengths: Vec<f32>,
     angles: Vec<f32>,
     limits: Vec<Option<JointLimit>>,
+    posture: Option<Box<Posture>>,
 }
 
 pub(crate) fn validate_lengths(lengths: &[f32]) -> Result<(), IkError> {
@@ -198,6 +199,7 @@ impl Chain {
             lengths: lengths.to_vec(),
             angles: angles.iter().map(|&a| wrap_angle(a)).collect(),
             limits: vec![None; lengths.len()],
+            posture: None,
         })
     }
 
@@ -268,6 +270,51 @@ impl Chain {
             *a = constrain(l, *a);
         }
         Ok(())
+    }
+
+    /// The same chain with a preferred pose that the solvers settle towards (see
+    /// [`Posture`]).
+    ///
+    /// # Errors
+    /// [`IkError::CountMismatch`] when the posture has another joint count.
+    ///
+    /// ```
+    /// use ik::{Chain, Posture};
+    /// use glam::Vec2;
+    /// let chain = Chain::straight(Vec2::ZERO, &[1.0, 1.0])?
+    ///     .with_posture(Posture::new(&[0.3, 0.6])?)?;
+    /// assert_eq!(chain.posture().unwrap().rest(), &[0.3, 0.6]);
+    /// assert!(Chain::straight(Vec2::ZERO, &[1.0])?.with_posture(Posture::new(&[0.0, 0.0])?).is_err());
+    /// # Ok::<(), ik::IkError>(())
+    /// ```
+    pub fn with_posture(mut self, posture: Posture) -> Result<Self, IkError> {
+        self.set_posture(Some(posture))?;
+        Ok(self)
+    }
+
+    /// Replaces the preferred pose (`None`: no preference, the solvers' plain behaviour).
+    ///
+    /// # Errors
+    /// [`IkError::CountMismatch`] when the posture has another joint count.
+    pub fn set_posture(&mut self, posture: Option<Posture>) -> Result<(), IkError> {
+        if let Some(p) = &posture
+            && p.len() != self.len()
+        {
+            return Err(IkError::CountMismatch {
+                what: "posture angles",
+                expected: self.len(),
+                found: p.len(),
+            });
+        }
+        self.posture = posture.map(Box::new);
+        Ok(())
+    }
+
+    /// The preferred pose, if the chain has one.
+    #[inline]
+    #[must_use]
+    pub fn posture(&self) -> Option<&Posture> {
+        self.posture.as_deref()
     }
 
     /// Number of links (and of joints).
@@ -385,6 +432,7 @@ impl Chain {
             crate::solvers::Links {
                 lengths: &self.lengths,
                 limits: &self.limits,
+                posture: self.posture.as_deref(),
             },
             &mut self.angles,
         )

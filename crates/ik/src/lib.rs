@@ -16,6 +16,12 @@
 //! restarts, final distance and whether it reached the target ([`SolveReport`]); an
 //! unreachable target leaves the chain stretched towards it, never NaN.
 //!
+//! # Posture
+//! A [`Posture`] on a chain (a rest pose, each joint's pull towards it, a preferred bend)
+//! makes every solver return the most comfortable of the poses that reach: the closed form
+//! picks its elbow by it, the iterative solvers start from the rest pose and settle
+//! towards it in the null space of the free end's Jacobian ([`posture`]).
+//!
 //! # Many chains at once
 //! [`batch::ChainBatch`] solves thousands of chains of one link count together, one chain
 //! per SIMD lane, with the same results as the scalar solvers; with the default `rayon`
@@ -42,10 +48,12 @@ pub mod batch;
 mod chain;
 mod error;
 mod maths;
+pub mod posture;
 pub mod solvers;
 
 pub use chain::{Chain, JointLimit, wrap_angle};
 pub use error::IkError;
+pub use posture::Posture;
 pub use solvers::{Elbow, SolveParams, SolveReport, Solver, UnknownSolver};
 
 /// The README's example, run as a doctest so that it stays true.

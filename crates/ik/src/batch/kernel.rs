@@ -16,6 +16,8 @@
     clippy::needless_range_loop
 )]
 
+mod posture;
+
 use super::Layout;
 use super::lanes::{C, F, M, WIDTH, atan2, cos_sin, cos_sin_small};
 #[cfg(target_arch = "x86_64")]
@@ -93,6 +95,26 @@ impl Isa {
         }
     }
 
+    /// The comfortable branch and the settle steps (see [`crate::posture`]) on every block
+    /// of `slab` with postures in `postures`, on this set.
+    pub(crate) fn settle_slab(
+        self,
+        slab: &mut [F],
+        postures: &[F],
+        layout: Layout,
+        solver: Solver,
+        params: &SolveParams,
+    ) {
+        let (s, p, lay) = (slab, postures, layout);
+        match self {
+            Self::Portable(simd) => posture::settle(simd, s, p, lay, solver, params),
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2(simd) => posture::settle(simd, s, p, lay, solver, params),
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512(simd) => posture::settle(simd, s, p, lay, solver, params),
+        }
+    }
+
     /// Solves every compact two-link block of `slab` (see [`super::TwoLinkBatch`]) in closed
     /// form, on this set.
     pub(crate) fn two_link_slab(self, slab: &mut [F], positive: bool) {
@@ -122,6 +144,17 @@ pub(crate) fn iterate_slab(
     prefetch: bool,
 ) {
     Isa::widest().iterate_slab(slab, layout, solver, iterations, params, prefetch);
+}
+
+/// [`Isa::settle_slab`] with the instruction set [`solve_slab`] picks.
+pub(crate) fn settle_slab(
+    slab: &mut [F],
+    postures: &[F],
+    layout: Layout,
+    solver: Solver,
+    params: &SolveParams,
+) {
+    Isa::widest().settle_slab(slab, postures, layout, solver, params);
 }
 
 /// [`Isa::two_link_slab`] with the instruction set [`solve_slab`] picks.
@@ -1628,6 +1661,7 @@ fn closed_form<S: Simd, const CAP: usize>(
                 let links = Links {
                     lengths: &lengths,
                     limits: &limits,
+                    posture: None,
                 };
                 let local = glam::Vec2::new(target.re.0[lane], target.im.0[lane]);
                 let report = drive(

@@ -159,6 +159,38 @@ impl Layout {
     }
 }
 
+/// Offsets of a block's posture fields (see [`crate::posture`]) in the batch's posture
+/// slab, kept apart from the main slab so that a batch without postures reads nothing more.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PostureLayout {
+    pub n: usize,
+}
+
+// One accessor per field, as for `Layout`.
+#[allow(clippy::unused_self)]
+impl PostureLayout {
+    pub const fn rest_re(self, j: usize) -> usize {
+        j
+    }
+    pub const fn rest_im(self, j: usize) -> usize {
+        self.n + j
+    }
+    pub const fn weight(self, j: usize) -> usize {
+        2 * self.n + j
+    }
+    /// +1 for [`Elbow::Positive`](crate::Elbow), -1 for negative, 0 for no preference.
+    pub const fn bend(self) -> usize {
+        3 * self.n
+    }
+    /// 1 where the lane's chain has a posture.
+    pub const fn on(self) -> usize {
+        3 * self.n + 1
+    }
+    pub const fn stride(self) -> usize {
+        3 * self.n + 2
+    }
+}
+
 /// A batch of chains with the same number of links, each with its own lengths, base, pose,
 /// joint limits and target, solved together (see the [module docs](self)).
 ///
@@ -171,6 +203,8 @@ pub struct ChainBatch {
     layout: Layout,
     len: usize,
     slab: Vec<F>,
+    /// The chains' postures, one block per block of `slab`; empty while no chain has one.
+    postures: Vec<F>,
 }
 
 impl ChainBatch {
@@ -207,6 +241,7 @@ impl ChainBatch {
             layout: Layout { n: links },
             len: 0,
             slab: Vec::new(),
+            postures: Vec::new(),
         })
     }
 
@@ -243,6 +278,7 @@ impl ChainBatch {
     pub fn clear(&mut self) {
         self.len = 0;
         self.slab.clear();
+        self.postures.clear();
     }
 
     /// Adds a copy of `chain` (its lengths, base, pose and limits) with the target its free
@@ -291,7 +327,117 @@ impl ChainBatch {
             self.write_lane(block, lane, chain, base, target);
         }
         self.len += 1;
+        if chain.posture().is_some() || !self.postures.is_empty() {
+            self.write_posture(index, chain.posture());
+        }
         Ok(index)
+    }
+
+    /// Gives chain `index` a posture (`None`: none), as
+    /// [`Chain::set_posture`](crate::Chain::set_posture) does for one chain. A chain pushed
+    /// with a posture keeps it until changed here. Returns `Ok(false)` when there is no such
+    /// chain.
+    ///
+    /// # Errors
+    /// [`IkError::CountMismatch`] when the posture has another joint count.
+    ///
+    /// ```
+    /// use ik::{Chain, Posture, SolveParams, Solver};
+    /// use ik::batch::ChainBatch;
+    /// use glam::Vec2;
+    ///
+    /// let rest = Posture::new(&[0.4, 0.5, 0.5])?;
+    /// let mut batch = ChainBatch::new(3)?;
+    /// let mut chain = Chain::straight(Vec2::ZERO, &[1.0, 1.0, 1.0])?;
+    /// let target = Vec2::new(1.5, 1.5);
+    /// batch.push(&chain, target)?;
+    /// assert!(batch.set_posture(0, Some(&rest))?);
+    /// batch.solve(Solver::Fabrik, &SolveParams::default())?;
+    ///
+    /// // The same pose as the scalar solver's with the same posture.
+    /// chain.set_posture(Some(rest))?;
+    /// Solver::Fabrik.solve(&mut chain, target, &SolveParams::default())?;
+    /// assert!(batch.end_effector(0).unwrap().distance(chain.end_effector()) < 1e-4);
+    /// for (a, b) in batch.angles(0).unwrap().iter().zip(chain.angles()) {
+    ///     assert!((a - b).abs() < 1e-3);
+    /// }
+    /// # Ok::<(), ik::IkError>(())
+    /// ```
+    pub fn set_posture(
+        &mut self,
+        index: usize,
+        posture: Option<&crate::Posture>,
+    ) -> Result<bool, IkError> {
+        if let Some(p) = posture
+            && p.len() != self.layout.n
+        {
+            return Err(IkError::CountMismatch {
+                what: "posture angles",
+                expected: self.layout.n,
+                found: p.len(),
+            });
+        }
+        if index >= self.len {
+            return Ok(false);
+        }
+        if posture.is_some() || !self.postures.is_empty() {
+            self.write_posture(index, posture);
+        }
+        Ok(true)
+    }
+
+    /// Writes chain `index`'s posture, making room for every block's first.
+    fn write_posture(&mut self, index: usize, posture: Option<&crate::Posture>) {
+        let lay = PostureLayout { n: self.layout.n };
+        let blocks = self.slab.len() / self.layout.stride();
+        self.postures.resize(blocks * lay.stride(), F::ZERO);
+        let (block, lane) = (index / WIDTH, index % WIDTH);
+        let p = &mut self.postures[block * lay.stride()..(block + 1) * lay.stride()];
+        let Some(posture) = posture else {
+            for field in p.iter_mut() {
+                field.0[lane] = 0.0;
+            }
+            return;
+        };
+        for (j, (&rest, &weight)) in posture.rest().iter().zip(posture.weights()).enumerate() {
+            let (sin, cos) = rest.sin_cos();
+            p[lay.rest_re(j)].0[lane] = cos;
+            p[lay.rest_im(j)].0[lane] = sin;
+            p[lay.weight(j)].0[lane] = weight;
+        }
+        p[lay.bend()].0[lane] = match posture.bend() {
+            None => 0.0,
+            Some(crate::Elbow::Positive) => 1.0,
+            Some(crate::Elbow::Negative) => -1.0,
+        };
+        p[lay.on()].0[lane] = 1.0;
+    }
+
+    /// Moves every chain with a posture to its rest pose, inside its limits: where an
+    /// iterative solve starts (the scalar `start_at_rest`).
+    fn start_at_rest(&mut self) {
+        let (lay, plain) = (self.layout, PostureLayout { n: self.layout.n });
+        for (s, p) in self
+            .slab
+            .chunks_exact_mut(lay.stride())
+            .zip(self.postures.chunks_exact(plain.stride()))
+        {
+            for lane in 0..WIDTH {
+                if p[plain.on()].0[lane] == 0.0 {
+                    continue;
+                }
+                for j in 0..lay.n {
+                    let rest = p[plain.rest_im(j)].0[lane].atan2(p[plain.rest_re(j)].0[lane]);
+                    let limit = (s[lay.mode(j)].0[lane] != 0.0).then(|| JointLimit {
+                        min: s[lay.min(j)].0[lane],
+                        max: s[lay.max(j)].0[lane],
+                    });
+                    let (sin, cos) = crate::chain::constrain(limit, rest).sin_cos();
+                    s[lay.rot_re(j)].0[lane] = cos;
+                    s[lay.rot_im(j)].0[lane] = sin;
+                }
+            }
+        }
     }
 
     fn write_lane(&mut self, block: usize, lane: usize, chain: &Chain, base: Vec2, target: Vec2) {
@@ -398,8 +544,19 @@ impl ChainBatch {
     /// [`IkError::ClosedFormNeedsTwoLinks`].
     pub fn solve(&mut self, solver: Solver, params: &SolveParams) -> Result<(), IkError> {
         self.check(solver, params)?;
+        if !self.postures.is_empty() && solver.is_iterative() {
+            self.start_at_rest();
+        }
         kernel::solve_slab(&mut self.slab, self.layout, solver, params);
+        self.settle(solver, params);
         Ok(())
+    }
+
+    /// A posture's work after a solve or plain iterations, where some chain has one.
+    fn settle(&mut self, solver: Solver, params: &SolveParams) {
+        if !self.postures.is_empty() {
+            kernel::settle_slab(&mut self.slab, &self.postures, self.layout, solver, params);
+        }
     }
 
     /// As [`solve`](Self::solve), with the blocks spread over rayon's thread pool. The
@@ -411,13 +568,35 @@ impl ChainBatch {
     pub fn solve_parallel(&mut self, solver: Solver, params: &SolveParams) -> Result<(), IkError> {
         use rayon::prelude::*;
         self.check(solver, params)?;
+        if !self.postures.is_empty() && solver.is_iterative() {
+            self.start_at_rest();
+        }
         let layout = self.layout;
         // A few blocks per task keeps the scheduling cost small beside the work.
         let per_task = 4 * layout.stride();
         self.slab
             .par_chunks_mut(per_task)
             .for_each(|chunk| kernel::solve_slab(chunk, layout, solver, params));
+        self.settle_parallel(solver, params);
         Ok(())
+    }
+
+    /// [`settle`](Self::settle) with the blocks spread over rayon's thread pool.
+    #[cfg(feature = "rayon")]
+    fn settle_parallel(&mut self, solver: Solver, params: &SolveParams) {
+        use rayon::prelude::*;
+        if self.postures.is_empty() {
+            return;
+        }
+        let layout = self.layout;
+        let (per_task, per_posture) = (
+            4 * layout.stride(),
+            4 * PostureLayout { n: layout.n }.stride(),
+        );
+        self.slab
+            .par_chunks_mut(per_task)
+            .zip(self.postures.par_chunks(per_posture))
+            .for_each(|(chunk, p)| kernel::settle_slab(chunk, p, layout, solver, params));
     }
 
     /// Runs exactly `iterations` plain iterations of `solver` on every chain, one thread, from
@@ -466,6 +645,7 @@ impl ChainBatch {
             params,
             prefetch,
         );
+        self.settle(solver, params);
         Ok(())
     }
 
@@ -491,6 +671,7 @@ impl ChainBatch {
         self.slab.par_chunks_mut(per_task).for_each(|chunk| {
             kernel::iterate_slab(chunk, layout, solver, iterations, params, prefetch);
         });
+        self.settle_parallel(solver, params);
         Ok(())
     }
 

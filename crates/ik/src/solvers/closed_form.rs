@@ -15,7 +15,9 @@
 //! undefined; the first link keeps its current direction instead of a random jerk.
 //!
 //! With joint limits the preferred bend is used when it fits, else the other; when neither
-//! fits, damped least squares refines from the clamped pose.
+//! fits, damped least squares refines from the clamped pose. The preferred bend is
+//! [`SolveParams::elbow`], or for a chain with a [`Posture`](crate::Posture) its own bend,
+//! or the bend nearer its rest pose.
 //!
 //! ```
 //! use ik::{Chain, Elbow, Solver, SolveParams};
@@ -78,6 +80,28 @@ pub fn two_link_angles(
     [wrap_angle(theta1), theta2]
 }
 
+/// The bend to try first: the posture's preferred bend, or without one the bend whose pose
+/// (inside the limits) costs it less, or without a posture `elbow`.
+pub(crate) fn preferred_elbow(links: Links<'_>, target: Vec2, elbow: Elbow, first: f32) -> Elbow {
+    let Some(posture) = links.posture else {
+        return elbow;
+    };
+    if let Some(bend) = posture.bend() {
+        return bend;
+    }
+    let (l1, l2) = (links.lengths[0], links.lengths[1]);
+    let cost = |e: Elbow| {
+        let pose = two_link_angles(l1, l2, target, e, first);
+        let limited = [0, 1].map(|j| crate::chain::constrain(links.limits[j], pose[j]));
+        posture.cost(&limited)
+    };
+    if cost(Elbow::Negative) < cost(Elbow::Positive) {
+        Elbow::Negative
+    } else {
+        Elbow::Positive
+    }
+}
+
 pub(crate) fn solve(
     links: Links<'_>,
     angles: &mut [f32],
@@ -95,8 +119,9 @@ pub(crate) fn solve(
             .zip(links.limits)
             .all(|(&a, l)| l.is_none_or(|limit| limit.contains(a)))
     };
-    let preferred = two_link_angles(l1, l2, target, params.elbow, angles[0]);
-    let other = two_link_angles(l1, l2, target, params.elbow.flipped(), angles[0]);
+    let elbow = preferred_elbow(links, target, params.elbow, angles[0]);
+    let preferred = two_link_angles(l1, l2, target, elbow, angles[0]);
+    let other = two_link_angles(l1, l2, target, elbow.flipped(), angles[0]);
     let tolerance = params.tolerance * (l1 + l2);
     if let Some(pose) = [preferred, other].into_iter().find(fits) {
         for ((a, p), &l) in angles.iter_mut().zip(pose).zip(links.limits) {

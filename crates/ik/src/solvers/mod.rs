@@ -9,7 +9,7 @@ use glam::Vec2;
 
 use crate::chain::{end_local, fk_local, inner_reach, validate_point};
 use crate::maths::{AIM_AHEAD, Gram, HALVINGS, ON_LIMIT, Scalar, ratio_or_zero};
-use crate::{Chain, IkError, JointLimit};
+use crate::{Chain, IkError, JointLimit, Posture};
 
 pub mod ccd;
 pub mod closed_form;
@@ -149,9 +149,15 @@ impl Solver {
         let base = chain.base();
         let local = target - base;
         let (links, angles) = chain.split_mut();
-        let mut report = match self {
-            Self::ClosedForm => closed_form::solve(links, angles, local, params)?,
-            _ => drive(self, links, angles, local, params),
+        let mut report = if self == Self::ClosedForm {
+            closed_form::solve(links, angles, local, params)?
+        } else {
+            if let Some(posture) = links.posture {
+                start_at_rest(links, angles, posture);
+            }
+            let mut report = drive(self, links, angles, local, params);
+            settle(links, angles, local, params, &mut report);
+            report
         };
         report.end += base;
         Ok(report)
@@ -171,7 +177,9 @@ impl Solver {
     ///
     /// Every step is scaled so that no joint turns more than `params.max_step`, and every
     /// joint is kept in its limits; the Jacobian solvers aim at the closest reachable point
-    /// as [`Solver::solve`] does. The closed form is not iterative: it is solved as by
+    /// as [`Solver::solve`] does. A chain with a [`Posture`] then takes
+    /// `params.settle_iterations` settle steps towards its rest pose (see [`crate::posture`]),
+    /// counted in the report's iterations. The closed form is not iterative: it is solved as by
     /// [`Solver::solve`]. [`ChainBatch::iterate`](crate::batch::ChainBatch::iterate) runs the
     /// same iterations on many chains at once.
     ///
@@ -208,14 +216,17 @@ impl Solver {
         }
         let end = end_local(links.lengths, angles);
         let distance = end.distance(local);
-        Ok(SolveReport {
+        let mut report = SolveReport {
             iterations,
             restarts: 0,
             stalls: 0,
             distance,
             reached: distance <= params.tolerance * links.reach(),
-            end: end + base,
-        })
+            end,
+        };
+        settle(links, angles, local, params, &mut report);
+        report.end += base;
+        Ok(report)
     }
 
     /// One animation step towards `target`: solves a copy of the chain from its current
@@ -302,6 +313,9 @@ pub struct SolveParams {
     /// The most any joint turns in one iteration of a Jacobian solver, in radians; larger
     /// steps are scaled down to keep the linearisation valid (default: `0.5`).
     pub max_step: f32,
+    /// Settle steps towards the rest pose after an iterative solve, for a chain with a
+    /// [`Posture`] (see [`crate::posture`]); ignored without one (default: `8`).
+    pub settle_iterations: u32,
 }
 
 impl Default for SolveParams {
@@ -314,6 +328,7 @@ impl Default for SolveParams {
             elbow: Elbow::Positive,
             damping: 0.05,
             max_step: 0.5,
+            settle_iterations: 8,
         }
     }
 }
@@ -377,6 +392,7 @@ pub struct SolveReport {
 pub(crate) struct Links<'a> {
     pub lengths: &'a [f32],
     pub limits: &'a [Option<JointLimit>],
+    pub posture: Option<&'a Posture>,
 }
 
 impl Links<'_> {
@@ -721,4 +737,161 @@ pub(crate) fn transpose_step(e: Vec2, scratch: &mut Scratch) {
     for s in &mut scratch.step {
         *s *= alpha;
     }
+}
+
+/// Moves every joint to its rest angle, inside its limits: where an iterative solve of a
+/// chain with a posture starts.
+pub(crate) fn start_at_rest(links: Links<'_>, angles: &mut [f32], posture: &Posture) {
+    use crate::chain::constrain;
+    for ((a, &rest), &l) in angles.iter_mut().zip(posture.rest()).zip(links.limits) {
+        *a = constrain(l, rest);
+    }
+}
+
+/// How far the settle steps' pseudo-inverse is damped, as a fraction of the reach: barely,
+/// so that their null-space projection is nearly exact and only a singular pose is tamed.
+pub(crate) const SETTLE_DAMPING: f32 = 1e-3;
+
+/// Gauss-Newton corrections that bring the free end back after each null-space move.
+pub(crate) const SETTLE_CORRECTIONS: u32 = 2;
+
+/// What a posture asks of a solved pose (see [`crate::posture`]): first the comfortable
+/// branch, the pose or its mirror across the line from the base to the free end (which
+/// puts the end on the same spot) when that lies inside the limits and bends as preferred
+/// or costs less; then up to `params.settle_iterations` settle steps. Each moves the joints
+/// by `(I - J⁺J) z`, `zᵢ = wᵢ sin(ρᵢ - θᵢ)`, towards the rest pose in the null space of the
+/// free end's Jacobian, then takes [`SETTLE_CORRECTIONS`] Gauss-Newton steps back towards
+/// the aim; the move is halved until the end comes out nearer the aim than it was (or than
+/// half the tolerance), and the first move that cannot be kept ends the settling. The
+/// report's iterations grow by `settle_iterations`; its end and distance are the settled
+/// pose's.
+pub(crate) fn settle(
+    links: Links<'_>,
+    angles: &mut [f32],
+    target: Vec2,
+    params: &SolveParams,
+    report: &mut SolveReport,
+) {
+    use crate::chain::constrain;
+    let Some(posture) = links.posture else {
+        return;
+    };
+    let mut scratch = Scratch::default();
+    take_comfortable_branch(links, angles, posture, &mut scratch);
+    let reach = links.reach();
+    let (aim, _) = aim_of(Solver::DampedLeastSquares, links, target);
+    let mu_sq = (SETTLE_DAMPING * reach).powi(2);
+    let floor = 0.5 * params.tolerance * reach;
+    for _ in 0..params.settle_iterations {
+        let error = jacobian(links, angles, aim, &mut scratch).length();
+        if !null_step(posture, angles, mu_sq, &mut scratch) {
+            break;
+        }
+        let largest = scratch
+            .direction
+            .iter()
+            .fold(0.0_f32, |m, s| m.max(s.abs()));
+        if largest < 1e-6 {
+            break;
+        }
+        let mut scale = (params.max_step / largest).min(1.0);
+        scratch.saved.clear();
+        scratch.saved.extend_from_slice(angles);
+        let mut kept = false;
+        for _ in 0..HALVINGS {
+            for (j, (a, &l)) in angles.iter_mut().zip(links.limits).enumerate() {
+                *a = constrain(l, scratch.saved[j] + scratch.direction[j] * scale);
+            }
+            for _ in 0..SETTLE_CORRECTIONS {
+                let e = jacobian(links, angles, aim, &mut scratch);
+                if !damped_step(e.clamp_length_max(AIM_AHEAD * reach), mu_sq, &mut scratch) {
+                    break;
+                }
+                apply_plain_step(links, angles, params.max_step, &scratch);
+            }
+            if end_local(links.lengths, angles).distance(aim) < error.max(floor) {
+                kept = true;
+                break;
+            }
+            scale *= 0.5;
+        }
+        if !kept {
+            angles.copy_from_slice(&scratch.saved);
+            break;
+        }
+    }
+    let end = end_local(links.lengths, angles);
+    report.iterations += params.settle_iterations;
+    report.distance = end.distance(target);
+    report.reached = report.distance <= params.tolerance * reach;
+    report.end = end;
+}
+
+/// The pose or its mirror across the line from the base to the free end, whichever a
+/// posture prefers: bending the preferred way first, then the lower cost. The mirror
+/// counts only inside the joint limits.
+pub(crate) fn take_comfortable_branch(
+    links: Links<'_>,
+    angles: &mut [f32],
+    posture: &Posture,
+    scratch: &mut Scratch,
+) {
+    let end = end_local(links.lengths, angles);
+    if angles.len() < 2 || end.length() <= 1e-6 * links.reach() {
+        return;
+    }
+    let axis = end.y.atan2(end.x);
+    let mirrored = &mut scratch.anchor;
+    mirrored.clear();
+    mirrored.extend(
+        angles
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| crate::wrap_angle(if i == 0 { 2.0 * axis - a } else { -a })),
+    );
+    let inside = mirrored
+        .iter()
+        .zip(links.limits)
+        .all(|(&a, l)| l.is_none_or(|l| l.contains(a)));
+    let key = |p: &[f32]| (!posture.bends_as_preferred(p), posture.cost(p));
+    if inside && key(mirrored).partial_cmp(&key(angles)) == Some(std::cmp::Ordering::Less) {
+        for (a, (&m, &l)) in angles.iter_mut().zip(mirrored.iter().zip(links.limits)) {
+            *a = crate::chain::constrain(l, m);
+        }
+    }
+}
+
+/// The null-space move towards the rest pose into `scratch.direction`:
+/// `z - J⁺(Jz)` with `zᵢ = wᵢ sin(ρᵢ - θᵢ)` and `J⁺ = Jᵀ(JJᵀ + μ²I)⁻¹` (the columns in
+/// `scratch.columns`). `false` (no move) where the matrix is singular.
+pub(crate) fn null_step(
+    posture: &Posture,
+    angles: &[f32],
+    mu_sq: f32,
+    scratch: &mut Scratch,
+) -> bool {
+    let mut gram = Gram::damped(mu_sq, 0.0);
+    let mut jz = Vec2::ZERO;
+    scratch.direction.clear();
+    for ((col, (&rest, &w)), &a) in scratch
+        .columns
+        .iter()
+        .zip(posture.rest().iter().zip(posture.weights()))
+        .zip(angles)
+    {
+        gram.add_column(col.x, col.y);
+        let z = w * (rest - a).sin();
+        jz += *col * z;
+        scratch.direction.push(z);
+    }
+    let det = gram.det();
+    if !gram.regular(Scalar, det) {
+        return false;
+    }
+    let (wx, wy) = gram.adjugate_times(jz.x, jz.y);
+    let w = Vec2::new(wx, wy) / det;
+    for (s, col) in scratch.direction.iter_mut().zip(&scratch.columns) {
+        *s -= col.dot(w);
+    }
+    true
 }
