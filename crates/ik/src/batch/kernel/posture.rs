@@ -81,13 +81,11 @@ pub(crate) fn settle<S: Simd>(
                 .chunks_exact_mut(layout.stride())
                 .zip(postures.chunks_exact(pstride))
             {
+                // Limbs' counts get their own copy, the others share one (each copy
+                // costs build time; a posture's steps are not the fast path).
                 match layout.n {
-                    1 => settle_block::<S, 1>(simd, 1, block, p, solver, params),
                     2 => settle_block::<S, 2>(simd, 2, block, p, solver, params),
                     3 => settle_block::<S, 3>(simd, 3, block, p, solver, params),
-                    4 => settle_block::<S, 4>(simd, 4, block, p, solver, params),
-                    5 => settle_block::<S, 5>(simd, 5, block, p, solver, params),
-                    6 => settle_block::<S, 6>(simd, 6, block, p, solver, params),
                     n => settle_block::<S, 32>(simd, n, block, p, solver, params),
                 }
             }
