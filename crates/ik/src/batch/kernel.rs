@@ -1500,14 +1500,7 @@ fn dls<S: Simd, const CAP: usize>(
                 lambda * lambda
             };
             // Jᵀ (JJᵀ + λ²I)⁻¹ e, with the 2x2 inverse in closed form.
-            let mut gram = Gram::damped(lambda_sq, F::ZERO);
-            for col in cols.iter().take(n) {
-                gram.add_column(col.re, col.im);
-            }
-            let det = gram.det();
-            let regular = gram.regular(simd, det);
-            let (wx, wy) = gram.adjugate_times(e_aim.re, e_aim.im);
-            let w = C::new(wx.div(det), wy.div(det));
+            let (w, regular) = gram_solve(simd, &cols, n, lambda_sq, e_aim);
             let mut step = [F::ZERO; CAP];
             for j in 0..n {
                 step[j] = cols[j].dot(w);
@@ -1545,6 +1538,26 @@ fn dls<S: Simd, const CAP: usize>(
             simd.select_c(active, new_end, end)
         },
     )
+}
+
+/// `(JJᵀ + λ²I)⁻¹ v` for the first `n` of the columns `cols` of `J`, and the lanes where
+/// that matrix is regular enough to invert: the solve of the scalar `damped_step`.
+#[inline(always)]
+fn gram_solve<S: Simd, const CAP: usize>(
+    simd: S,
+    cols: &[C; CAP],
+    n: usize,
+    lambda_sq: F,
+    v: C,
+) -> (C, M) {
+    let mut gram = Gram::damped(lambda_sq, F::ZERO);
+    for col in cols.iter().take(n) {
+        gram.add_column(col.re, col.im);
+    }
+    let det = gram.det();
+    let regular = gram.regular(simd, det);
+    let (wx, wy) = gram.adjugate_times(v.re, v.im);
+    (C::new(wx.div(det), wy.div(det)), regular)
 }
 
 /// The two-link closed form's pieces for either bend (see [`closed_form`]).

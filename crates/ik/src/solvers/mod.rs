@@ -705,22 +705,29 @@ pub(crate) fn apply_step(
 /// `Jᵀ (JJᵀ + λ²I)⁻¹ e` into `scratch.step`, with the 2x2 inverse in closed form.
 /// Returns `false` (and leaves no step) when the matrix is numerically singular.
 pub(crate) fn damped_step(e: Vec2, lambda_sq: f32, scratch: &mut Scratch) -> bool {
-    let mut gram = Gram::damped(lambda_sq, 0.0);
-    for col in &scratch.columns {
-        gram.add_column(col.x, col.y);
-    }
-    let det = gram.det();
-    if !gram.regular(Scalar, det) {
+    let Some(w) = gram_solve(&scratch.columns, lambda_sq, e) else {
         return false;
-    }
-    // (JJᵀ)⁻¹ e
-    let (wx, wy) = gram.adjugate_times(e.x, e.y);
-    let w = Vec2::new(wx, wy) / det;
+    };
     scratch.step.clear();
     scratch
         .step
         .extend(scratch.columns.iter().map(|col| col.dot(w)));
     true
+}
+
+/// `(JJᵀ + λ²I)⁻¹ v` for the Jacobian columns `columns`, with the 2x2 inverse in closed
+/// form; `None` where the matrix is numerically singular.
+pub(crate) fn gram_solve(columns: &[Vec2], lambda_sq: f32, v: Vec2) -> Option<Vec2> {
+    let mut gram = Gram::damped(lambda_sq, 0.0);
+    for col in columns {
+        gram.add_column(col.x, col.y);
+    }
+    let det = gram.det();
+    if !gram.regular(Scalar, det) {
+        return None;
+    }
+    let (wx, wy) = gram.adjugate_times(v.x, v.y);
+    Some(Vec2::new(wx, wy) / det)
 }
 
 /// `α Jᵀ e` with Buss's optimal `α = ⟨e, JJᵀe⟩ / ⟨JJᵀe, JJᵀe⟩` into `scratch.step`: the
@@ -870,7 +877,6 @@ pub(crate) fn null_step(
     mu_sq: f32,
     scratch: &mut Scratch,
 ) -> bool {
-    let mut gram = Gram::damped(mu_sq, 0.0);
     let mut jz = Vec2::ZERO;
     scratch.direction.clear();
     for ((col, (&rest, &w)), &a) in scratch
@@ -879,17 +885,13 @@ pub(crate) fn null_step(
         .zip(posture.rest().iter().zip(posture.weights()))
         .zip(angles)
     {
-        gram.add_column(col.x, col.y);
         let z = w * (rest - a).sin();
         jz += *col * z;
         scratch.direction.push(z);
     }
-    let det = gram.det();
-    if !gram.regular(Scalar, det) {
+    let Some(w) = gram_solve(&scratch.columns, mu_sq, jz) else {
         return false;
-    }
-    let (wx, wy) = gram.adjugate_times(jz.x, jz.y);
-    let w = Vec2::new(wx, wy) / det;
+    };
     for (s, col) in scratch.direction.iter_mut().zip(&scratch.columns) {
         *s -= col.dot(w);
     }

@@ -2,10 +2,12 @@
 //! the settle steps of `solvers::settle`, line by line over lanes, for the lanes whose
 //! chain has a posture.
 
-use super::{Block, Counters, Simd, aim_of, align_frame, load, shape, step_scale, store};
+use super::{
+    Block, Counters, Simd, aim_of, align_frame, gram_solve, load, shape, step_scale, store,
+};
 use crate::batch::lanes::{C, F, M, cos_sin};
 use crate::batch::{Layout, PostureLayout};
-use crate::maths::{AIM_AHEAD, Gram, HALVINGS};
+use crate::maths::{AIM_AHEAD, HALVINGS};
 use crate::solvers::{SETTLE_CORRECTIONS, SETTLE_DAMPING};
 use crate::{SolveParams, Solver};
 
@@ -215,19 +217,15 @@ fn steps<S: Simd, const CAP: usize>(
                 let (e, _) = b.jacobian(r, aim, &mut cols, &mut dots);
                 let error = e.norm_sq().sqrt();
                 // The null-space move z - J⁺(Jz).
-                let mut gram = Gram::damped(k.mu_sq, F::ZERO);
                 let mut jz = C::new(F::ZERO, F::ZERO);
                 let mut dir = [F::ZERO; CAP];
                 for j in 0..n {
-                    gram.add_column(cols[j].re, cols[j].im);
                     // sin(ρ - θ) = r × ρ.
                     dir[j] = rest.weight[j] * r[j].cross(rest.pose[j]);
                     jz = cols[j].scale_add(dir[j], jz);
                 }
-                let det = gram.det();
-                active = active.and(gram.regular(simd, det));
-                let (wx, wy) = gram.adjugate_times(jz.re, jz.im);
-                let w = C::new(wx.div(det), wy.div(det));
+                let (w, regular) = gram_solve(simd, &cols, n, k.mu_sq, jz);
+                active = active.and(regular);
                 let mut largest = F::ZERO;
                 for j in 0..n {
                     dir[j] = dir[j] - cols[j].dot(w);
@@ -302,14 +300,8 @@ fn trial<S: Simd, const CAP: usize>(
                     e.scale(k.cap.div(len_sq.sqrt())),
                     e,
                 );
-                let mut gram = Gram::damped(k.mu_sq, F::ZERO);
-                for col in cols.iter().take(n) {
-                    gram.add_column(col.re, col.im);
-                }
-                let det = gram.det();
-                correcting = correcting.and(gram.regular(simd, det));
-                let (wx, wy) = gram.adjugate_times(e_aim.re, e_aim.im);
-                let w = C::new(wx.div(det), wy.div(det));
+                let (w, regular) = gram_solve(simd, &cols, n, k.mu_sq, e_aim);
+                correcting = correcting.and(regular);
                 let mut step = [F::ZERO; CAP];
                 for j in 0..n {
                     step[j] = cols[j].dot(w);
