@@ -26,7 +26,10 @@ step "the library crates package for crates.io (ik, stick-solo-planner)"
 cargo package -p ik -p stick-solo-planner --locked --allow-dirty
 
 step "benches compile"
-cargo bench --workspace --all-features --locked --no-run
+# In the test profile, so that they share every library the tests build next: a release
+# build of the workspace would double the run's compile time. `cargo bench` itself builds
+# them optimised.
+cargo test --workspace --all-features --locked --benches --no-run
 
 step "tests (the README's test command)"
 cargo test --workspace --all-features --locked
