@@ -6,7 +6,7 @@ use glam::Vec2;
 use ik::{Chain, IkError, JointLimit};
 
 use crate::gait::{LimbRole, Side};
-use crate::scenario::BodySpec;
+use crate::scenario::{BodySpec, JointRanges};
 
 /// How far an elbow or knee folds from straight, in radians (about 150 degrees).
 pub const MAX_FOLD: f32 = 2.6;
@@ -33,39 +33,69 @@ pub const MAX_FOLD: f32 = 2.6;
 /// ```
 #[must_use]
 pub fn anatomical_limits(role: LimbRole, links: usize) -> Vec<Option<JointLimit>> {
-    let sign = match role {
-        LimbRole::Chain => return vec![None; links],
-        LimbRole::Arm(side) => side.sign(),
-        LimbRole::Leg(side) => -side.sign(),
-    };
-    let bend = if sign > 0.0 {
-        JointLimit {
-            min: 0.0,
-            max: MAX_FOLD,
-        }
-    } else {
-        JointLimit {
-            min: -MAX_FOLD,
-            max: 0.0,
-        }
-    };
-    // The first joint, in the wall's frame for an upright body: the right limb's range
-    // (from a little across the body below, round the outside, to above), mirrored for
-    // the left.
-    let (min, max) = match role {
-        LimbRole::Arm(_) => (-FRAC_PI_2 - 0.5, FRAC_PI_2 + 0.9),
-        _ => (-FRAC_PI_2 - 0.4, 0.9),
-    };
-    let first = match role {
-        LimbRole::Arm(Side::Right) | LimbRole::Leg(Side::Right) => JointLimit { min, max },
-        _ => JointLimit {
-            min: PI - max,
-            max: PI - min,
-        },
-    };
-    (0..links)
-        .map(|j| Some(if j == 0 { first } else { bend }))
-        .collect()
+    JointRanges::default().limits(role, links)
+}
+
+/// The human shoulder's range for the right arm of an upright body, in radians (from a
+/// little across the body below, round the outside, to above the head).
+const SHOULDER: (f32, f32) = (-FRAC_PI_2 - 0.5, FRAC_PI_2 + 0.9);
+/// The human hip's range for the right leg (from a little across below, round the
+/// outside, to a knee lifted above the hip).
+const HIP: (f32, f32) = (-FRAC_PI_2 - 0.4, 0.9);
+
+impl JointRanges {
+    /// The joint limits of a limb of `links` links in `role`: these ranges where given,
+    /// the human ones ([`anatomical_limits`]) where not; a serial chain's joints are all
+    /// free. See the [type docs](JointRanges) for the convention.
+    #[must_use]
+    pub fn limits(&self, role: LimbRole, links: usize) -> Vec<Option<JointLimit>> {
+        let radians = |r: Option<(f32, f32)>, human: (f32, f32)| {
+            r.map_or(human, |(a, b)| (a.to_radians(), b.to_radians()))
+        };
+        let (side, first, fold) = match role {
+            LimbRole::Chain => return vec![None; links],
+            LimbRole::Arm(side) => (
+                side,
+                radians(self.shoulder, SHOULDER),
+                radians(self.elbow, (0.0, MAX_FOLD)),
+            ),
+            LimbRole::Leg(side) => (
+                side,
+                radians(self.hip, HIP),
+                radians(self.knee, (0.0, MAX_FOLD)),
+            ),
+        };
+        // Folding out turns an arm's forearm clockwise on the left (negative) and
+        // counter-clockwise on the right; a leg hangs down, so its side is the other way.
+        let out = match role {
+            LimbRole::Arm(side) => side.sign(),
+            _ => -side.sign(),
+        };
+        let bend = if out > 0.0 {
+            JointLimit {
+                min: fold.0,
+                max: fold.1,
+            }
+        } else {
+            JointLimit {
+                min: -fold.1,
+                max: -fold.0,
+            }
+        };
+        let first = match side {
+            Side::Right => JointLimit {
+                min: first.0,
+                max: first.1,
+            },
+            Side::Left => JointLimit {
+                min: PI - first.1,
+                max: PI - first.0,
+            },
+        };
+        (0..links)
+            .map(|j| Some(if j == 0 { first } else { bend }))
+            .collect()
+    }
 }
 
 /// How far above the neck the head is drawn (and kept clear of the rock).
@@ -88,8 +118,8 @@ pub struct Limb {
     pub chain: Chain,
     /// What the free end holds, if anything.
     pub grip: Option<Grip>,
-    /// The limb's human joint ranges ([`anatomical_limits`]; free joints for a serial
-    /// body). The chain carries them as its limits, except while the climber makes a move
+    /// The limb's joint ranges: human ([`anatomical_limits`]) unless the body's file sets
+    /// its own ([`JointRanges`]); free joints for a serial body. The chain carries them as its limits, except while the climber makes a move
     /// no pose inside them can make (see [`Body::relaxed`]): then the chain is free until
     /// its pose is back inside.
     pub anatomy: Vec<Option<JointLimit>>,
@@ -129,9 +159,13 @@ impl Body {
                 neck: at,
                 tail: at,
             },
-            BodySpec::TwoArm { arm, neck_offset } => {
+            BodySpec::TwoArm {
+                arm,
+                neck_offset,
+                limits,
+            } => {
                 let neck = at - Vec2::new(0.0, *neck_offset);
-                let limbs = arms(neck, arm, hold, at)?;
+                let limbs = arms(neck, arm, limits, hold, at)?;
                 Self {
                     limbs,
                     neck,
@@ -144,10 +178,11 @@ impl Body {
                 body,
                 neck_offset,
                 leg_offset,
+                limits,
             } => {
                 let neck = at - Vec2::new(0.0, *neck_offset);
                 let tail = neck - Vec2::new(0.0, *body);
-                let mut limbs = arms(neck, arm, hold, at)?;
+                let mut limbs = arms(neck, arm, limits, hold, at)?;
                 for (side, role) in [
                     (-1.0, LimbRole::Leg(Side::Left)),
                     (1.0, LimbRole::Leg(Side::Right)),
@@ -159,7 +194,7 @@ impl Body {
                         *a = 0.3 * side;
                     }
                     chain.set_angles(&bent)?;
-                    let anatomy = anatomical_limits(role, leg.len());
+                    let anatomy = limits.limits(role, leg.len());
                     chain.set_limits(&anatomy)?;
                     // Where the foot is out of reach the leg stays stretched towards it,
                     // which is the pose wanted; only an error counts.
@@ -269,10 +304,12 @@ impl Body {
     }
 }
 
-/// Two arms from `neck`, both hands on `hold` at `at`, bent out to either side.
+/// Two arms from `neck` with the joint ranges `limits`, both hands on `hold` at `at`,
+/// bent out to either side.
 fn arms(
     neck: Vec2,
     arm: &[f32],
+    limits: &JointRanges,
     hold: planner::MilestoneId,
     at: Vec2,
 ) -> Result<Vec<Limb>, IkError> {
@@ -287,7 +324,7 @@ fn arms(
         for a in angles.iter_mut().skip(1) {
             *a = -0.3 * side;
         }
-        let anatomy = anatomical_limits(role, arm.len());
+        let anatomy = limits.limits(role, arm.len());
         let mut chain = Chain::new(neck, arm, &angles)?.with_limits(&anatomy)?;
         // Out of reach, the arm stays stretched towards the hold; only an error counts.
         let _reach = ik::Solver::Fabrik.solve(&mut chain, at, &ik::SolveParams::default())?;

@@ -83,8 +83,12 @@ impl BodySpec {
     /// The role of each limb, in the order of [`Body::limbs`].
     ///
     /// ```
-    /// use agents::{BodySpec, LimbRole, Side};
-    /// let body = BodySpec::TwoArm { arm: vec![8.0, 8.0], neck_offset: 6.0 };
+    /// use agents::{BodySpec, JointRanges, LimbRole, Side};
+    /// let body = BodySpec::TwoArm {
+    ///     arm: vec![8.0, 8.0],
+    ///     neck_offset: 6.0,
+    ///     limits: JointRanges::default(),
+    /// };
     /// assert_eq!(body.roles(), &[LimbRole::Arm(Side::Left), LimbRole::Arm(Side::Right)]);
     /// ```
     #[must_use]
@@ -2110,7 +2114,9 @@ pub(crate) fn hop_feasible(
             }
             Err(last)
         }
-        BodySpec::TwoArm { arm, neck_offset }
+        BodySpec::TwoArm {
+            arm, neck_offset, ..
+        }
         | BodySpec::FourLimb {
             arm, neck_offset, ..
         } => {

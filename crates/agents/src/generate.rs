@@ -565,6 +565,7 @@ pub fn default_climber(reach: f32, start: (f32, f32)) -> AgentSpec {
             body: reach * 5.0 / 7.0,
             neck_offset: reach * 3.0 / 7.0,
             leg_offset: (reach * 3.0 / 14.0, reach * 6.0 / 14.0),
+            limits: crate::JointRanges::default(),
         },
         solver: ik::Solver::JacobianTranspose,
         start,

@@ -50,8 +50,8 @@ pub use error::{AgentError, Invalid, Item, Location, Problem};
 pub use events::{Event, EventKind};
 pub use gait::{HopRefusal, LimbRole, Side};
 pub use scenario::{
-    AgentSpec, BodySpec, Bounds, HoldKind, HoldSpec, ObstacleSpec, RoadmapSpec, Scenario, Tuning,
-    WindSpec,
+    AgentSpec, BodySpec, Bounds, HoldKind, HoldSpec, JointRanges, ObstacleSpec, RoadmapSpec,
+    Scenario, Tuning, WindSpec,
 };
 pub use world::{
     Agent, AgentStats, MAX_JOINT_STEP, NO_PROGRESS_LIMIT, Phase, Progress, QUEUE_LIMIT,

@@ -228,6 +228,9 @@ pub enum BodySpec {
         arm: Vec<f32>,
         /// How far below the latest hand the neck hangs.
         neck_offset: f32,
+        /// Joint ranges in place of the human ones (default: all human).
+        #[serde(default, skip_serializing_if = "JointRanges::is_human")]
+        limits: JointRanges,
     },
     /// Arms on a neck, legs on a tail, the body between them.
     FourLimb {
@@ -242,7 +245,52 @@ pub enum BodySpec {
         /// Where a foot goes relative to the tail: `(sideways, down)`, mirrored for the
         /// other foot.
         leg_offset: Point,
+        /// Joint ranges in place of the human ones (default: all human).
+        #[serde(default, skip_serializing_if = "JointRanges::is_human")]
+        limits: JointRanges,
     },
+}
+
+/// Joint ranges that a two-arm or four-limb body sets in place of the human ones of
+/// [`crate::anatomical_limits`], in degrees, each `(min, max)`; a range left out stays
+/// human.
+///
+/// Each range is the right limb's, for a body standing upright; the left limb's is its
+/// mirror image.
+/// - `shoulder` and `hip` are the direction of the upper arm or thigh, counter-clockwise
+///   from the body's right: 0 points straight out to the right, 90 up, -90 down.
+/// - `elbow` and `knee` are the fold of every later joint from straight: 0 is straight,
+///   positive folds the joint out, away from the body's midline, and negative in, towards
+///   it.
+///
+/// ```
+/// use agents::{JointRanges, LimbRole, Side};
+/// // Elbows that fold at most 90 degrees; the rest human.
+/// let stiff = JointRanges { elbow: Some((0.0, 90.0)), ..JointRanges::default() };
+/// let right = stiff.limits(LimbRole::Arm(Side::Right), 2);
+/// let elbow = right[1].unwrap();
+/// assert!((elbow.max - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+/// assert_eq!(stiff.limits(LimbRole::Leg(Side::Left), 2), agents::anatomical_limits(LimbRole::Leg(Side::Left), 2));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointRanges {
+    /// The shoulder's range (human: about -119 to 142).
+    pub shoulder: Option<Point>,
+    /// The elbow's fold (human: 0 to about 149).
+    pub elbow: Option<Point>,
+    /// The hip's range (human: about -113 to 52).
+    pub hip: Option<Point>,
+    /// The knee's fold (human: 0 to about 149).
+    pub knee: Option<Point>,
+}
+
+impl JointRanges {
+    /// Whether every range is left human.
+    #[must_use]
+    pub fn is_human(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 impl BodySpec {
@@ -272,6 +320,7 @@ impl BodySpec {
             "two_arm" => Self::TwoArm {
                 arm: vec![10.0, 10.0],
                 neck_offset: 10.0,
+                limits: JointRanges::default(),
             },
             "four_limb" => Self::FourLimb {
                 arm: vec![10.0, 10.0],
@@ -279,6 +328,7 @@ impl BodySpec {
                 body: 10.0,
                 neck_offset: 8.0,
                 leg_offset: (5.0, 5.0),
+                limits: JointRanges::default(),
             },
             _ => return None,
         })
@@ -479,6 +529,7 @@ impl Scenario {
             body: 10.0,
             neck_offset: 8.0,
             leg_offset: (5.0, 5.0),
+            limits: JointRanges::default(),
         };
         Scenario {
             version: 1,
@@ -985,9 +1036,14 @@ fn check_body(
             check_links(item, "body.links", links, diagonal)?;
             links.len()
         }
-        BodySpec::TwoArm { arm, neck_offset } => {
+        BodySpec::TwoArm {
+            arm,
+            neck_offset,
+            limits,
+        } => {
             check_links(item, "body.arm", arm, diagonal)?;
             positive("neck_offset", *neck_offset)?;
+            check_ranges(item, limits, false)?;
             arm.len()
         }
         BodySpec::FourLimb {
@@ -996,7 +1052,9 @@ fn check_body(
             body,
             neck_offset,
             leg_offset,
+            limits,
         } => {
+            check_ranges(item, limits, true)?;
             check_links(item, "body.arm", arm, diagonal)?;
             check_links(item, "body.leg", leg, diagonal)?;
             positive("body", *body)?;
@@ -1040,6 +1098,41 @@ fn check_body(
         .field("solver")
         .value(solver.id())
         .into());
+    }
+    Ok(())
+}
+
+/// Checks a body's joint ranges (see [`JointRanges`]): each finite with `min <= max`, a
+/// shoulder or hip spanning at most a full turn, a fold from -180 to 180 degrees; a hip or
+/// knee only on a body with legs.
+fn check_ranges(item: &Item, r: &JointRanges, legs: bool) -> Result<(), AgentError> {
+    let joints = [
+        ("shoulder", r.shoulder, false),
+        ("elbow", r.elbow, true),
+        ("hip", r.hip, false),
+        ("knee", r.knee, true),
+    ];
+    for (name, range, fold) in joints {
+        let Some((min, max)) = range else { continue };
+        let problem = if !legs && matches!(name, "hip" | "knee") {
+            Some("is for a body with legs; a two-arm body has none".to_owned())
+        } else if !(min.is_finite() && max.is_finite()) {
+            Some("is not finite".to_owned())
+        } else if min > max {
+            Some("has its min above its max".to_owned())
+        } else if fold && (min < -180.0 || max > 180.0) {
+            Some("folds past 180 degrees either way".to_owned())
+        } else if !fold && (max - min > 360.0 || min.abs() > 360.0 || max.abs() > 360.0) {
+            Some("spans more than a full turn, or lies past 360 degrees".to_owned())
+        } else {
+            None
+        };
+        if let Some(problem) = problem {
+            return Err(Invalid::new(item.clone(), problem)
+                .field(format!("body.limits.{name}"))
+                .value(format!("({}, {})", num(min), num(max)))
+                .into());
+        }
     }
     Ok(())
 }

@@ -18,7 +18,7 @@
 use std::time::Instant;
 
 use crate::generate::{Direction, WallKind, WallParams, generate};
-use crate::scenario::{AgentSpec, BodySpec, Scenario, Tuning};
+use crate::scenario::{AgentSpec, BodySpec, JointRanges, Scenario, Tuning};
 use crate::{Agent, TICK, World};
 
 /// What to run.
@@ -99,6 +99,7 @@ pub fn bodies(r: f32) -> Vec<SuiteBody> {
                 BodySpec::TwoArm {
                     arm: vec![8.0 * s, 8.0 * s],
                     neck_offset: 6.0 * s,
+                    limits: JointRanges::default(),
                 },
                 ik::Solver::JacobianTranspose,
             )],
@@ -112,6 +113,7 @@ pub fn bodies(r: f32) -> Vec<SuiteBody> {
                     body: 10.0 * s,
                     neck_offset: 6.0 * s,
                     leg_offset: (3.0 * s, 6.0 * s),
+                    limits: JointRanges::default(),
                 },
                 ik::Solver::JacobianTranspose,
             )],

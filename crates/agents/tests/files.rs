@@ -2,7 +2,7 @@
 //! bodies, names and settings.
 
 use agents::generate::{Direction, WallKind, WallParams, generate};
-use agents::scenario::{BodySpec, Scenario, WindSpec};
+use agents::scenario::{BodySpec, JointRanges, Scenario, WindSpec};
 use proptest::prelude::*;
 
 /// A generated wall with its climbers replaced and its settings and names varied.
@@ -14,7 +14,14 @@ fn scenario() -> impl Strategy<Value = Scenario> {
             any::<u64>(),
             10.0f32..16.0,
         ),
-        prop::collection::vec(0..BodySpec::KINDS.len(), 1..4),
+        prop::collection::vec(
+            (
+                0..BodySpec::KINDS.len(),
+                prop::option::of((-90.0f32..0.0, 0.0f32..150.0)),
+                prop::option::of((-120.0f32..0.0, 0.0f32..60.0)),
+            ),
+            1..4,
+        ),
         // Names and descriptions with quotes, backslashes, newlines and non-ASCII text.
         "[a-zA-Z0-9 \"\\\\\n\t'é🧗]{0,24}",
         "[a-zA-Z0-9 \"\\\\\n\t'é🧗]{0,40}",
@@ -39,10 +46,27 @@ fn scenario() -> impl Strategy<Value = Scenario> {
                 s.agents = bodies
                     .iter()
                     .enumerate()
-                    .map(|(i, &b)| {
+                    .map(|(i, &(b, elbow, hip))| {
                         let mut a = template.clone();
                         a.name = format!("{name} {i}");
                         a.body = BodySpec::example(BodySpec::KINDS[b]).expect("a shipped kind");
+                        // Joint ranges of the body's own, where it has the joints.
+                        match &mut a.body {
+                            BodySpec::TwoArm { limits, .. } => {
+                                *limits = JointRanges {
+                                    elbow,
+                                    ..JointRanges::default()
+                                };
+                            }
+                            BodySpec::FourLimb { limits, .. } => {
+                                *limits = JointRanges {
+                                    elbow,
+                                    hip,
+                                    ..JointRanges::default()
+                                };
+                            }
+                            _ => {}
+                        }
                         a
                     })
                     .collect();

@@ -112,3 +112,110 @@ fn no_joint_jumps_on_generated_walls_of_every_direction() {
         }
     }
 }
+
+/// The four-limb wall's text with `limits` added to the climber's body.
+fn four_limb_with(limits: &str) -> String {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/walls/four-limb.ron");
+    let text = std::fs::read_to_string(path).unwrap();
+    let body = "leg_offset: (5, 5))";
+    assert!(
+        text.contains(body),
+        "the wall's body is as this test expects"
+    );
+    text.replacen(body, &format!("leg_offset: (5, 5), limits: {limits})"), 1)
+}
+
+/// A body's `limits` in the wall file replace the human ranges of the joints it names and
+/// keep the others; the climber's limbs carry them while it climbs (beyond them only on a
+/// relaxed hop), and the file saves them back.
+#[test]
+fn a_body_sets_its_own_joint_ranges_in_the_wall_file() {
+    use agents::{BodySpec, JointRanges, LimbRole, Side, anatomical_limits};
+    let text = four_limb_with("(elbow: Some((0, 90)), knee: Some((-20, 120)))");
+    let scenario = Scenario::from_ron(&text, "four-limb.ron").unwrap();
+    let BodySpec::FourLimb { limits, .. } = &scenario.agents[0].body else {
+        panic!("a four-limb body");
+    };
+    let want = JointRanges {
+        elbow: Some((0.0, 90.0)),
+        knee: Some((-20.0, 120.0)),
+        ..JointRanges::default()
+    };
+    assert_eq!(*limits, want);
+    let saved = scenario.to_ron().unwrap();
+    assert!(saved.contains("limits"), "the ranges are saved: {saved}");
+    assert_eq!(Scenario::from_ron(&saved, "saved.ron").unwrap(), scenario);
+    // A body left human saves no `limits`.
+    let plain = common::wall("four-limb.ron");
+    assert!(!plain.to_ron().unwrap().contains("limits"));
+
+    let mut world = World::new(scenario, 1).unwrap();
+    let roles = [
+        LimbRole::Arm(Side::Left),
+        LimbRole::Arm(Side::Right),
+        LimbRole::Leg(Side::Left),
+        LimbRole::Leg(Side::Right),
+    ];
+    let mut held = 0;
+    for _ in 0..1200 {
+        world.tick();
+        let body = world.agents()[0].body();
+        for (limb, role) in body.limbs.iter().zip(roles) {
+            let ranges = want.limits(role, 2);
+            assert_eq!(limb.anatomy, ranges, "{role:?} carries the file's ranges");
+            // The shoulder and hip stay human.
+            assert_eq!(limb.anatomy[0], anatomical_limits(role, 2)[0]);
+            if body.is_relaxed() {
+                continue;
+            }
+            held += 1;
+            let fold = limb.chain.angles()[1].abs();
+            let max = if role.is_leg() { 120.0 } else { 90.0 };
+            assert!(
+                fold <= f32::to_radians(max) + 1e-4,
+                "{role:?} folds {:.1} degrees, past {max}",
+                fold.to_degrees()
+            );
+        }
+    }
+    assert!(held > 1000, "the limits held in {held} limb-ticks");
+}
+
+/// Bad ranges are refused naming the joint, the value and where in the file.
+#[test]
+fn bad_joint_ranges_are_refused_by_name() {
+    for (limits, what) in [
+        ("(elbow: Some((90, 10)))", "body.limits.elbow"),
+        ("(knee: Some((-200, 10)))", "body.limits.knee"),
+        ("(shoulder: Some((0, inf)))", "body.limits.shoulder"),
+        ("(hip: Some((-400, 0)))", "body.limits.hip"),
+    ] {
+        let err = Scenario::from_ron(&four_limb_with(limits), "four-limb.ron")
+            .expect_err(limits)
+            .to_string();
+        assert!(err.contains(what), "{limits}: {err}");
+        assert!(err.contains("climber"), "names the climber: {err}");
+    }
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/walls/two-arm.ron"),
+    )
+    .unwrap()
+    .replacen(
+        "neck_offset: 18)",
+        "neck_offset: 18, limits: (knee: Some((0, 90))))",
+        1,
+    );
+    let err = Scenario::from_ron(&text, "two-arm.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("body.limits.knee") && err.contains("has none"),
+        "{err}"
+    );
+    let typo = four_limb_with("(elbw: Some((0, 90)))");
+    let err = Scenario::from_ron(&typo, "four-limb.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("elbw"), "{err}");
+}
