@@ -49,6 +49,7 @@ pub use body::{Body, Grip, Limb, MAX_FOLD, anatomical_limits, reversed};
 pub use error::{AgentError, Invalid, Item, Location, Problem};
 pub use events::{Event, EventKind};
 pub use gait::{HopRefusal, LimbRole, Side};
+pub use motion::EASE_SECONDS;
 pub use scenario::{
     AgentSpec, BodySpec, Bounds, HoldKind, HoldSpec, JointRanges, ObstacleSpec, RoadmapSpec,
     Scenario, Tuning, WindSpec,

@@ -30,6 +30,96 @@ pub(crate) const SWEEP_CLEARANCE: f32 = 0.04;
 /// of the limb moves between two looks.
 const BODY_STEP: f32 = 0.5;
 
+/// How long a move takes, at full speed, to speed up from rest and again to slow down to
+/// rest: every limb swing and torso shift eases in and out over this much time.
+pub const EASE_SECONDS: f32 = 0.15;
+
+/// The timing of one move of `length` (radians of the fastest joint for a swing, units for
+/// a shift): a clock that runs at the move's speed, from 0 to [`span`](Self::span), and
+/// the progress [`at`](Self::at) each reading.
+///
+/// The progress never runs faster than the clock, so no joint exceeds the move's speed,
+/// and its speed and acceleration start and end at zero. A move longer than the `ramp`
+/// (the distance the clock runs in [`EASE_SECONDS`] at full speed) speeds up over `ramp`,
+/// with a smoothstep velocity, cruises at full speed and slows down the same way, taking
+/// `ramp` longer than at constant speed; a shorter one follows the minimum-jerk profile
+/// `10x³ - 15x⁴ + 6x⁵`, whose top speed (1.875 times its mean) is the move's speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Ease {
+    length: f32,
+    /// 0 for the minimum-jerk profile of a short move.
+    ramp: f32,
+    span: f32,
+}
+
+/// The minimum-jerk profile's top speed over its mean.
+const MIN_JERK_PEAK: f32 = 1.875;
+
+impl Ease {
+    /// The timing of a move of `length` whose speed-up takes `ramp` of the clock.
+    pub(crate) fn new(length: f32, ramp: f32) -> Self {
+        let length = length.max(0.0);
+        if ramp > 0.0 && length >= ramp {
+            Self {
+                length,
+                ramp,
+                span: length + ramp,
+            }
+        } else {
+            Self {
+                length,
+                ramp: 0.0,
+                span: MIN_JERK_PEAK * length,
+            }
+        }
+    }
+
+    /// How far the clock runs from the start of the move to its end.
+    pub(crate) fn span(&self) -> f32 {
+        self.span
+    }
+
+    /// The progress, from 0 to the move's length, at clock reading `u`.
+    pub(crate) fn at(&self, u: f32) -> f32 {
+        if u >= self.span {
+            return self.length;
+        }
+        if u <= 0.0 {
+            return 0.0;
+        }
+        let r = self.ramp;
+        if r == 0.0 {
+            // Minimum jerk, worked from the nearer end: s(1 - x) = 1 - s(x), and near 0 the
+            // polynomial loses no digits.
+            let s = |x: f32| x * x * x * (10.0 + x * (6.0 * x - 15.0));
+            let x = u / self.span;
+            return if x <= 0.5 {
+                self.length * s(x)
+            } else {
+                self.length * (1.0 - s(1.0 - x))
+            };
+        }
+        // The integral of the smoothstep 3x² - 2x³: x³ - x⁴/2 (1/2 at x = 1).
+        let ramp_in = |x: f32| r * x * x * x * (1.0 - 0.5 * x);
+        if u < r {
+            ramp_in(u / r)
+        } else if u <= self.span - r {
+            0.5 * r + (u - r)
+        } else {
+            self.length - ramp_in((self.span - u) / r)
+        }
+    }
+
+    /// [`at`](Self::at) as a fraction of the length (1 for a move of no length).
+    pub(crate) fn fraction(&self, u: f32) -> f32 {
+        if self.length > 0.0 {
+            self.at(u) / self.length
+        } else {
+            1.0
+        }
+    }
+}
+
 /// The obstacles near one climber, copied once per plan so that its many checks look at a
 /// handful of shapes, not the whole wall.
 #[derive(Debug, Clone, Default)]
@@ -675,6 +765,45 @@ fn shortcut(checker: &mut Checker<'_>, path: &[Vec<f32>]) -> Waypoints {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_eased_move_starts_and_ends_at_rest_and_never_outruns_its_clock() {
+        for (length, ramp) in [(10.0, 1.0), (1.0, 1.0), (0.4, 1.0), (3.0, 0.0), (0.0, 1.0)] {
+            let ease = Ease::new(length, ramp);
+            let n = 4000;
+            let du = ease.span() / n as f32;
+            let mut last = 0.0_f32;
+            let mut speeds = Vec::new();
+            for k in 1..=n {
+                let p = ease.at(k as f32 * du);
+                assert!(
+                    p >= last - 1e-6,
+                    "{length}/{ramp}: progress goes back at {k}"
+                );
+                speeds.push((p - last) / du.max(f32::MIN_POSITIVE));
+                last = p;
+            }
+            assert!(
+                (last - length).abs() < 1e-5,
+                "{length}/{ramp} ends at {last}"
+            );
+            if length > 0.0 {
+                let top = speeds.iter().fold(0.0_f32, |a, &b| a.max(b));
+                assert!(top <= 1.0 + 1e-2, "{length}/{ramp}: top speed {top}");
+                assert!(top >= 0.98, "{length}/{ramp}: reaches full speed ({top})");
+                assert!(
+                    speeds[0] < 0.02 && speeds[n - 1] < 0.02,
+                    "{length}/{ramp}: {speeds:?}"
+                );
+                // The speed changes smoothly: no step between two readings.
+                let steps = speeds.windows(2).map(|w| (w[1] - w[0]).abs());
+                assert!(steps.fold(0.0, f32::max) < 0.01, "{length}/{ramp}");
+            }
+        }
+        // A long move takes one ramp longer than at constant speed; a short one 1.875 times.
+        assert!((Ease::new(10.0, 1.0).span() - 11.0).abs() < 1e-6);
+        assert!((Ease::new(0.4, 1.0).span() - 0.75).abs() < 1e-6);
+    }
     use rand::SeedableRng;
 
     fn walk(chain: &Chain, path: &[Vec<f32>], scene: &Scene) -> f32 {

@@ -3,8 +3,9 @@
 //! Each climber follows its D* Lite route over the shared roadmap one hop at a time. Its
 //! gait ([`crate::gait`]) plans the whole hop for the body it has before anything moves:
 //! where the torso goes, which limbs let go, and a clear joint-space path for each limb
-//! that moves. The world then plays the plan back under the speed limits, every tick
-//! checking every link against the rock. A hop the body cannot make is refused: that move
+//! that moves. The world then plays the plan back under the speed limits, each move eased
+//! in and out ([`crate::EASE_SECONDS`]), every tick checking every link against the
+//! rock. A hop the body cannot make is refused: that move
 //! is blocked for this climber and D* Lite repairs the route around it. A climber with no
 //! route left forgives what it gave up on a few times, then is [`Phase::Stuck`] with the
 //! reason.
@@ -21,7 +22,7 @@ use rand_pcg::Pcg64;
 use crate::body::{Body, Grip};
 use crate::error::{Invalid, Item, invalid};
 use crate::gait::{self, Ctx, Gait, HopRefusal, Motion, Torso};
-use crate::motion::{self, SWEEP_CLEARANCE, Scene, Waypoints};
+use crate::motion::{self, Ease, SWEEP_CLEARANCE, Scene, Waypoints};
 use crate::scenario::{AgentSpec, HoldKind, Scenario, v};
 use crate::{AgentError, Event, EventKind};
 
@@ -208,12 +209,18 @@ enum Active {
         next: usize,
         grip: Option<Grip>,
         target: Vec2,
+        /// The swing's timing over its whole joint-space length, the clock's reading and
+        /// the progress made so far.
+        ease: Ease,
+        clock: f32,
+        done: f32,
     },
     Shift {
         from: Torso,
         to: Torso,
+        /// The clock's reading (see [`Ease`]).
         done: f32,
-        length: f32,
+        ease: Ease,
         /// The free limbs' poses at the start (`None` for the holding ones), and the poses
         /// they draw up to.
         carry_from: Vec<Option<Vec<f32>>>,
@@ -447,17 +454,16 @@ impl Agent {
             from,
             to,
             done,
-            length,
+            ease,
             ..
         }) = &self.active
         else {
             return None;
         };
         let speed = self.spec.tuning.body_speed * self.agility();
-        let done = (done + speed * TICK).min(*length);
-        let t = if *length > 0.0 { done / length } else { 1.0 };
-        let torso = from.lerp(*to, t);
-        Some((torso, done, done >= *length))
+        let done = (done + speed * TICK).min(ease.span());
+        let torso = from.lerp(*to, ease.fraction(done));
+        Some((torso, done, done >= ease.span()))
     }
 }
 
@@ -1263,12 +1269,23 @@ impl World {
                         grip,
                         target,
                     };
+                    let chain = &a.body.limbs[limb].chain;
+                    let mut at = chain.angles();
+                    let mut length = 0.0;
+                    for w in &waypoints {
+                        length += motion::joint_span(chain, at, w);
+                        at = w.as_slice();
+                    }
+                    let ramp = a.spec.tuning.limb_speed * motion::EASE_SECONDS;
                     a.active = Some(Active::Swing {
                         limb,
                         waypoints,
                         next: 0,
                         grip,
                         target,
+                        ease: Ease::new(length, ramp),
+                        clock: 0.0,
+                        done: 0.0,
                     });
                     return true;
                 }
@@ -1302,11 +1319,12 @@ impl World {
                         .max(from.tail(len).distance(to.tail(len)))
                         .max(limbs_turn * t.body_speed / t.limb_speed);
                     a.phase = Phase::Shift { neck: to.neck };
+                    let ramp = t.body_speed * motion::EASE_SECONDS;
                     a.active = Some(Active::Shift {
                         from,
                         to,
                         done: 0.0,
-                        length,
+                        ease: Ease::new(length, ramp),
                         carry_from,
                         carry,
                         turn,
@@ -1577,6 +1595,9 @@ impl World {
             next,
             grip,
             target,
+            ease,
+            clock,
+            done: progress,
         }) = &mut a.active
         else {
             return;
@@ -1586,7 +1607,18 @@ impl World {
         let heading = (target - chain.end_effector()).normalize_or_zero();
         let push = (1.0 + 0.5 * wind.dot(heading)).clamp(0.3, 1.7);
         let speed = a.spec.tuning.limb_speed * agility * push;
-        let mut budget = speed * TICK;
+        // The clock runs at the swing's speed; the limb moves by the eased progress it
+        // reads, which never outruns it. At the end of the clock the rest is walked
+        // whole, whatever rounding left over.
+        *clock += speed * TICK;
+        let mut budget = if *clock >= ease.span() {
+            f32::INFINITY
+        } else {
+            let goal = ease.at(*clock).max(*progress);
+            let step = goal - *progress;
+            *progress = goal;
+            step
+        };
         let mut pose = chain.angles().to_vec();
         let mut k = *next;
         while budget > 0.0 && k < waypoints.len() {
@@ -1637,7 +1669,7 @@ impl World {
         let Some(Active::Shift {
             carry_from,
             carry,
-            length,
+            ease,
             turn,
             from,
             ..
@@ -1645,7 +1677,7 @@ impl World {
         else {
             return;
         };
-        let t = if *length > 0.0 { done / length } else { 1.0 };
+        let t = ease.fraction(done);
         let turn = turn.then(|| ik::wrap_angle(torso.tilt - from.tilt));
         let (neck, tail) = (torso.neck, torso.tail(len));
         // Every limb's pose after this tick, worked out before the body changes: a limb

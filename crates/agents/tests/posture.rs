@@ -219,3 +219,71 @@ fn bad_joint_ranges_are_refused_by_name() {
         .to_string();
     assert!(err.contains("elbw"), "{err}");
 }
+
+/// Every swing eases in and out, and no joint turns faster than the swing's speed limit
+/// (`limb_speed`, times the wind's push of at most 1.7, a second); the neck moves no faster
+/// than `body_speed` in a torso shift.
+#[test]
+fn moves_ease_in_and_out_under_the_speed_limits() {
+    use agents::{Phase, TICK};
+    for file in ["four-limb.ron", "two-arm.ron", "worm.ron"] {
+        let scenario = common::wall(file);
+        let tuning = scenario.agents[0].tuning;
+        let mut world = World::new(scenario, 2).unwrap();
+        let (limb_limit, body_limit) = (
+            tuning.limb_speed * 1.7 * TICK + 1e-4,
+            tuning.body_speed * TICK + 1e-4,
+        );
+        // Per swing: the joint steps of its ticks.
+        let mut swings: Vec<Vec<f32>> = Vec::new();
+        let mut last_swing = None;
+        while !world.is_over() && world.time() < 300.0 {
+            let before = world.agents()[0].body().clone();
+            world.tick();
+            let a = &world.agents()[0];
+            match a.phase() {
+                Phase::Limb { limb, .. } => {
+                    let (from, to) = (
+                        before.limbs[*limb].chain.angles(),
+                        a.body().limbs[*limb].chain.angles(),
+                    );
+                    let step = from
+                        .iter()
+                        .zip(to)
+                        .map(|(x, y)| ik::wrap_angle(y - x).abs())
+                        .fold(0.0, f32::max);
+                    assert!(
+                        step <= limb_limit,
+                        "{file}: a joint turned {step} in a tick"
+                    );
+                    if last_swing != Some(*limb) {
+                        swings.push(Vec::new());
+                    }
+                    swings.last_mut().unwrap().push(step);
+                    last_swing = Some(*limb);
+                }
+                Phase::Shift { .. } => {
+                    let moved = before.neck.distance(a.body().neck);
+                    assert!(
+                        moved <= body_limit,
+                        "{file}: the neck moved {moved} in a tick"
+                    );
+                    last_swing = None;
+                }
+                _ => last_swing = None,
+            }
+        }
+        assert!(world.agents()[0].finished(), "{file} finishes");
+        // A long swing starts slow, speeds up and slows down again.
+        let long: Vec<&Vec<f32>> = swings.iter().filter(|s| s.len() >= 20).collect();
+        assert!(long.len() >= 3, "{file}: {} long swings", long.len());
+        for s in long {
+            let top = s.iter().copied().fold(0.0, f32::max);
+            assert!(
+                s[0] < 0.25 * top,
+                "{file}: a swing starts at {} of {top}",
+                s[0]
+            );
+        }
+    }
+}
