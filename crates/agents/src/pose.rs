@@ -8,7 +8,10 @@
 //!   share a base, the arms on the neck and the legs on the hips, may touch there);
 //! - **bent inwards**: an elbow or knee lies on the midline side of the line from its
 //!   shoulder or hip to its hand or foot, by more than [`STRAIGHT`] of the limb's reach (a
-//!   nearly straight limb bends neither way);
+//!   nearly straight limb bends neither way), and either past the midline or nearer it than
+//!   that line is at the joint's own height: an elbow dropped below an arm held out
+//!   sideways, or a knee raised above a foot stepped out high, points down or up, not across
+//!   the body;
 //! - **hands together**: both hands on one hold, or within [`TOGETHER`] of each other,
 //!   the start and finish holds aside (climbers match there);
 //! - **foot above the hips**: a foot higher than the hips along the body's axis;
@@ -255,7 +258,11 @@ pub(crate) fn limbs_cross(limbs: &[Vec<Vec2>], torso: Option<(Vec2, Vec2)>) -> b
     false
 }
 
-/// Whether an elbow or knee lies on the midline side of its limb's base-to-end line.
+/// Whether an elbow or knee lies on the midline side of its limb's base-to-end line: off
+/// the line towards the midline (square to it) by more than the tolerance, and either past
+/// the midline through the limb's base or nearer the midline than the line is at the
+/// joint's height. A joint above or below the whole line, on its own side, bends the limb
+/// up or down, not across the body.
 fn bent_inwards(body: &Body, roles: &[LimbRole]) -> bool {
     let up = axis(body);
     let right = Vec2::new(up.y, -up.x);
@@ -276,7 +283,19 @@ fn bent_inwards(body: &Body, roles: &[LimbRole]) -> bool {
                 0.0
             };
             let off = j - (base + chord * t);
-            off.dot(right) * side < -tolerance
+            if off.dot(right) * side >= -tolerance {
+                return false;
+            }
+            // Past the midline through its own base: across the body, at any height.
+            if (j - base).dot(right) * side < -tolerance {
+                return true;
+            }
+            let (hb, he, hj) = (base.dot(up), end.dot(up), j.dot(up));
+            if (hj - hb) * (hj - he) >= 0.0 {
+                return false;
+            }
+            let level = base + chord * ((hj - hb) / (he - hb));
+            (j - level).dot(right) * side < -tolerance
         })
     })
 }
@@ -337,6 +356,23 @@ mod tests {
         assert!(bent_inwards(&body, &ROLES));
         body.limbs[3] = limb(tail, &[Vec2::new(-4.0, -17.0), Vec2::new(5.0, -13.0)]);
         assert!(crossing(&body));
+    }
+
+    #[test]
+    fn an_elbow_dropped_below_an_arm_held_out_sideways_is_not_bent_inwards() {
+        // The left hand out at shoulder height on a side-pull, the elbow hanging below the
+        // arm on the left: the arm bends down, not across the body. Square to the slightly
+        // falling arm the elbow lies a little towards the midline, which alone would count.
+        let mut body = frog();
+        let neck = body.neck;
+        body.limbs[0] = limb(neck, &[Vec2::new(-5.4, -6.1), Vec2::new(-10.3, -1.6)]);
+        assert!(!bent_inwards(&body, &ROLES));
+        // The same arm with its elbow past the neck, or beside the hand's line at its own
+        // height on the midline side, bends inwards.
+        body.limbs[0] = limb(neck, &[Vec2::new(2.0, -6.0), Vec2::new(-10.3, -1.6)]);
+        assert!(bent_inwards(&body, &ROLES));
+        body.limbs[0] = limb(neck, &[Vec2::new(-1.0, 6.0), Vec2::new(-8.0, 12.0)]);
+        assert!(bent_inwards(&body, &ROLES));
     }
 
     #[test]
