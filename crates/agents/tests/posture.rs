@@ -287,3 +287,82 @@ fn moves_ease_in_and_out_under_the_speed_limits() {
         }
     }
 }
+
+/// Every point of a body that moves: neck, hips, every joint and free end.
+fn body_points(body: &agents::Body) -> Vec<glam::Vec2> {
+    let mut out = vec![body.neck, body.tail];
+    for l in &body.limbs {
+        out.extend(l.chain.joint_positions());
+    }
+    out
+}
+
+/// A fall after a slip is continuous: from the slip until the hand regrips a lower hold,
+/// no point of the body moves more than `fall_speed` in a tick, the landing included (no
+/// joint teleports onto the hold), so a drop takes the ticks its length needs.
+#[test]
+fn a_fall_after_a_slip_is_continuous() {
+    let bodies = bodies(14.0);
+    let mut climbs: Vec<(String, Scenario, u64)> = (1..=3)
+        .map(|seed| {
+            (
+                "slippery.ron".to_owned(),
+                common::wall("slippery.ron"),
+                seed,
+            )
+        })
+        .collect();
+    for i in [4, 13, 22] {
+        let wall = generate(&wall_params(i, 14.0)).unwrap();
+        for body in bodies
+            .iter()
+            .filter(|b| b.name == "two-arm" || b.name == "four-limb")
+        {
+            climbs.push((format!("wall {i} {}", body.name), with_body(&wall, body), 1));
+        }
+    }
+    let mut falls = 0;
+    for (name, scenario, seed) in climbs {
+        let mut world = World::new(scenario, seed).unwrap();
+        let n = world.agents().len();
+        let mut last: Vec<Vec<glam::Vec2>> = world
+            .agents()
+            .iter()
+            .map(|a| body_points(a.body()))
+            .collect();
+        let mut falling = vec![false; n];
+        let mut ticks = vec![0u32; n];
+        while !world.is_over() && world.time() < 300.0 {
+            world.tick();
+            for (i, a) in world.agents().iter().enumerate() {
+                let now = body_points(a.body());
+                if falling[i] {
+                    let limit = a.spec().tuning.fall_speed * agents::TICK;
+                    let step = last[i]
+                        .iter()
+                        .zip(&now)
+                        .map(|(p, q)| p.distance(*q))
+                        .fold(0.0, f32::max);
+                    assert!(
+                        step <= limit * 1.001 + 1e-3,
+                        "{name} seed {seed}, {} at {:.2} s: a point moved {step} in a tick of its fall (at most {limit})",
+                        a.name(),
+                        world.time()
+                    );
+                    ticks[i] += 1;
+                }
+                let still = matches!(a.phase(), agents::Phase::Fall { .. });
+                if falling[i] && !still {
+                    falls += 1;
+                    assert!(ticks[i] >= 2, "{name}: a fall of one tick");
+                }
+                if !falling[i] {
+                    ticks[i] = 0;
+                }
+                falling[i] = still;
+                last[i] = now;
+            }
+        }
+    }
+    assert!(falls >= 3, "only {falls} falls were watched");
+}
