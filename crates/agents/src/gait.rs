@@ -453,6 +453,70 @@ impl Gait {
         }
     }
 
+    /// The hold the moving hand takes next, passing close-set holds along the route: near
+    /// the farthest hold of `path` (the route from the climber's hold on) within an easy
+    /// reach of the climber's hold ([`EASY_REACH`]), a hold out on that hand's own side of
+    /// the route ([`OWN_SIDE_OUT`]) and of the hand that stays, the route's own hold or
+    /// one beside it ([`BESIDE`]). A route over close-set holds would otherwise bunch both
+    /// hands over the head. `None` for a serial body, or where nothing better than the
+    /// next hold qualifies; the search stops at a route hold this climber may not take.
+    pub(crate) fn hop_ahead(
+        &self,
+        ctx: &Ctx<'_>,
+        body: &Body,
+        path: &[MilestoneId],
+        finish: MilestoneId,
+    ) -> Option<MilestoneId> {
+        let (Self::TwoArm { next_hand } | Self::FourLimb { next_hand }) = *self else {
+            return None;
+        };
+        let (&at, rest) = path.split_first()?;
+        let &next = rest.first()?;
+        let (from, to) = (ctx.position(at)?, ctx.position(next)?);
+        let (_, trail, _) = hands(body, at, (from, to), next_hand)?;
+        let reach = body.limbs[trail].chain.reach();
+        let right = right_of(body);
+        let side = hand_side(trail);
+        let held: Vec<Vec2> = body
+            .limbs
+            .iter()
+            .filter_map(|l| grip_point(ctx.roadmap, l.grip))
+            .collect();
+        let fits = |h: MilestoneId, p: Vec2| {
+            p.distance(from) <= EASY_REACH * reach
+                && (p - from).dot(right) * side >= CROSS_SIDE * reach
+                && held
+                    .iter()
+                    .all(|q| q.distance(p) >= 4.0 * crate::pose::TOGETHER)
+                && (ctx.foothold)(h)
+        };
+        let mut best = None;
+        for &m in rest {
+            let p = ctx.position(m)?;
+            if p.distance(from) > EASY_REACH * reach || !(m == finish || (ctx.foothold)(m)) {
+                break;
+            }
+            if m == finish {
+                // The finish itself, never a hold beside it.
+                if (p - from).dot(right) * side >= CROSS_SIDE * reach {
+                    best = Some(m);
+                }
+                break;
+            }
+            let ideal = p + right * (side * OWN_SIDE_OUT * reach);
+            let near = std::iter::once(m).chain(ctx.roadmap.within(p, BESIDE * reach));
+            if let Some((_, h)) = near
+                .filter_map(|h| Some((ctx.position(h)?, h)))
+                .filter(|&(q, h)| fits(h, q))
+                .map(|(q, h)| (q.distance(ideal), h))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+            {
+                best = Some(h);
+            }
+        }
+        best.filter(|&h| h != next)
+    }
+
     /// Motions that set the body up before its next hop: the four-limb body's free feet
     /// onto footholds. `None` when nothing needs doing (or nothing can be done).
     pub(crate) fn plan_tidy(&self, ctx: &mut Ctx<'_>, body: &Body) -> Option<VecDeque<Motion>> {
@@ -621,6 +685,17 @@ fn plan_worm(
     }
     Err(last)
 }
+
+/// How far from the hold of the hand that stays the other hand reaches along the route in
+/// one move, as a fraction of its reach: about half, the span of an easy move.
+const EASY_REACH: f32 = 0.5;
+
+/// How far out to its own side of the route a moving hand would like its hold, as a
+/// fraction of its reach: the hands apart, each on its side of the body line.
+const OWN_SIDE_OUT: f32 = 0.2;
+/// How far beside a hold of the route a moving hand may take another, as a fraction of its
+/// reach.
+const BESIDE: f32 = 0.2;
 
 /// How far to one side of the hand that stays the next hold must be, as a fraction of an
 /// arm's reach, before only the hand on that side may take it without crossing.

@@ -1405,13 +1405,28 @@ impl World {
             self.queue_for(i, next);
             return false;
         }
-        // First with no limb crossing another or the torso; where no such way exists,
-        // any way.
+        // A hand passes close-set holds along the route to one an easy reach away on its
+        // own side, where that hop can be made with no limb crossing another; else the
+        // next hold, first with no limb crossing another or the torso, then any way.
         ctx.strict = true;
-        let planned = gait.plan_hop(&mut ctx, body, at, next).or_else(|_| {
-            ctx.strict = false;
-            gait.plan_hop(&mut ctx, body, at, next)
-        });
+        let route = match gait {
+            Gait::TwoArm { .. } | Gait::FourLimb { .. } => planner
+                .path(&self.roadmap)
+                .map(|p| p.milestones)
+                .unwrap_or_default(),
+            Gait::Cartwheel | Gait::Worm => Vec::new(),
+        };
+        let ahead = gait
+            .hop_ahead(&ctx, body, &route, finish)
+            .and_then(|t| gait.plan_hop(&mut ctx, body, at, t).ok().map(|m| (m, t)));
+        let target = ahead.as_ref().map_or(next, |a| a.1);
+        let planned = match ahead {
+            Some((motions, _)) => Ok(motions),
+            None => gait.plan_hop(&mut ctx, body, at, next).or_else(|_| {
+                ctx.strict = false;
+                gait.plan_hop(&mut ctx, body, at, next)
+            }),
+        };
         // A hop no human pose can make, once no route is left (`no_route`), is planned
         // again with the limbs free, and flagged: the rock decides, not the anatomy.
         let planned = planned.or_else(|reason| {
@@ -1446,7 +1461,7 @@ impl World {
                 }
                 *wait = 0.0;
                 *plan = motions;
-                *hop = Some((at, next));
+                *hop = Some((at, target));
                 true
             }
             Err(reason) => {

@@ -366,3 +366,43 @@ fn a_fall_after_a_slip_is_continuous() {
     }
     assert!(falls >= 3, "only {falls} falls were watched");
 }
+
+/// Over close-set holds (walls whose roadmap samples its own holds, a few units apart) a
+/// hand passes holds along the route to one an easy reach away, out on its own side: the
+/// hands climb apart, the right one right of the left, not bunched over the head.
+#[test]
+fn hands_climb_apart_on_their_own_sides_over_close_set_holds() {
+    for file in ["four-limb.ron", "two-arm.ron"] {
+        let mut world = World::new(common::wall(file), 1).unwrap();
+        let (mut ticks, mut apart, mut own) = (0u32, 0.0f32, 0u32);
+        while !world.is_over() && world.time() < 300.0 {
+            world.tick();
+            let body = world.agents()[0].body();
+            let (Some(agents::Grip::Hold(l)), Some(agents::Grip::Hold(r))) =
+                (body.limbs[0].grip, body.limbs[1].grip)
+            else {
+                continue;
+            };
+            let (Some(pl), Some(pr)) = (world.roadmap().position(l), world.roadmap().position(r))
+            else {
+                continue;
+            };
+            let up = (body.neck - body.tail)
+                .try_normalize()
+                .unwrap_or(glam::Vec2::Y);
+            let right = glam::Vec2::new(up.y, -up.x);
+            let d = (pr - pl).dot(right) / body.limbs[0].chain.reach();
+            ticks += 1;
+            apart += d;
+            own += u32::from(d > 0.05);
+        }
+        assert!(world.agents()[0].finished(), "{file} finishes");
+        let (mean, share) = (apart / ticks as f32, own as f32 / ticks as f32);
+        // Before, with each hand on the route's next hold: 0.04 and 0.34 on the four-limb
+        // wall, -0.004 and 0.03 on the two-arm wall; now 0.10 and 0.61, 0.20 and 0.80.
+        assert!(
+            mean >= 0.08 && share >= 0.5,
+            "{file}: hands apart {mean} of the reach, on their own sides in {share}"
+        );
+    }
+}
