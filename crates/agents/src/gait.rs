@@ -276,6 +276,10 @@ pub(crate) struct Ctx<'a> {
     /// through (the first try of every hop; a hop that cannot be made so is planned again
     /// without).
     pub(crate) strict: bool,
+    /// Whether a hop that cannot be made directly may be made after a few limb moves (the
+    /// legs drawn up, the staying hand regripped) or by a way round a crossing; off for a
+    /// try that has a plain fallback of its own.
+    pub(crate) roundabout: bool,
 }
 
 impl Ctx<'_> {
@@ -685,6 +689,10 @@ fn plan_worm(
     }
     Err(last)
 }
+
+/// How many holds along the route a moving hand looks at for its next hold ([`EASY_REACH`]
+/// ends the look sooner on all but the most close-set holds).
+pub(crate) const LOOK_AHEAD: usize = 16;
 
 /// How far from the hold of the hand that stays the other hand reaches along the route in
 /// one move, as a fraction of its reach: about half, the span of an easy move.
@@ -1409,6 +1417,7 @@ fn plan_hands(
         hop * 0.5 + reach + torso_len + leg_reach + HEAD + 1.0,
     );
     if crosses
+        && ctx.roundabout
         && let Some(uncrossed) = uncross(ctx, &scene, body, (lead, trail), at, from, (to, next))
     {
         return Ok(uncrossed);
@@ -1417,6 +1426,9 @@ fn plan_hands(
     let Err(refusal) = first else {
         return first;
     };
+    if !ctx.roundabout {
+        return Err(refusal);
+    }
     // Fallbacks, each a few limb moves before the hop: the legs drawn up out of the way;
     // the hand that stays taking its hold again with the other bend (it may be bent the
     // wrong way for every torso position), hanging on the other hand meanwhile; both.

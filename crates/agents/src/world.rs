@@ -765,6 +765,7 @@ impl World {
                         rng: &mut agent_rng,
                         foothold,
                         strict: false,
+                        roundabout: true,
                     },
                     start,
                     position,
@@ -1382,6 +1383,7 @@ impl World {
             rng,
             foothold: &foothold,
             strict: true,
+            roundabout: true,
         };
         let feet = gait.plan_tidy(&mut ctx, body).or_else(|| {
             ctx.strict = false;
@@ -1410,15 +1412,17 @@ impl World {
         // next hold, first with no limb crossing another or the torso, then any way.
         ctx.strict = true;
         let route = match gait {
-            Gait::TwoArm { .. } | Gait::FourLimb { .. } => planner
-                .path(&self.roadmap)
-                .map(|p| p.milestones)
-                .unwrap_or_default(),
+            Gait::TwoArm { .. } | Gait::FourLimb { .. } => {
+                planner.path_ahead(&self.roadmap, crate::gait::LOOK_AHEAD)
+            }
             Gait::Cartwheel | Gait::Worm => Vec::new(),
         };
-        let ahead = gait
-            .hop_ahead(&ctx, body, &route, finish)
-            .and_then(|t| gait.plan_hop(&mut ctx, body, at, t).ok().map(|m| (m, t)));
+        let ahead = gait.hop_ahead(&ctx, body, &route, finish).and_then(|t| {
+            ctx.roundabout = false;
+            let planned = gait.plan_hop(&mut ctx, body, at, t).ok().map(|m| (m, t));
+            ctx.roundabout = true;
+            planned
+        });
         let target = ahead.as_ref().map_or(next, |a| a.1);
         let planned = match ahead {
             Some((motions, _)) => Ok(motions),

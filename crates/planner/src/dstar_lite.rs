@@ -380,13 +380,44 @@ impl DStarLite {
     /// `None` when there is none (or `roadmap` is not the one this planner was made on).
     #[must_use]
     pub fn path(&self, roadmap: &Roadmap) -> Option<Path> {
+        let (milestones, cost) = self.walk(roadmap, usize::MAX)?;
+        Some(Path { milestones, cost })
+    }
+
+    /// The start of the shortest path: the current milestone and up to `steps` milestones
+    /// after it (fewer where the goal comes first), or nothing when no path is left (or
+    /// `roadmap` is not the one this planner was made on). In O(steps × degree), where
+    /// [`path`](Self::path) walks all the way to the goal: what a climber looking a few
+    /// holds ahead needs.
+    ///
+    /// ```
+    /// use planner::{DStarLite, MilestoneId, Roadmap, RoadmapParams, Wall};
+    /// use glam::Vec2;
+    /// // A ladder of holds 4 apart: 0 at the bottom, 4 at the top.
+    /// let holds = (0..5).map(|i| Vec2::new(0.0, 4.0 * i as f32)).collect();
+    /// let roadmap = Roadmap::build(&Wall { holds, ..Default::default() }, RoadmapParams { max_edge: 5.0, ..Default::default() })?;
+    /// let planner = DStarLite::new(&roadmap, MilestoneId(0), MilestoneId(4))?;
+    /// assert_eq!(planner.path_ahead(&roadmap, 2), [MilestoneId(0), MilestoneId(1), MilestoneId(2)]);
+    /// assert_eq!(planner.path_ahead(&roadmap, 9), planner.path(&roadmap).unwrap().milestones);
+    /// # Ok::<(), planner::PlannerError>(())
+    /// ```
+    #[must_use]
+    pub fn path_ahead(&self, roadmap: &Roadmap, steps: usize) -> Vec<MilestoneId> {
+        self.walk(roadmap, steps)
+            .map(|(m, _)| m)
+            .unwrap_or_default()
+    }
+
+    /// Up to `steps` moves along the shortest path from the current milestone: the
+    /// milestones, from the current one on, and their cost.
+    fn walk(&self, roadmap: &Roadmap, steps: usize) -> Option<(Vec<MilestoneId>, f64)> {
         if self.check(roadmap).is_err() || !self.nodes[self.start.index()].g.is_finite() {
             return None;
         }
         let mut milestones = vec![self.start];
         let mut cost = 0.0;
         let mut at = self.start;
-        while at != self.goal {
+        while at != self.goal && milestones.len() <= steps {
             if milestones.len() > roadmap.id_bound() {
                 return None;
             }
@@ -395,7 +426,7 @@ impl DStarLite {
             milestones.push(next);
             at = next;
         }
-        Some(Path { milestones, cost })
+        Some((milestones, cost))
     }
 
     /// The climber moved to milestone `to`: usually the next one on the path, which costs

@@ -398,6 +398,7 @@ impl World {
                 rng: &mut a.rng,
                 foothold: &|_| true,
                 strict: false,
+                roundabout: true,
             },
             at,
             p,
