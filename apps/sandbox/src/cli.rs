@@ -786,9 +786,26 @@ pub fn suite_json(report: &SuiteReport) -> serde_json::Value {
                     rate(report.rate(|r| r.body == name && r.direction == d)),
                 );
             }
+            let spread = |s: agents::suite::Spread| {
+                json!({"mean": s.mean, "median": s.median, "worst": s.worst, "within": s.within})
+            };
+            let pose = report.pose(name).map(|p| {
+                json!({
+                    "climbs": p.climbs,
+                    "crossing": spread(p.crossing),
+                    "bent_inwards": spread(p.inward),
+                    "hands_together": spread(p.hands_together),
+                    "foot_above_hips": spread(p.foot_above_hips),
+                    "max_joint_step": spread(p.max_joint_step),
+                })
+            });
             (
                 name.to_owned(),
-                json!({"all": rate(report.rate(|r| r.body == name)), "by_direction": by_direction}),
+                json!({
+                    "all": rate(report.rate(|r| r.body == name)),
+                    "by_direction": by_direction,
+                    "pose": pose,
+                }),
             )
         })
         .collect();

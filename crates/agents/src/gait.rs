@@ -301,12 +301,20 @@ const COMFORT: f32 = 0.95;
 const NEAREST_HAND: f32 = 0.1;
 /// How finely a shift is checked, in units of neck or hip travel.
 const SHIFT_STEP: f32 = 0.15;
+/// How finely a shift over bare rock is checked (see [`Shift::check`]).
+const OPEN_SHIFT_STEP: f32 = 1.0;
 /// Torso positions evaluated fully per hop before it is refused.
 const TORSO_TRIES: usize = 24;
 /// Torso positions a search may look for a way to, when no straight way is clear.
 const TORSO_SEARCHES: usize = 8;
 /// Tries of that search.
 const TORSO_SEARCH: usize = 4000;
+/// What tilting the hips from straight below the neck costs a torso candidate, per radian,
+/// as a share of the arm's reach the neck would move for it.
+const TILT_COST: f32 = 0.4;
+/// The share of a whole-body search's samples whose carried limbs are drawn up as a
+/// climber draws them rather than anyhow.
+const NATURAL_SAMPLES: f64 = 0.85;
 /// The most the hips tilt from straight below the neck, either way, in the search for a way
 /// through: all the way round, hips over the head, where the rock leaves nothing else.
 const MAX_TILT: f32 = std::f32::consts::PI;
@@ -376,6 +384,33 @@ pub(crate) fn hold_pose(chain: &Chain, target: Vec2, solver: Solver) -> Option<V
         .ok()
         .filter(|r| r.reached)
         .map(|_| trial.angles().to_vec())
+}
+
+/// The pose of a two-link limb on `base` that holds `target` with the bend of `pose`, inside
+/// its limits: [`hold_pose`]'s closed form without a chain to solve on, for checks that
+/// sample many. `None` where the limb cannot hold on this way, or has other than two links.
+fn two_link_hold(chain: &Chain, pose: &[f32], base: Vec2, target: Vec2) -> Option<[f32; 2]> {
+    let (&[l1, l2], &[first, bend]) = (chain.lengths(), pose) else {
+        return None;
+    };
+    let d = base.distance(target);
+    let reach = l1 + l2;
+    if d > reach * (1.0 + 1e-4) || d + 1e-4 * reach < folded_reach(chain) {
+        return None;
+    }
+    let elbow = if bend < 0.0 {
+        Elbow::Negative
+    } else {
+        Elbow::Positive
+    };
+    // Each angle the turn nearest the pose's own, as the solve keeps it.
+    let angles = ik::solvers::closed_form::two_link_angles(l1, l2, target - base, elbow, first);
+    let angles = [0, 1].map(|j| pose[j] + ik::wrap_angle(angles[j] - pose[j]));
+    angles
+        .iter()
+        .zip(chain.limits())
+        .all(|(&a, l)| l.is_none_or(|l| l.contains(a)))
+        .then_some(angles)
 }
 
 /// Where each limb's free end is held, if anywhere.
@@ -486,9 +521,10 @@ impl Gait {
             .iter()
             .filter_map(|l| grip_point(ctx.roadmap, l.grip))
             .collect();
+        let own_side = |p: Vec2| (p - from).dot(right) * side >= CROSS_SIDE * reach;
         let fits = |h: MilestoneId, p: Vec2| {
             p.distance(from) <= EASY_REACH * reach
-                && (p - from).dot(right) * side >= CROSS_SIDE * reach
+                && own_side(p)
                 && held
                     .iter()
                     .all(|q| q.distance(p) >= 4.0 * crate::pose::TOGETHER)
@@ -502,7 +538,7 @@ impl Gait {
             }
             if m == finish {
                 // The finish itself, never a hold beside it.
-                if (p - from).dot(right) * side >= CROSS_SIDE * reach {
+                if own_side(p) {
                     best = Some(m);
                 }
                 break;
@@ -824,7 +860,8 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
     } = *q;
     let r = COMFORT * reach;
     // A hand on the far side of the neck crosses the other arm: such spots come after
-    // every other, nearest first.
+    // every other, nearest first. The sides are the wall's, not the tilted torso's: hips
+    // swung out under a hand do not make it the hand's own side.
     let crossed = |p: Vec2| match sides {
         Some((sa, sb)) => [(a, sa), (b, sb)]
             .iter()
@@ -864,7 +901,7 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
             let wrong = crossed(p);
             let cost = p.distance_squared(centre)
                 + 0.1 * p.distance_squared(now.neck)
-                + (0.4 * reach * tilt).powi(2)
+                + (TILT_COST * reach * tilt).powi(2)
                 + if wrong > 0.0 {
                     100.0 * reach * reach + wrong * wrong
                 } else {
@@ -983,11 +1020,15 @@ impl Shift<'_> {
                 .distance(to.neck)
                 .max(from.tail(torso_len).distance(to.tail(torso_len)))
                 + drawing;
-            let steps = if scene.is_empty() {
-                1
+            // Among the rock every point of the way is checked. On bare rock only the
+            // holding limbs' reach matters, which is nearly convex (a disc less the arcs
+            // the joint limits shut off): a coarser check does.
+            let step = if scene.is_empty() {
+                OPEN_SHIFT_STEP
             } else {
-                ((travel / SHIFT_STEP).ceil() as usize).max(1)
+                SHIFT_STEP
             };
+            let steps = ((travel / step).ceil() as usize).max(1);
             for k in 1..=steps {
                 let t = k as f32 / steps as f32;
                 let torso = from.lerp(to, t);
@@ -1016,17 +1057,25 @@ impl Shift<'_> {
                             ik::wrap_angle(poses[i][0] + ik::wrap_angle(torso.tilt - from.tilt));
                     }
                     if let Through::Holds(target) = through[i] {
-                        // Without obstacles only the ends of a leg matter: reach is a disc
-                        // (an annulus, whose hole is checked below), which is convex.
-                        let mut chain = limb.chain.clone();
-                        if chain.set_base(base).is_err() || chain.set_angles(&poses[i]).is_err() {
+                        // Reach is a disc less the arcs the joint limits shut off (and an
+                        // inner hole, checked below for bare rock): each sample is solved.
+                        if base.distance(target) > COMFORT * limb.chain.reach() + 1e-4 {
                             return None;
                         }
-                        if base.distance(target) > COMFORT * chain.reach() + 1e-4 {
-                            return None;
+                        if scene.is_empty() && k < steps && limb.chain.len() == 2 {
+                            // On the way over bare rock only whether it holds matters, and
+                            // the pose for the crossing check: the closed form alone.
+                            let pose = two_link_hold(&limb.chain, &poses[i], base, target)?;
+                            poses[i].copy_from_slice(&pose);
+                        } else {
+                            let mut chain = limb.chain.clone();
+                            if chain.set_base(base).is_err() || chain.set_angles(&poses[i]).is_err()
+                            {
+                                return None;
+                            }
+                            poses[i] = hold_pose(&chain, target, solver)?;
                         }
-                        poses[i] = hold_pose(&chain, target, solver)?;
-                        let inner = folded_reach(&chain);
+                        let inner = folded_reach(&limb.chain);
                         if scene.is_empty() && inner > 0.0 {
                             let (a, b) = if roles[i].is_leg() {
                                 (from.tail(torso_len), to.tail(torso_len))
@@ -1065,6 +1114,48 @@ impl Shift<'_> {
             from = to;
         }
         Some(poses)
+    }
+
+    /// The pose at the end of the straight way from `from` to `to` (the torso in a line,
+    /// every carried limb's joints turning evenly), if it is clear.
+    fn edge(&self, from: &BodyPose, to: &BodyPose) -> Option<Vec<Vec<f32>>> {
+        let carry: Vec<Option<Vec<f32>>> = (0..self.body.limbs.len())
+            .map(|k| (self.through[k] == Through::Carried).then(|| to.1[k].clone()))
+            .collect();
+        let edge = Shift {
+            carry: &carry,
+            ..*self
+        };
+        edge.check(from.0, from.1.clone(), &[to.0])
+    }
+
+    /// `path` (from its first pose, which it leaves out, to its last) with the detours a
+    /// random search leaves cut short: from each pose kept, the farthest later one (of the
+    /// last, then halfway back, a quarter, ...) that a straight way reaches is kept next.
+    fn shortcut(&self, path: &[BodyPose]) -> Vec<BodyPose> {
+        let mut out = Vec::new();
+        let Some(mut at) = path.first().cloned() else {
+            return out;
+        };
+        let last = path.len() - 1;
+        let mut i = 0;
+        while i < last {
+            let mut gap = last - i;
+            let (j, poses) = loop {
+                if gap <= 1 {
+                    // A step of the search itself, already checked.
+                    break (i + 1, path[i + 1].1.clone());
+                }
+                if let Some(poses) = self.edge(&at, &path[i + gap]) {
+                    break (i + gap, poses);
+                }
+                gap /= 2;
+            };
+            at = (path[j].0, poses);
+            out.push(at.clone());
+            i = j;
+        }
+        out
     }
 
     /// A way for the whole body from `start` (its torso and every limb's pose) to one of
@@ -1174,12 +1265,6 @@ impl Shift<'_> {
         ];
         let mut a = 0;
         for _ in 0..TORSO_SEARCH {
-            let mut poses = trees[0][0].poses.clone();
-            for &k in &carried {
-                for x in &mut poses[k] {
-                    *x = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
-                }
-            }
             let torso = Torso {
                 neck: Vec2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y)),
                 tilt: if hips {
@@ -1188,6 +1273,21 @@ impl Shift<'_> {
                     0.0
                 },
             };
+            // Carried limbs mostly drawn up as a climber draws them (elbows and knees
+            // out), now and then anyhow, so that no way the rock leaves is out of reach.
+            let down = torso.tail(1.0) - torso.neck;
+            let mut poses = trees[0][0].poses.clone();
+            for &k in &carried {
+                if rng.random_bool(NATURAL_SAMPLES) {
+                    let out = rng.random_range(0.0..2.0);
+                    let fold = rng.random_range(0.3..2.5);
+                    poses[k] = drawn_up(self.roles[k], down, out, fold, poses[k].len());
+                } else {
+                    for x in &mut poses[k] {
+                        *x = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+                    }
+                }
+            }
             if !inside(torso.neck) {
                 continue;
             }
@@ -1238,9 +1338,9 @@ impl Shift<'_> {
                             trees[1][new_a].root,
                         )
                     };
-                    let mut path: Vec<BodyPose> = from_start.into_iter().rev().skip(1).collect();
+                    let mut path: Vec<BodyPose> = from_start.into_iter().rev().collect();
                     path.extend(to_goal.into_iter().skip(1));
-                    return Some((path, goal));
+                    return Some((self.shortcut(&path), goal));
                 }
                 if trees[b].len() > 4 * TORSO_SEARCH {
                     break;
@@ -1310,6 +1410,24 @@ fn shift_paths(now: Torso, to: Torso, hips: bool) -> Vec<Vec<Torso>> {
     paths
 }
 
+/// The joint angles of a limb in role `role` drawn up as a climber does, on a torso whose
+/// hips lie along `down` from the neck: the first link `out` radians out to the limb's own
+/// side from straight down (legs) or up (arms), every later joint folded by `fold` the way
+/// it bends (the knee out to its side, the shin back under it).
+fn drawn_up(role: LimbRole, down: Vec2, out: f32, fold: f32, joints: usize) -> Vec<f32> {
+    let (dir, side, bend) = match role {
+        LimbRole::Leg(side) => (down, side.sign(), -side.sign()),
+        LimbRole::Arm(side) => (-down, side.sign(), side.sign()),
+        LimbRole::Chain => (-down, 1.0, 1.0),
+    };
+    let across = Vec2::new(-down.y, down.x) * side;
+    let mut angles = vec![bend * fold; joints];
+    if let Some(first) = angles.first_mut() {
+        *first = (dir * out.cos() + across * out.sin()).to_angle();
+    }
+    angles
+}
+
 /// For each carried limb, a pose drawn up out of the way: folded at the second joint, the
 /// first link pointing up (arms) or down (legs) from the torso, whichever of a few clears
 /// the rock best at the torso `to`. `None` for holding limbs, or when none is clear.
@@ -1334,34 +1452,22 @@ fn tucked(
             // Drawn up as a climber does: the knee (or elbow) out to its own side, the
             // shin (or forearm) folded back under it, the way the joint bends. The most
             // natural clear pose wins; where no anatomical one is clear, any fold will do.
-            let (base, dir, side) = match roles[i] {
-                LimbRole::Leg(side) => (tail, down, side.sign()),
-                LimbRole::Arm(side) => (to.neck, -down, side.sign()),
-                LimbRole::Chain => (to.neck, -down, 1.0),
-            };
-            let out = Vec2::new(-down.y, down.x) * side;
-            let bend = match roles[i] {
-                LimbRole::Leg(_) => -side,
-                _ => side,
-            };
+            let base = if roles[i].is_leg() { tail } else { to.neck };
+            let dir = if roles[i].is_leg() { down } else { -down };
             let n = limb.chain.len();
             let natural = [1.2_f32, 0.9, 1.5, 0.6, 1.8, 0.3]
                 .into_iter()
-                .flat_map(move |a| {
-                    let first = (dir * a.cos() + out * a.sin()).to_angle();
-                    [1.4, 2.2, 0.7].map(|fold| (first, bend * fold))
-                });
+                .flat_map(move |out| [1.4, 2.2, 0.7].map(|fold| (out, fold)))
+                .map(|(out, fold)| drawn_up(roles[i], down, out, fold, n));
             let any = [0.0_f32, 0.5, -0.5, 1.0, -1.0]
                 .into_iter()
-                .flat_map(move |turn| {
-                    [(dir.to_angle() + turn, 2.7), (dir.to_angle() + turn, -2.7)]
+                .flat_map(move |turn| [2.7_f32, -2.7].map(|fold| (dir.to_angle() + turn, fold)))
+                .map(|(first, fold)| {
+                    let mut angles = vec![fold; n];
+                    angles[0] = first;
+                    angles
                 });
-            for (first, fold) in natural.chain(any) {
-                let mut angles = vec![0.0; n];
-                angles[0] = first;
-                for a in angles.iter_mut().skip(1) {
-                    *a = fold;
-                }
+            for angles in natural.chain(any) {
                 let mut chain = limb.chain.clone();
                 if chain.set_angles(&angles).is_err() {
                     continue;
@@ -1824,9 +1930,9 @@ fn hand_hop(
     // No straight way to any: the climber hangs on the staying hand alone while a search
     // over its whole body (the torso and every other limb's joints) finds a way to one of
     // the first few torso positions from which the moving hand can reach the next hold.
-    // The search is the expensive last resort: a hop planned without crossings does
-    // without it, and the plan without that rule (tried next) has it.
-    if search_goals.is_empty() || ctx.strict {
+    // The search is the expensive last resort, tried as every plan is: first with no limb
+    // crossing another, then (the plan without that rule) any way.
+    if search_goals.is_empty() {
         return Err(last);
     }
     let only_lead: Vec<Through> = (0..body.limbs.len())

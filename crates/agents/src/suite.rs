@@ -18,6 +18,7 @@
 use std::time::Instant;
 
 use crate::generate::{Direction, WallKind, WallParams, generate};
+use crate::pose::{PoseMeter, PoseStats};
 use crate::scenario::{AgentSpec, BodySpec, JointRanges, Scenario, Tuning};
 use crate::{Agent, TICK, World};
 
@@ -189,7 +190,69 @@ pub struct CaseResult {
     pub refused_hops: u32,
     /// Planned motions stopped short at run time.
     pub aborted_moves: u32,
+    /// The pose figures of the first climber with arms (see [`crate::pose`]); `None` for
+    /// the serial bodies.
+    pub pose: Option<PoseStats>,
 }
+
+/// How a pose figure spreads over a suite's climbs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Spread {
+    /// The mean over the climbs.
+    pub mean: f32,
+    /// The median.
+    pub median: f32,
+    /// The worst (the largest).
+    pub worst: f32,
+    /// Climbs with the figure at most the threshold [`PoseSummary`] was asked for.
+    pub within: usize,
+}
+
+impl Spread {
+    fn of(mut values: Vec<f32>, threshold: f32) -> Self {
+        if values.is_empty() {
+            return Self::default();
+        }
+        values.sort_by(f32::total_cmp);
+        let n = values.len();
+        let median = if n % 2 == 1 {
+            values[n / 2]
+        } else {
+            0.5 * (values[n / 2 - 1] + values[n / 2])
+        };
+        Self {
+            mean: values.iter().sum::<f32>() / n as f32,
+            median,
+            worst: values[n - 1],
+            within: values.iter().filter(|&&v| v <= threshold).count(),
+        }
+    }
+}
+
+/// The pose figures of one body over a suite's climbs: each share of ticks (0 to 1) spread
+/// over the climbs, with how many climbs keep within the thresholds the posture work
+/// aims at ([`POSE_THRESHOLDS`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PoseSummary {
+    /// Climbs measured.
+    pub climbs: usize,
+    /// Ticks with limbs crossing.
+    pub crossing: Spread,
+    /// Ticks with an elbow or knee bent inwards.
+    pub inward: Spread,
+    /// Ticks with both hands on one spot.
+    pub hands_together: Spread,
+    /// Ticks with a foot above the hips.
+    pub foot_above_hips: Spread,
+    /// The largest distance a joint moved in one tick.
+    pub max_joint_step: Spread,
+}
+
+/// The thresholds a human-looking climb keeps within, as [`PoseSummary`] counts them:
+/// limbs crossing in at most 1% of ticks, elbows or knees bent inwards in 5%, both hands
+/// on one spot in 5%, a foot above the hips in 1%, and no joint moving more than 3 units
+/// in a tick.
+pub const POSE_THRESHOLDS: [f32; 5] = [0.01, 0.05, 0.05, 0.01, 3.0];
 
 /// Whether any link, torso or head of `agent` touches an obstacle.
 #[must_use]
@@ -225,6 +288,7 @@ pub fn run_case(
         longest_without_progress: 0.0,
         refused_hops: 0,
         aborted_moves: 0,
+        pose: None,
     };
     let mut world = match World::new(scenario, seed) {
         Ok(w) => w,
@@ -234,13 +298,16 @@ pub fn run_case(
         }
     };
     let limit = (max_seconds / TICK).ceil() as u64;
+    let mut meter = PoseMeter::new(&world);
     while !world.is_over() && world.ticks() < limit {
         world.tick();
+        meter.observe(&world);
         if world.agents().iter().any(|a| touches(&world, a)) {
             result.touches += 1;
         }
         world.drain_events();
     }
+    result.pose = (0..world.agents().len()).find_map(|i| meter.stats(i));
     result.seconds = world.time();
     result.finished = world.agents().iter().all(Agent::finished);
     result.stuck_reason = world
@@ -275,6 +342,45 @@ impl SuiteReport {
             n.0 += usize::from(r.finished);
         }
         n
+    }
+
+    /// The pose figures of body `name` over its climbs; `None` for a serial body (or a
+    /// name the report does not hold).
+    ///
+    /// ```
+    /// use agents::suite::{SuiteParams, run_suite};
+    /// let report = run_suite(&SuiteParams { walls: 1, seeds: 1, ..SuiteParams::default() }, |_, _| {});
+    /// let pose = report.pose("two-arm").expect("a body with arms is measured");
+    /// assert_eq!(pose.climbs, 1);
+    /// assert!(pose.max_joint_step.worst <= 3.0);
+    /// assert!(report.pose("worm").is_none());
+    /// ```
+    #[must_use]
+    pub fn pose(&self, name: &str) -> Option<PoseSummary> {
+        let poses: Vec<PoseStats> = self
+            .results
+            .iter()
+            .filter(|r| r.body == name)
+            .filter_map(|r| r.pose)
+            .collect();
+        if poses.is_empty() {
+            return None;
+        }
+        let [c, i, h, f, j] = POSE_THRESHOLDS;
+        let share = |count: fn(&PoseStats) -> u32, threshold: f32| {
+            Spread::of(
+                poses.iter().map(|p| p.fraction(count(p))).collect(),
+                threshold,
+            )
+        };
+        Some(PoseSummary {
+            climbs: poses.len(),
+            crossing: share(|p| p.crossing, c),
+            inward: share(|p| p.inward, i),
+            hands_together: share(|p| p.hands_together, h),
+            foot_above_hips: share(|p| p.foot_above_hips, f),
+            max_joint_step: Spread::of(poses.iter().map(|p| p.max_joint_step).collect(), j),
+        })
     }
 
     /// A table of finish rates per body and per direction (the report's `Display`).
@@ -337,7 +443,39 @@ impl std::fmt::Display for SuiteReport {
             "{} climbs, {touches} ticks touching an obstacle, {aborted} planned motions stopped short, at most {longest:.1} s without progress, {:.1} s wall clock",
             self.results.len(),
             self.wall_seconds
-        )
+        )?;
+        let mut header = false;
+        for name in &names {
+            let Some(p) = self.pose(name) else { continue };
+            if !header {
+                writeln!(
+                    out,
+                    "pose, share of ticks: mean / median / worst (climbs within 1%, 5%, 5%, 1%, 3 units)"
+                )?;
+                header = true;
+            }
+            let pct = |s: Spread| {
+                format!(
+                    "{:.1}/{:.1}/{:.1}% ({})",
+                    100.0 * s.mean,
+                    100.0 * s.median,
+                    100.0 * s.worst,
+                    s.within
+                )
+            };
+            writeln!(
+                out,
+                "{name:<12} crossing {}, bent inwards {}, hands together {}, foot above hips {}, joint step at most {:.2} ({}) of {} climbs",
+                pct(p.crossing),
+                pct(p.inward),
+                pct(p.hands_together),
+                pct(p.foot_above_hips),
+                p.max_joint_step.worst,
+                p.max_joint_step.within,
+                p.climbs
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -379,6 +517,7 @@ pub fn run_suite(params: &SuiteParams, progress: impl Fn(usize, usize) + Sync) -
                 longest_without_progress: 0.0,
                 refused_hops: 0,
                 aborted_moves: 0,
+                pose: None,
             },
         };
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;

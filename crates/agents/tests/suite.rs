@@ -6,9 +6,9 @@
 
 use agents::NO_PROGRESS_LIMIT;
 use agents::generate::{Direction, WallKind};
-use agents::suite::{SuiteParams, run_suite};
+use agents::suite::{SuiteParams, SuiteReport, run_suite};
 
-fn check(params: &SuiteParams, least_rate: f32) {
+fn check(params: &SuiteParams, least_rate: f32) -> SuiteReport {
     let report = run_suite(params, |_, _| {});
     eprint!("{}", report.table());
     for r in &report.results {
@@ -57,18 +57,50 @@ fn check(params: &SuiteParams, least_rate: f32) {
             "{direction:?}"
         );
     }
+    report
 }
 
-/// Each of the 45 kinds and directions once, every body, one seed: every climb finishes.
+/// Each of the 45 kinds and directions once, every body, one seed: every climb finishes,
+/// and the bodies with arms keep the pose figures they have reached (issue 25 aims lower
+/// still: see [`agents::suite::POSE_THRESHOLDS`]).
 #[test]
 fn every_body_climbs_a_wall_of_every_kind_and_direction() {
-    check(
+    let report = check(
         &SuiteParams {
             walls: 45,
             seeds: 1,
             ..SuiteParams::default()
         },
         1.0,
+    );
+    for name in ["two-arm", "four-limb"] {
+        let pose = report.pose(name).unwrap();
+        assert_eq!(pose.climbs, 45, "{name}");
+        assert!(
+            pose.max_joint_step.worst <= 3.0,
+            "{name}: a joint jumped\n{report}"
+        );
+    }
+    // Four-limb: before the whole-body search kept to poses without crossings, drew the
+    // carried limbs up as a climber does and cut its detours short, the means were 18.4%
+    // crossing, 16.4% bent inwards and 12.3% a foot above the hips, the median crossing
+    // 14.4% (now 11.4%, 11.0%, 7.2% and 5.2% on the machine BENCHMARKS.md names).
+    let four = report.pose("four-limb").unwrap();
+    let at = format!("{four:?}\n{report}");
+    assert!(four.crossing.mean <= 0.14, "{at}");
+    assert!(four.crossing.median <= 0.08, "{at}");
+    assert!(four.inward.mean <= 0.135, "{at}");
+    assert!(four.foot_above_hips.mean <= 0.095, "{at}");
+    assert!(four.hands_together.mean <= 0.04, "{at}");
+    // Two-arm: 3.1% crossing and 7.2% bent inwards before (now 1.6% and 5.8%).
+    let two = report.pose("two-arm").unwrap();
+    let at = format!("{two:?}\n{report}");
+    assert!(two.crossing.mean <= 0.025, "{at}");
+    assert!(two.inward.mean <= 0.068, "{at}");
+    assert!(two.hands_together.mean <= 0.03, "{at}");
+    assert_eq!(
+        two.foot_above_hips.within, 45,
+        "a two-arm body has no feet: {at}"
     );
 }
 
