@@ -341,6 +341,16 @@ fn suite_climbs_walls_from_the_first_one_asked_for() {
     assert_eq!(bodies.len(), 6, "{v}");
     for (name, b) in bodies {
         assert_eq!(b["all"]["climbs"], 2, "{name}");
+        // Bodies with arms carry their pose figures; serial bodies none.
+        let pose = &b["pose"];
+        if name == "two-arm" || name == "four-limb" {
+            assert_eq!(pose["climbs"], 2, "{name}: {pose}");
+            let worst = pose["crossing"]["worst"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&worst), "{name}: {pose}");
+            assert!(pose["max_joint_step"]["worst"].as_f64().unwrap() <= 3.0);
+        } else {
+            assert!(pose.is_null(), "{name}: {pose}");
+        }
     }
     let (code, _, err) = sandbox(&["suite", "--first", "x"]);
     assert_eq!(code, 2);
