@@ -1118,15 +1118,19 @@ impl Shift<'_> {
 
     /// The pose at the end of the straight way from `from` to `to` (the torso in a line,
     /// every carried limb's joints turning evenly), if it is clear.
-    fn edge(&self, from: &BodyPose, to: &BodyPose) -> Option<Vec<Vec<f32>>> {
+    fn edge(
+        &self,
+        (from, from_poses): (Torso, &[Vec<f32>]),
+        (to, to_poses): (Torso, &[Vec<f32>]),
+    ) -> Option<Vec<Vec<f32>>> {
         let carry: Vec<Option<Vec<f32>>> = (0..self.body.limbs.len())
-            .map(|k| (self.through[k] == Through::Carried).then(|| to.1[k].clone()))
+            .map(|k| (self.through[k] == Through::Carried).then(|| to_poses[k].clone()))
             .collect();
         let edge = Shift {
             carry: &carry,
             ..*self
         };
-        edge.check(from.0, from.1.clone(), &[to.0])
+        edge.check(from, from_poses.to_vec(), &[to])
     }
 
     /// `path` (from its first pose, which it leaves out, to its last) with the detours a
@@ -1146,7 +1150,8 @@ impl Shift<'_> {
                     // A step of the search itself, already checked.
                     break (i + 1, path[i + 1].1.clone());
                 }
-                if let Some(poses) = self.edge(&at, &path[i + gap]) {
+                let (to, to_poses) = &path[i + gap];
+                if let Some(poses) = self.edge((at.0, &at.1), (*to, to_poses)) {
                     break (i + gap, poses);
                 }
                 gap /= 2;
@@ -1228,14 +1233,7 @@ impl Shift<'_> {
                     &mut new_poses[k],
                 );
             }
-            let carry: Vec<Option<Vec<f32>>> = (0..limbs.len())
-                .map(|k| carried.contains(&k).then(|| new_poses[k].clone()))
-                .collect();
-            let edge = Shift {
-                carry: &carry,
-                ..*self
-            };
-            let end = edge.check(from.torso, from.poses.clone(), &[new_torso])?;
+            let end = self.edge((from.torso, &from.poses), (new_torso, &new_poses))?;
             Some((new_torso, end, f >= 1.0))
         };
         let nearest = |tree: &[Node], torso: Torso, poses: &[Vec<f32>]| {
