@@ -1186,6 +1186,21 @@ impl Shift<'_> {
             /// Which goal a node of the goals' tree grew from.
             root: usize,
         }
+        /// A tree's nodes, with their torsos and carried joints also laid out flat (a row
+        /// of `width` joints per node) for the nearest-node scan.
+        #[derive(Default)]
+        struct Tree {
+            nodes: Vec<Node>,
+            torsos: Vec<Torso>,
+            joints: Vec<f32>,
+        }
+        impl Tree {
+            fn push(&mut self, node: Node, row_of: &impl Fn(&[Vec<f32>], &mut Vec<f32>)) {
+                self.torsos.push(node.torso);
+                row_of(&node.poses, &mut self.joints);
+                self.nodes.push(node);
+            }
+        }
         let hips = self.torso_len > 0.0;
         let limbs = &self.body.limbs;
         let levers: Vec<Vec<f32>> = limbs
@@ -1195,12 +1210,41 @@ impl Shift<'_> {
         let carried: Vec<usize> = (0..limbs.len())
             .filter(|&k| self.through[k] == Through::Carried)
             .collect();
-        let metric = |a: &Node, torso: Torso, poses: &[Vec<f32>]| {
-            let mut d = a.torso.neck.distance(torso.neck)
-                + 0.6 * self.torso_len * ik::wrap_angle(a.torso.tilt - torso.tilt).abs();
-            for &k in &carried {
-                d +=
-                    0.5 * motion::sweep_length(&limbs[k].chain, &levers[k], &a.poses[k], &poses[k]);
+        // A node's carried joints laid out flat, each limited joint clamped into its range:
+        // the form `motion::joint_delta` reads them in, done once per node.
+        let mut spans = Vec::with_capacity(carried.len());
+        let (mut limits, mut arms) = (Vec::new(), Vec::new());
+        for &k in &carried {
+            let chain = &limbs[k].chain;
+            spans.push(limits.len()..limits.len() + chain.len());
+            limits.extend_from_slice(chain.limits());
+            arms.extend_from_slice(&levers[k]);
+        }
+        let width = limits.len();
+        let row_of = |poses: &[Vec<f32>], out: &mut Vec<f32>| {
+            let angles = carried.iter().flat_map(|&k| poses[k].iter());
+            out.extend(
+                angles
+                    .zip(&limits)
+                    .map(|(&x, l)| l.map_or(x, |l| l.clamp(x))),
+            );
+        };
+        // The distance from a node (its torso and its row) to a torso with the row `to`:
+        // the neck's travel, the hips' turn and each carried limb's sweep, summed as
+        // `motion::sweep_length` sums it (clamping twice changes nothing).
+        let metric = |node: Torso, row: &[f32], torso: Torso, to: &[f32]| {
+            let mut d = node.neck.distance(torso.neck)
+                + 0.6 * self.torso_len * ik::wrap_angle(node.tilt - torso.tilt).abs();
+            for span in &spans {
+                let mut sweep = 0.0;
+                for j in span.clone() {
+                    let delta = match limits[j] {
+                        Some(_) => to[j] - row[j],
+                        None => ik::wrap_angle(to[j] - row[j]),
+                    };
+                    sweep += delta.abs() * arms[j];
+                }
+                d += 0.5 * sweep;
             }
             d
         };
@@ -1216,11 +1260,20 @@ impl Shift<'_> {
         let step = 3.0_f32;
         // One step from `from` towards (torso, poses): the new node's torso and poses, if
         // the way there is clear.
-        let extend = |from: &Node,
+        let extend = |tree: &Tree,
+                      i: usize,
                       torso: Torso,
                       poses: &[Vec<f32>]|
          -> Option<(Torso, Vec<Vec<f32>>, bool)> {
-            let d = metric(from, torso, poses);
+            let from = &tree.nodes[i];
+            let mut to = Vec::with_capacity(width);
+            row_of(poses, &mut to);
+            let d = metric(
+                from.torso,
+                &tree.joints[i * width..(i + 1) * width],
+                torso,
+                &to,
+            );
             let f = if d <= step { 1.0 } else { step / d };
             let new_torso = from.torso.lerp(torso, f);
             let mut new_poses = from.poses.clone();
@@ -1236,31 +1289,46 @@ impl Shift<'_> {
             let end = self.edge((from.torso, &from.poses), (new_torso, &new_poses))?;
             Some((new_torso, end, f >= 1.0))
         };
-        let nearest = |tree: &[Node], torso: Torso, poses: &[Vec<f32>]| {
-            (0..tree.len())
-                .min_by(|&a, &b| {
-                    metric(&tree[a], torso, poses).total_cmp(&metric(&tree[b], torso, poses))
-                })
-                .unwrap_or(0)
+        // The first node nearest by `metric`, read from the tree's flat rows (a failing
+        // search scans thousands of nodes per sample). The neck's distance is where the
+        // metric starts and the rest only adds to it, so a node whose neck alone is no
+        // nearer than the best so far is passed over without the joint sums.
+        let nearest = |tree: &Tree, torso: Torso, poses: &[Vec<f32>]| {
+            let mut to = Vec::with_capacity(width);
+            row_of(poses, &mut to);
+            let (mut best, mut best_d) = (0, f32::INFINITY);
+            for (i, node) in tree.torsos.iter().enumerate() {
+                if node.neck.distance(torso.neck) >= best_d {
+                    continue;
+                }
+                let d = metric(*node, &tree.joints[i * width..(i + 1) * width], torso, &to);
+                if d < best_d {
+                    (best, best_d) = (i, d);
+                }
+            }
+            best
         };
-        let mut trees: [Vec<Node>; 2] = [
-            vec![Node {
+        let mut trees = [Tree::default(), Tree::default()];
+        trees[0].push(
+            Node {
                 torso: start.0,
                 poses: start.1,
                 parent: usize::MAX,
                 root: 0,
-            }],
-            goals
-                .iter()
-                .enumerate()
-                .map(|(g, (torso, poses))| Node {
+            },
+            &row_of,
+        );
+        for (g, (torso, poses)) in goals.iter().enumerate() {
+            trees[1].push(
+                Node {
                     torso: *torso,
                     poses: poses.clone(),
                     parent: usize::MAX,
                     root: g,
-                })
-                .collect(),
-        ];
+                },
+                &row_of,
+            );
+        }
         let mut a = 0;
         for _ in 0..TORSO_SEARCH {
             let torso = Torso {
@@ -1274,7 +1342,7 @@ impl Shift<'_> {
             // Carried limbs mostly drawn up as a climber draws them (elbows and knees
             // out), now and then anyhow, so that no way the rock leaves is out of reach.
             let down = torso.tail(1.0) - torso.neck;
-            let mut poses = trees[0][0].poses.clone();
+            let mut poses = trees[0].nodes[0].poses.clone();
             for &k in &carried {
                 if rng.random_bool(NATURAL_SAMPLES) {
                     let out = rng.random_range(0.0..2.0);
@@ -1290,32 +1358,39 @@ impl Shift<'_> {
                 continue;
             }
             let near = nearest(&trees[a], torso, &poses);
-            let Some((t_new, p_new, _)) = extend(&trees[a][near], torso, &poses) else {
+            let Some((t_new, p_new, _)) = extend(&trees[a], near, torso, &poses) else {
                 a = 1 - a;
                 continue;
             };
-            let root = trees[a][near].root;
-            trees[a].push(Node {
-                torso: t_new,
-                poses: p_new.clone(),
-                parent: near,
-                root,
-            });
-            let new_a = trees[a].len() - 1;
+            let root = trees[a].nodes[near].root;
+            trees[a].push(
+                Node {
+                    torso: t_new,
+                    poses: p_new.clone(),
+                    parent: near,
+                    root,
+                },
+                &row_of,
+            );
+            let new_a = trees[a].nodes.len() - 1;
             // The other tree reaches for it.
             let b = 1 - a;
             let mut at = nearest(&trees[b], t_new, &p_new);
-            while let Some((t, p, arrived)) = extend(&trees[b][at], t_new, &p_new) {
-                let root = trees[b][at].root;
-                trees[b].push(Node {
-                    torso: t,
-                    poses: p,
-                    parent: at,
-                    root,
-                });
-                at = trees[b].len() - 1;
+            while let Some((t, p, arrived)) = extend(&trees[b], at, t_new, &p_new) {
+                let root = trees[b].nodes[at].root;
+                trees[b].push(
+                    Node {
+                        torso: t,
+                        poses: p,
+                        parent: at,
+                        root,
+                    },
+                    &row_of,
+                );
+                at = trees[b].nodes.len() - 1;
                 if arrived {
-                    let walk = |tree: &[Node], mut i: usize| {
+                    let walk = |tree: &Tree, mut i: usize| {
+                        let tree = &tree.nodes;
                         let mut out = vec![(tree[i].torso, tree[i].poses.clone())];
                         while tree[i].parent != usize::MAX {
                             i = tree[i].parent;
@@ -1327,20 +1402,20 @@ impl Shift<'_> {
                         (
                             walk(&trees[0], new_a),
                             walk(&trees[1], at),
-                            trees[1][at].root,
+                            trees[1].nodes[at].root,
                         )
                     } else {
                         (
                             walk(&trees[0], at),
                             walk(&trees[1], new_a),
-                            trees[1][new_a].root,
+                            trees[1].nodes[new_a].root,
                         )
                     };
                     let mut path: Vec<BodyPose> = from_start.into_iter().rev().collect();
                     path.extend(to_goal.into_iter().skip(1));
                     return Some((self.shortcut(&path), goal));
                 }
-                if trees[b].len() > 4 * TORSO_SEARCH {
+                if trees[b].nodes.len() > 4 * TORSO_SEARCH {
                     break;
                 }
             }

@@ -190,6 +190,7 @@ pub(crate) fn joints(base: Vec2, lengths: &[f32], angles: &[f32], out: &mut Vec<
 
 /// The signed change of one joint from `a` to `b`: the shorter way for a free joint, inside
 /// the interval for a limited one (as [`Chain::step_towards`] moves it).
+#[inline]
 pub(crate) fn joint_delta(limit: Option<ik::JointLimit>, a: f32, b: f32) -> f32 {
     match limit {
         Some(l) => l.clamp(b) - l.clamp(a),

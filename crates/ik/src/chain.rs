@@ -15,7 +15,15 @@ use crate::{IkError, Posture};
 #[inline]
 #[must_use]
 pub fn wrap_angle(angle: f32) -> f32 {
-    let a = (angle + PI).rem_euclid(TAU) - PI;
+    let shifted = angle + PI;
+    // Within one turn the remainder is the value itself (IEEE `fmod` is exact), so the
+    // common case skips the call: the same result, bit for bit.
+    let turn = if (0.0..TAU).contains(&shifted) {
+        shifted
+    } else {
+        shifted.rem_euclid(TAU)
+    };
+    let a = turn - PI;
     if a <= -PI { a + TAU } else { a }
 }
 

@@ -403,3 +403,52 @@ fn clamp_leaves_an_angle_inside_its_limit_exactly_as_it_is() {
     assert_eq!(straight.angles(), &[0.0; 3]);
     assert_eq!(straight.end_effector(), Vec2::new(3.0, 0.0));
 }
+
+/// `wrap_angle` skips the remainder within one turn; what it returns is still exactly the
+/// remainder's result, bit for bit, on every angle tried (boundaries, far turns, non-finite
+/// values), so nothing that wraps angles moves by a rounding.
+#[test]
+fn wrap_angle_is_the_remainder_bit_for_bit() {
+    use std::f32::consts::{PI, TAU};
+    let reference = |angle: f32| {
+        let a = (angle + PI).rem_euclid(TAU) - PI;
+        if a <= -PI { a + TAU } else { a }
+    };
+    let mut angles = vec![
+        0.0,
+        -0.0,
+        PI,
+        -PI,
+        TAU,
+        -TAU,
+        PI.next_up(),
+        PI.next_down(),
+        (-PI).next_up(),
+        (-PI).next_down(),
+        1e30,
+        -1e30,
+        f32::MIN_POSITIVE,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+    ];
+    // A dense sweep over five turns either way, and every float near the seams.
+    angles.extend((-200_000..=200_000).map(|i| i as f32 * (5.0 * TAU / 200_000.0)));
+    for seam in [-3.0 * PI, -PI, PI, 3.0 * PI] {
+        let mut x = seam;
+        for _ in 0..64 {
+            x = x.next_down();
+        }
+        for _ in 0..128 {
+            angles.push(x);
+            x = x.next_up();
+        }
+    }
+    for angle in angles {
+        assert_eq!(
+            ik::wrap_angle(angle).to_bits(),
+            reference(angle).to_bits(),
+            "{angle:e}"
+        );
+    }
+}
