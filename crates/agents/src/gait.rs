@@ -1200,6 +1200,10 @@ impl Shift<'_> {
                 row_of(&node.poses, &mut self.joints);
                 self.nodes.push(node);
             }
+            /// Node `i`'s row of carried joints.
+            fn row(&self, i: usize, width: usize) -> &[f32] {
+                &self.joints[i * width..(i + 1) * width]
+            }
         }
         let hips = self.torso_len > 0.0;
         let limbs = &self.body.limbs;
@@ -1210,41 +1214,27 @@ impl Shift<'_> {
         let carried: Vec<usize> = (0..limbs.len())
             .filter(|&k| self.through[k] == Through::Carried)
             .collect();
-        // A node's carried joints laid out flat, each limited joint clamped into its range:
-        // the form `motion::joint_delta` reads them in, done once per node.
+        // Where each carried limb's joints sit in a node's row of `Tree::joints`.
         let mut spans = Vec::with_capacity(carried.len());
-        let (mut limits, mut arms) = (Vec::new(), Vec::new());
+        let mut width = 0;
         for &k in &carried {
-            let chain = &limbs[k].chain;
-            spans.push(limits.len()..limits.len() + chain.len());
-            limits.extend_from_slice(chain.limits());
-            arms.extend_from_slice(&levers[k]);
+            let n = limbs[k].chain.len();
+            spans.push((k, width..width + n));
+            width += n;
         }
-        let width = limits.len();
         let row_of = |poses: &[Vec<f32>], out: &mut Vec<f32>| {
-            let angles = carried.iter().flat_map(|&k| poses[k].iter());
-            out.extend(
-                angles
-                    .zip(&limits)
-                    .map(|(&x, l)| l.map_or(x, |l| l.clamp(x))),
-            );
+            for &k in &carried {
+                out.extend_from_slice(&poses[k]);
+            }
         };
-        // The distance from a node (its torso and its row) to a torso with the row `to`:
-        // the neck's travel, the hips' turn and each carried limb's sweep, summed as
-        // `motion::sweep_length` sums it (clamping twice changes nothing).
-        let metric = |node: Torso, row: &[f32], torso: Torso, to: &[f32]| {
+        // The distance from a node (its torso and its row of carried joints) to a torso and
+        // every limb's pose: the neck's travel, the hips' turn and the carried limbs' sweeps.
+        let metric = |node: Torso, row: &[f32], torso: Torso, poses: &[Vec<f32>]| {
             let mut d = node.neck.distance(torso.neck)
                 + 0.6 * self.torso_len * ik::wrap_angle(node.tilt - torso.tilt).abs();
-            for span in &spans {
-                let mut sweep = 0.0;
-                for j in span.clone() {
-                    let delta = match limits[j] {
-                        Some(_) => to[j] - row[j],
-                        None => ik::wrap_angle(to[j] - row[j]),
-                    };
-                    sweep += delta.abs() * arms[j];
-                }
-                d += 0.5 * sweep;
+            for (k, span) in &spans {
+                let (chain, levers) = (&limbs[*k].chain, &levers[*k]);
+                d += 0.5 * motion::sweep_length(chain, levers, &row[span.clone()], &poses[*k]);
             }
             d
         };
@@ -1266,14 +1256,7 @@ impl Shift<'_> {
                       poses: &[Vec<f32>]|
          -> Option<(Torso, Vec<Vec<f32>>, bool)> {
             let from = &tree.nodes[i];
-            let mut to = Vec::with_capacity(width);
-            row_of(poses, &mut to);
-            let d = metric(
-                from.torso,
-                &tree.joints[i * width..(i + 1) * width],
-                torso,
-                &to,
-            );
+            let d = metric(from.torso, tree.row(i, width), torso, poses);
             let f = if d <= step { 1.0 } else { step / d };
             let new_torso = from.torso.lerp(torso, f);
             let mut new_poses = from.poses.clone();
@@ -1294,14 +1277,12 @@ impl Shift<'_> {
         // metric starts and the rest only adds to it, so a node whose neck alone is no
         // nearer than the best so far is passed over without the joint sums.
         let nearest = |tree: &Tree, torso: Torso, poses: &[Vec<f32>]| {
-            let mut to = Vec::with_capacity(width);
-            row_of(poses, &mut to);
             let (mut best, mut best_d) = (0, f32::INFINITY);
             for (i, node) in tree.torsos.iter().enumerate() {
                 if node.neck.distance(torso.neck) >= best_d {
                     continue;
                 }
-                let d = metric(*node, &tree.joints[i * width..(i + 1) * width], torso, &to);
+                let d = metric(*node, tree.row(i, width), torso, poses);
                 if d < best_d {
                     (best, best_d) = (i, d);
                 }
