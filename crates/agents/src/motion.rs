@@ -10,7 +10,8 @@
 //!
 //! The alternatives, in the order tried:
 //! 1. goal poses from several solves: both elbows for the closed form; the current pose,
-//!    its mirror image and seeded random starts for the iterative solvers;
+//!    its mirror image and seeded random starts for the iterative solvers (a two-link
+//!    limb stops once a bent pose has reached for each way it bends: no start finds more);
 //! 2. for each goal (nearest first), the straight path in joint space;
 //! 3. the first joint turning the other way round;
 //! 4. via-points: the free end first to a point off to either side, then to the target;
@@ -407,6 +408,13 @@ fn plan_params() -> SolveParams {
     SolveParams::default()
 }
 
+/// How far apart (the joints' largest turn, radians) two poses must be to count as two.
+const DISTINCT_POSE: f32 = 0.02;
+
+/// Below this bend (radians) a two-link limb is nearly straight: its two bends reach nearly
+/// the same points, and a solve's tolerance leaves poses more than [`DISTINCT_POSE`] apart.
+const NEARLY_STRAIGHT: f32 = 0.1;
+
 /// Distinct clear poses of `chain` (at its base) whose free end reaches `target`, nearest
 /// the current pose first.
 pub(crate) fn goal_poses(
@@ -427,7 +435,10 @@ pub(crate) fn goal_poses(
     let mut reached_any = false;
     let consider = |trial: &Chain, found: &mut Vec<Vec<f32>>, checker: &mut Checker<'_>| {
         let angles = trial.angles();
-        if found.iter().any(|f| joint_span(chain, f, angles) < 0.02) {
+        if found
+            .iter()
+            .any(|f| joint_span(chain, f, angles) < DISTINCT_POSE)
+        {
             return;
         }
         if checker.pose_clear(angles) {
@@ -468,9 +479,21 @@ pub(crate) fn goal_poses(
                     .collect(),
             );
         }
+        // A two-link limb reaches a point in one pose per bend (two, or one where its elbow
+        // or knee bends one way only), so once a bent pose has reached for each, no further
+        // start finds another. Nearly straight, the two bends meet and poses a little apart
+        // reach the same point: those do not count.
+        let bends = match chain.limits() {
+            [_, Some(knee)] if knee.min >= 0.0 || knee.max <= 0.0 => 1,
+            _ => 2,
+        };
+        let mut bent: Vec<Vec<f32>> = Vec::new();
         for start in starts {
             if checker.scene.is_empty() && !found.is_empty() {
                 // Nothing to avoid: the solution nearest the current pose is enough.
+                break;
+            }
+            if chain.len() == 2 && bent.len() >= bends {
                 break;
             }
             let mut trial = chain.clone();
@@ -482,6 +505,15 @@ pub(crate) fn goal_poses(
                 .is_ok_and(|r| r.reached)
             {
                 reached_any = true;
+                let angles = trial.angles();
+                if chain.len() == 2
+                    && angles[1].abs() >= NEARLY_STRAIGHT
+                    && bent
+                        .iter()
+                        .all(|r| joint_span(chain, r, angles) >= DISTINCT_POSE)
+                {
+                    bent.push(angles.to_vec());
+                }
                 consider(&trial, &mut found, checker);
             }
         }
@@ -977,5 +1009,75 @@ mod tests {
             ),
             Err(SwingRefusal::OutOfReach)
         );
+    }
+
+    #[test]
+    fn a_two_link_limb_bending_one_way_reaches_a_target_in_one_pose_from_any_start() {
+        // `goal_poses` stops at the first bent pose that reaches for such a limb: any other
+        // start would only find it again. Every iterative solver, from many starts, agrees.
+        use crate::gait::{LimbRole, Side};
+        let mut rng = Pcg64::seed_from_u64(7);
+        for role in [
+            LimbRole::Arm(Side::Left),
+            LimbRole::Arm(Side::Right),
+            LimbRole::Leg(Side::Left),
+            LimbRole::Leg(Side::Right),
+        ] {
+            let limits = crate::body::anatomical_limits(role, 2);
+            let inside = |rng: &mut Pcg64| -> Vec<f32> {
+                limits
+                    .iter()
+                    .map(|l| {
+                        l.map_or(rng.random_range(-3.1..3.1_f32), |l| {
+                            rng.random_range(l.min..=l.max)
+                        })
+                    })
+                    .collect()
+            };
+            for solver in [
+                Solver::JacobianTranspose,
+                Solver::PseudoInverse,
+                Solver::DampedLeastSquares,
+                Solver::Ccd,
+                Solver::Fabrik,
+            ] {
+                let (mut targets, mut checked) = (0, 0);
+                for _ in 0..12 {
+                    // A target the limb reaches inside its ranges: the end of a pose in them.
+                    let target = Chain::new(Vec2::ZERO, &[8.0, 8.0], &inside(&mut rng))
+                        .unwrap()
+                        .end_effector();
+                    let mut reached: Vec<Vec<f32>> = Vec::new();
+                    for _ in 0..16 {
+                        let mut chain = Chain::new(Vec2::ZERO, &[8.0, 8.0], &inside(&mut rng))
+                            .and_then(|c| c.with_limits(&limits))
+                            .unwrap();
+                        if solver
+                            .solve(&mut chain, target, &plan_params())
+                            .is_ok_and(|r| r.reached)
+                        {
+                            reached.push(chain.angles().to_vec());
+                        }
+                    }
+                    targets += usize::from(!reached.is_empty());
+                    let chain = Chain::new(Vec2::ZERO, &[8.0, 8.0], &[0.0, 0.0])
+                        .and_then(|c| c.with_limits(&limits))
+                        .unwrap();
+                    let Some(bent) = reached.iter().find(|p| p[1].abs() >= NEARLY_STRAIGHT) else {
+                        continue;
+                    };
+                    checked += 1;
+                    for pose in &reached {
+                        let span = joint_span(&chain, bent, pose);
+                        assert!(
+                            span < DISTINCT_POSE,
+                            "{role:?} {solver:?} to {target}: {bent:?} and {pose:?} ({span})"
+                        );
+                    }
+                }
+                assert!(targets >= 9, "{role:?} {solver:?} reached {targets} of 12");
+                assert!(checked >= 6, "{role:?} {solver:?}: {checked} bent of 12");
+            }
+        }
     }
 }
