@@ -2114,13 +2114,23 @@ fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
     ideal = ideal.clamp_length(lo.min(hi), hi);
     let ideal = hips + Vec2::from_angle(tilt).rotate(ideal);
     let scene = Scene::around(ctx.obstacles(), hips, reach + 1.0);
-    let mut candidates: Vec<(f32, Grip, Vec2)> = Vec::new();
-    for h in ctx.roadmap.within(hips, hi) {
-        let Some(p) = ctx.position(h) else { continue };
-        if foot_spot(body.neck, body.tail, sign, p) && p.distance(hips) >= lo && (ctx.foothold)(h) {
-            candidates.push((p.distance(ideal) - 1.5, Grip::Hold(h), p));
+    // The footholds in reach, nearest the hips first (ties by id): only the few below the
+    // hips on the foot's own side are kept, and only those sorted.
+    let mut holds: Vec<(f32, MilestoneId, Vec2)> = Vec::new();
+    ctx.roadmap.for_each_within(hips, hi, |h, d| {
+        if let Some(p) = ctx.position(h)
+            && foot_spot(body.neck, body.tail, sign, p)
+            && d >= lo
+            && (ctx.foothold)(h)
+        {
+            holds.push((d, h, p));
         }
-    }
+    });
+    holds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut candidates: Vec<(f32, Grip, Vec2)> = holds
+        .into_iter()
+        .map(|(_, h, p)| (p.distance(ideal) - 1.5, Grip::Hold(h), p))
+        .collect();
     for turn in [0.0_f32, 20.0, -20.0, 40.0, -40.0] {
         for scale in [1.0_f32, 0.8] {
             let p = hips + Vec2::from_angle(turn.to_radians()).rotate(ideal - hips) * scale;
