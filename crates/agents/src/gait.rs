@@ -2117,12 +2117,8 @@ fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
     // The footholds in reach, nearest the hips first (ties by id): only the few below the
     // hips on the foot's own side are kept, and only those sorted.
     let mut holds: Vec<(f32, MilestoneId, Vec2)> = Vec::new();
-    ctx.roadmap.for_each_within(hips, hi, |h, d| {
-        if let Some(p) = ctx.position(h)
-            && foot_spot(body.neck, body.tail, sign, p)
-            && d >= lo
-            && (ctx.foothold)(h)
-        {
+    ctx.roadmap.for_each_within(hips, hi, |h, p, d| {
+        if foot_spot(body.neck, body.tail, sign, p) && d >= lo && (ctx.foothold)(h) {
             holds.push((d, h, p));
         }
     });

@@ -156,13 +156,13 @@ impl Roadmap {
     #[must_use]
     pub fn within(&self, p: Vec2, radius: f32) -> Vec<MilestoneId> {
         let mut found: Vec<(f32, MilestoneId)> = Vec::new();
-        self.for_each_within(p, radius, |id, d| found.push((d, id)));
+        self.for_each_within(p, radius, |id, _, d| found.push((d, id)));
         found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         found.into_iter().map(|(_, id)| id).collect()
     }
 
-    /// Calls `f` with every milestone within `radius` of `p` and its distance from `p`, in
-    /// no particular order: [`within`](Self::within) without the sort, for a caller that
+    /// Calls `f` with every milestone within `radius` of `p`, its position and its distance
+    /// from `p`, in no particular order: [`within`](Self::within) without the sort, for a caller that
     /// keeps only a few of them (and sorts those itself). Nothing for a point or radius
     /// that is not finite, or a negative radius.
     ///
@@ -172,25 +172,26 @@ impl Roadmap {
     /// let holds: Vec<Vec2> = (0..5).map(|i| Vec2::new(0.0, 5.0 * i as f32)).collect();
     /// let roadmap = Roadmap::build(&Wall { holds, ..Default::default() }, RoadmapParams::default())?;
     /// let mut above = Vec::new();
-    /// roadmap.for_each_within(Vec2::new(1.0, 11.0), 6.5, |id, _| {
-    ///     if roadmap.position(id).is_some_and(|q| q.y > 11.0) {
+    /// roadmap.for_each_within(Vec2::new(1.0, 11.0), 6.5, |id, q, _| {
+    ///     if q.y > 11.0 {
     ///         above.push(id);
     ///     }
     /// });
     /// assert_eq!(above, [MilestoneId(3)]);
     /// # Ok::<(), planner::PlannerError>(())
     /// ```
-    pub fn for_each_within(&self, p: Vec2, radius: f32, mut f: impl FnMut(MilestoneId, f32)) {
+    pub fn for_each_within(&self, p: Vec2, radius: f32, mut f: impl FnMut(MilestoneId, Vec2, f32)) {
         if !(p.is_finite() && radius.is_finite() && radius >= 0.0) {
             return;
         }
         let mut near = Vec::new();
         self.buckets.near(p, radius, &mut near);
         for id in near {
-            if let Some(d) = self.position(id).map(|q| q.distance(p))
-                && d <= radius
-            {
-                f(id, d);
+            if let Some(q) = self.position(id) {
+                let d = q.distance(p);
+                if d <= radius {
+                    f(id, q, d);
+                }
             }
         }
     }
