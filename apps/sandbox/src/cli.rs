@@ -524,6 +524,7 @@ pub fn summary_json(world: &World, pose: Option<&agents::pose::PoseMeter>) -> se
                 json!({
                     "ticks": p.ticks,
                     "crossing": p.fraction(p.crossing),
+                    "cross_through": p.fraction(p.cross_through),
                     "bent_inwards": p.fraction(p.inward),
                     "hands_together": p.fraction(p.hands_together),
                     "foot_above_hips": p.fraction(p.foot_above_hips),
@@ -552,6 +553,7 @@ pub fn summary_json(world: &World, pose: Option<&agents::pose::PoseMeter>) -> se
                 "path_length": s.path_length,
                 "energy": a.energy(),
                 "relaxed_hops": s.relaxed_hops,
+                "cross_throughs": s.cross_throughs,
                 "pose": pose,
             })
         })
@@ -793,6 +795,7 @@ pub fn suite_json(report: &SuiteReport) -> serde_json::Value {
                 json!({
                     "climbs": p.climbs,
                     "crossing": spread(p.crossing),
+                    "cross_through": spread(p.cross_through),
                     "bent_inwards": spread(p.inward),
                     "hands_together": spread(p.hands_together),
                     "foot_above_hips": spread(p.foot_above_hips),

@@ -57,6 +57,8 @@ fn run_prints_a_json_summary_and_exits_0_when_all_finish() {
             "stalls",
             "min_energy",
             "path_length",
+            "relaxed_hops",
+            "cross_throughs",
         ] {
             assert!(!a[field].is_null(), "missing {field}");
         }
@@ -66,6 +68,7 @@ fn run_prints_a_json_summary_and_exits_0_when_all_finish() {
         assert!(pose["ticks"].as_u64().unwrap() > 100, "{pose}");
         for field in [
             "crossing",
+            "cross_through",
             "bent_inwards",
             "hands_together",
             "foot_above_hips",

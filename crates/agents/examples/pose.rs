@@ -69,11 +69,13 @@ fn climb(scenario: Scenario, seed: u64, label: &str, worst: &mut Worst) {
         worst.unfinished += usize::from(!a.finished());
         worst.add(&p);
         println!(
-            "{label} {}: finished {} at {:.1} s; crossing {:.1}%, inwards {:.1}%, hands together {:.1}%, foot above hips {:.1}%, beyond the ranges {:.1}%; joint step {:.2}, jerk {:.0}",
+            "{label} {}: finished {} at {:.1} s; crossing {:.1}% (cross-throughs {}, {:.1}%), inwards {:.1}%, hands together {:.1}%, foot above hips {:.1}%, beyond the ranges {:.1}%; joint step {:.2}, jerk {:.0}",
             a.name(),
             a.finished(),
             world.time(),
             100.0 * p.fraction(p.crossing),
+            a.stats().cross_throughs,
+            100.0 * p.fraction(p.cross_through),
             100.0 * p.fraction(p.inward),
             100.0 * p.fraction(p.hands_together),
             100.0 * p.fraction(p.foot_above_hips),

@@ -272,14 +272,44 @@ pub(crate) struct Ctx<'a> {
     /// Whether a milestone may take a foot (not the finish, not known slippery, not
     /// another climber's).
     pub(crate) foothold: &'a dyn Fn(MilestoneId) -> bool,
-    /// Whether no limb may cross another or the torso, in any pose the plan passes
-    /// through (the first try of every hop; a hop that cannot be made so is planned again
-    /// without).
-    pub(crate) strict: bool,
+    /// Which limbs may cross each other or the torso in the poses the plan passes through
+    /// (none on the first try of every hop; a hop that cannot be made so is planned again
+    /// with only the crossings the body already has, then with any).
+    pub(crate) crossings: Crossings,
+    /// Set by a hop planned as a cross-through ([`Crossings::Through`]): the pairs it may
+    /// cross (bits as [`crate::pose::crossing_pairs`]).
+    pub(crate) crossed_through: u64,
     /// Whether a hop that cannot be made directly may be made after a few limb moves (the
     /// legs drawn up, the staying hand regripped) or by a way round a crossing; off for a
     /// try that has a plain fallback of its own.
     pub(crate) roundabout: bool,
+}
+
+/// Which crossings of a limb with another limb or the torso a plan may pass through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Crossings {
+    /// None.
+    Never,
+    /// Only these pairs (bits as [`crate::pose::crossing_pairs`]): those the body
+    /// already has, so that a body once tangled is not left to tangle further.
+    Kept(u64),
+    /// For a hand hop whose moving hand reaches past the staying one, a deliberate
+    /// cross-through: the moving arm may cross the staying arm and the torso (and the body
+    /// keep the crossings it already has). Any other hop is refused.
+    Through,
+    /// Any.
+    Any,
+}
+
+impl Crossings {
+    /// The pairs that may cross; `None` when any may.
+    pub(crate) fn allowed(self) -> Option<u64> {
+        match self {
+            Self::Never | Self::Through => Some(0),
+            Self::Kept(bits) => Some(bits),
+            Self::Any => None,
+        }
+    }
 }
 
 impl Ctx<'_> {
@@ -957,8 +987,9 @@ struct Shift<'a> {
     turn: bool,
     solver: Solver,
     roles: &'a [LimbRole],
-    /// Whether limbs may not cross each other or the torso (see [`Ctx::strict`]).
-    strict: bool,
+    /// The pairs of limbs (or a limb and the torso) that may cross; `None`: any (see
+    /// [`Ctx::crossings`]).
+    allowed: Option<u64>,
 }
 
 impl Shift<'_> {
@@ -978,7 +1009,7 @@ impl Shift<'_> {
             turn,
             solver,
             roles,
-            strict,
+            allowed,
         } = *self;
         let mut limb_points: Vec<Vec<Vec2>> = vec![Vec::new(); body.limbs.len()];
         let mut points = Vec::new();
@@ -1103,12 +1134,21 @@ impl Shift<'_> {
                         }
                         last_points[i].clone_from(&points);
                     }
-                    if strict {
+                    if allowed.is_some() {
                         motion::joints(base, limb.chain.lengths(), &poses[i], &mut limb_points[i]);
                     }
                 }
-                if strict && crate::pose::limbs_cross(&limb_points, Some((torso.neck, tail))) {
-                    return None;
+                let body_axis = Some((torso.neck, tail));
+                match allowed {
+                    Some(0) if crate::pose::limbs_cross(&limb_points, body_axis) => return None,
+                    Some(bits)
+                        if bits != 0
+                            && crate::pose::crossing_pairs(&limb_points, body_axis) & !bits
+                                != 0 =>
+                    {
+                        return None;
+                    }
+                    _ => {}
                 }
             }
             from = to;
@@ -1407,23 +1447,24 @@ impl Shift<'_> {
 }
 
 /// The links of every limb but `except`, each at its pose in `poses` on the torso `torso`,
-/// and the torso itself: what a moving limb may not cross.
+/// and the torso itself: what a moving limb may not cross. Parts that `except` may cross
+/// (bits of `allowed`, as [`crate::pose::crossing_pairs`]) are left out.
 fn body_segments(
     body: &Body,
     roles: &[LimbRole],
     torso: Torso,
     torso_len: f32,
     poses: &[Vec<f32>],
-    except: usize,
+    (except, allowed): (usize, u64),
 ) -> Vec<(Vec2, Vec2)> {
     let tail = torso.tail(torso_len);
     let mut out = Vec::new();
-    if torso_len > 0.0 {
+    if torso_len > 0.0 && allowed & crate::pose::torso_bit(except) == 0 {
         out.push((torso.neck, tail));
     }
     let mut points = Vec::new();
     for (k, limb) in body.limbs.iter().enumerate() {
-        if k == except {
+        if k == except || allowed & crate::pose::pair_bit(k, except) != 0 {
             continue;
         }
         let base = if roles[k].is_leg() { tail } else { torso.neck };
@@ -1576,6 +1617,20 @@ fn plan_hands(
         (from + to) * 0.5,
         hop * 0.5 + reach + torso_len + leg_reach + HEAD + 1.0,
     );
+    if ctx.crossings == Crossings::Through {
+        // A cross-through: the moving hand past the staying one, in front of the body.
+        if (to - from).dot(right_of(body)) * hand_side(lead) <= 0.0 {
+            return Err(HopRefusal::NoClearPath);
+        }
+        let bits = crate::pose::pair_bit(lead, trail) | crate::pose::torso_bit(trail);
+        ctx.crossings = Crossings::Kept(bits | crate::pose::body_crossings(body));
+        let planned = hand_hop(ctx, &scene, body, (lead, trail), from, to, next);
+        ctx.crossings = Crossings::Through;
+        if planned.is_ok() {
+            ctx.crossed_through = bits;
+        }
+        return planned;
+    }
     if crosses
         && ctx.roundabout
         && let Some(uncrossed) = uncross(ctx, &scene, body, (lead, trail), at, from, (to, next))
@@ -1905,7 +1960,7 @@ fn hand_hop(
                         turn: false,
                         solver: ctx.solver,
                         roles,
-                        strict: ctx.strict,
+                        allowed: ctx.crossings.allowed(),
                     };
                     if let Some(poses) = shift.check(
                         now,
@@ -1941,8 +1996,15 @@ fn hand_hop(
             continue;
         }
         let mut checker = Checker::new(scene, &trail_chain).preferring(&body.limbs[trail].anatomy);
-        if ctx.strict {
-            checker = checker.avoiding(body_segments(body, roles, torso, torso_len, &poses, trail));
+        if let Some(allowed) = ctx.crossings.allowed() {
+            checker = checker.avoiding(body_segments(
+                body,
+                roles,
+                torso,
+                torso_len,
+                &poses,
+                (trail, allowed),
+            ));
         }
         match motion::plan_swing(&trail_chain, to, ctx.solver, &mut checker, ctx.rng) {
             Ok(waypoints) => {
@@ -2007,7 +2069,7 @@ fn hand_hop(
         turn: false,
         solver: ctx.solver,
         roles,
-        strict: ctx.strict,
+        allowed: ctx.crossings.allowed(),
     };
     let discs = [(from, COMFORT * body.limbs[lead].chain.reach())];
     // Each goal: the torso there, the staying hand on its hold, the other limbs drawn up,
@@ -2044,8 +2106,15 @@ fn hand_hop(
             continue;
         }
         let mut checker = Checker::new(scene, &chain).preferring(&body.limbs[trail].anatomy);
-        if ctx.strict {
-            checker = checker.avoiding(body_segments(body, roles, torso, torso_len, &poses, trail));
+        if let Some(allowed) = ctx.crossings.allowed() {
+            checker = checker.avoiding(body_segments(
+                body,
+                roles,
+                torso,
+                torso_len,
+                &poses,
+                (trail, allowed),
+            ));
         }
         if let Ok(w) = motion::plan_swing(&chain, to, ctx.solver, &mut checker, ctx.rng) {
             goals.push((torso, poses));
@@ -2136,7 +2205,7 @@ fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
         }
     }
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let others = if ctx.strict {
+    let others = if let Some(allowed) = ctx.crossings.allowed() {
         let poses: Vec<Vec<f32>> = body
             .limbs
             .iter()
@@ -2149,7 +2218,7 @@ fn plan_foot(ctx: &mut Ctx<'_>, body: &Body, leg: usize) -> Option<Motion> {
             Torso::of(body),
             torso_len,
             &poses,
-            leg,
+            (leg, allowed),
         )
     } else {
         Vec::new()

@@ -58,8 +58,13 @@ pub const TOGETHER: f32 = 0.5;
 pub struct PoseStats {
     /// Ticks counted (while the climber climbed).
     pub ticks: u32,
-    /// Ticks with two limbs' links crossing, or a limb crossing the torso.
+    /// Ticks with two limbs' links crossing, or a limb crossing the torso (deliberate
+    /// cross-throughs aside).
     pub crossing: u32,
+    /// Ticks in a deliberate cross-through ([`crate::AgentStats::cross_throughs`]): the
+    /// moving arm across the staying arm or the torso and nothing else crossing, counted
+    /// here and not in [`crossing`](Self::crossing).
+    pub cross_through: u32,
     /// Ticks with an elbow or knee bent towards the midline.
     pub inward: u32,
     /// Ticks with both hands on one spot, the start and finish holds aside.
@@ -140,7 +145,14 @@ impl PoseMeter {
             let roles = agent.spec().body.roles();
             let s = &mut track.stats;
             s.ticks += 1;
-            s.crossing += u32::from(crossing(body));
+            let crossings = body_crossings(body);
+            if crossings != 0 {
+                if crossings & !agent.cross_through == 0 {
+                    s.cross_through += 1;
+                } else {
+                    s.crossing += 1;
+                }
+            }
             s.relaxed += u32::from(body.is_relaxed());
             s.inward += u32::from(bent_inwards(body, roles));
             let hand = |k: usize| match body.limbs[k].grip {
@@ -229,15 +241,47 @@ pub(crate) fn cross(p1: Vec2, q1: Vec2, p2: Vec2, q2: Vec2) -> bool {
     t > eps && t < 1.0 - eps && u > eps && u < 1.0 - eps
 }
 
-/// Whether a link of one limb crosses a link of another, or the torso.
-fn crossing(body: &Body) -> bool {
+/// The pairs of the body's parts that cross, as bits (see [`crossing_pairs`]).
+pub(crate) fn body_crossings(body: &Body) -> u64 {
     let limbs: Vec<Vec<Vec2>> = body
         .limbs
         .iter()
         .map(|l| l.chain.joint_positions())
         .collect();
     let torso = (body.tail.distance(body.neck) > 0.0).then_some((body.neck, body.tail));
-    limbs_cross(&limbs, torso)
+    crossing_pairs(&limbs, torso)
+}
+
+/// The bit [`crossing_pairs`] sets when limb `a` crosses limb `b`.
+pub(crate) fn pair_bit(a: usize, b: usize) -> u64 {
+    let (a, b) = (a.min(b), a.max(b));
+    1 << (a.min(7) * 8 + b.min(6))
+}
+
+/// The bit [`crossing_pairs`] sets when limb `a` crosses the torso.
+pub(crate) fn torso_bit(a: usize) -> u64 {
+    1 << (a.min(7) * 8 + 7)
+}
+
+/// Which limbs (each a polyline from its base) cross each other or the torso (`None` for a
+/// body without one): [`pair_bit`] for each two limbs that cross, [`torso_bit`] for each
+/// limb that crosses the torso. Bodies have at most four limbs; any beyond the seventh
+/// share the seventh's bits.
+pub(crate) fn crossing_pairs(limbs: &[Vec<Vec2>], torso: Option<(Vec2, Vec2)>) -> u64 {
+    let mut bits = 0;
+    for (a, la) in limbs.iter().enumerate() {
+        for w in la.windows(2) {
+            if torso.is_some_and(|(n, t)| cross(w[0], w[1], n, t)) {
+                bits |= torso_bit(a);
+            }
+            for (b, lb) in limbs.iter().enumerate().skip(a + 1) {
+                if lb.windows(2).any(|v| cross(w[0], w[1], v[0], v[1])) {
+                    bits |= pair_bit(a, b);
+                }
+            }
+        }
+    }
+    bits
 }
 
 /// Whether two limbs (each a polyline from its base) cross each other, or one crosses the
@@ -344,7 +388,7 @@ mod tests {
     #[test]
     fn a_frog_stance_neither_crosses_nor_bends_inwards() {
         let body = frog();
-        assert!(!crossing(&body));
+        assert_eq!(body_crossings(&body), 0);
         assert!(!bent_inwards(&body, &ROLES));
     }
 
@@ -355,7 +399,9 @@ mod tests {
         body.limbs[2] = limb(tail, &[Vec2::new(4.0, -17.0), Vec2::new(-5.0, -13.0)]);
         assert!(bent_inwards(&body, &ROLES));
         body.limbs[3] = limb(tail, &[Vec2::new(-4.0, -17.0), Vec2::new(5.0, -13.0)]);
-        assert!(crossing(&body));
+        // The two legs cross each other, and nothing else crosses.
+        assert_eq!(body_crossings(&body), pair_bit(2, 3));
+        assert_eq!(pair_bit(3, 2), pair_bit(2, 3));
     }
 
     #[test]
@@ -380,7 +426,54 @@ mod tests {
         let mut body = frog();
         let neck = body.neck;
         body.limbs[0] = limb(neck, &[Vec2::new(-3.0, -5.0), Vec2::new(4.0, -8.0)]);
-        assert!(crossing(&body));
+        let bits = body_crossings(&body);
+        assert_ne!(bits & torso_bit(0), 0, "{bits:#x}");
+        // Every bit a distinct pair: no two pairs of four limbs and a torso share one.
+        let mut all: Vec<u64> = (0..4)
+            .flat_map(|a| (a + 1..4).map(move |b| pair_bit(a, b)))
+            .chain((0..4).map(torso_bit))
+            .collect();
+        all.sort_unstable();
+        all.dedup();
+        assert_eq!(all.len(), 10);
+    }
+
+    #[test]
+    fn a_deliberate_cross_through_is_flagged_counted_apart_and_crosses_only_the_arms() {
+        use crate::suite::{bodies, wall_params, with_body};
+        // A generated sparse down-climb on which the four-limb climber reaches past its
+        // staying hand three times.
+        let wall = crate::generate::generate(&wall_params(11, 14.0)).unwrap();
+        let four = bodies(14.0)
+            .into_iter()
+            .find(|b| b.name == "four-limb")
+            .unwrap();
+        let mut world = World::new(with_body(&wall, &four), 1).unwrap();
+        let mut meter = PoseMeter::new(&world);
+        let arms = pair_bit(0, 1) | torso_bit(0) | torso_bit(1);
+        let (mut through, mut crossing) = (0, 0);
+        while !world.is_over() && world.time() < 600.0 {
+            world.tick();
+            meter.observe(&world);
+            let a = &world.agents()[0];
+            if a.is_over() {
+                continue;
+            }
+            // A cross-through lets the arms cross each other and the torso, never a leg.
+            assert_eq!(a.cross_through & !arms, 0, "{:#x}", a.cross_through);
+            let bits = body_crossings(a.body());
+            if bits != 0 && bits & !a.cross_through == 0 {
+                through += 1;
+            } else if bits != 0 {
+                crossing += 1;
+            }
+        }
+        let a = &world.agents()[0];
+        assert!(a.finished());
+        assert!(a.stats().cross_throughs > 0, "{:?}", a.stats());
+        let p = meter.stats(0).unwrap();
+        assert!(through > 0);
+        assert_eq!((p.cross_through, p.crossing), (through, crossing));
     }
 
     #[test]

@@ -236,8 +236,11 @@ impl Spread {
 pub struct PoseSummary {
     /// Climbs measured.
     pub climbs: usize,
-    /// Ticks with limbs crossing.
+    /// Ticks with limbs crossing (deliberate cross-throughs aside).
     pub crossing: Spread,
+    /// Ticks in a deliberate cross-through ([`PoseStats::cross_through`]); `within` counts
+    /// the climbs with none.
+    pub cross_through: Spread,
     /// Ticks with an elbow or knee bent inwards.
     pub inward: Spread,
     /// Ticks with both hands on one spot.
@@ -376,6 +379,7 @@ impl SuiteReport {
         Some(PoseSummary {
             climbs: poses.len(),
             crossing: share(|p| p.crossing, c),
+            cross_through: share(|p| p.cross_through, 0.0),
             inward: share(|p| p.inward, i),
             hands_together: share(|p| p.hands_together, h),
             foot_above_hips: share(|p| p.foot_above_hips, f),
@@ -465,8 +469,9 @@ impl std::fmt::Display for SuiteReport {
             };
             writeln!(
                 out,
-                "{name:<12} crossing {}, bent inwards {}, hands together {}, foot above hips {}, joint step at most {:.2} ({}) of {} climbs",
+                "{name:<12} crossing {} (cross-throughs {}), bent inwards {}, hands together {}, foot above hips {}, joint step at most {:.2} ({}) of {} climbs",
                 pct(p.crossing),
+                pct(p.cross_through),
                 pct(p.inward),
                 pct(p.hands_together),
                 pct(p.foot_above_hips),

@@ -21,7 +21,7 @@ use rand_pcg::Pcg64;
 
 use crate::body::{Body, Grip};
 use crate::error::{Invalid, Item, invalid};
-use crate::gait::{self, Ctx, Gait, HopRefusal, Motion, Torso};
+use crate::gait::{self, Crossings, Ctx, Gait, HopRefusal, Motion, Torso};
 use crate::motion::{self, Ease, SWEEP_CLEARANCE, Scene, Waypoints};
 use crate::scenario::{AgentSpec, HoldKind, Scenario, v};
 use crate::{AgentError, Event, EventKind};
@@ -198,6 +198,10 @@ pub struct AgentStats {
     /// Hops made beyond the limbs' human joint ranges, because the rock left no pose
     /// inside them ([`Body::relaxed`]): flagged, and counted apart from the others.
     pub relaxed_hops: u32,
+    /// Hand hops made as a deliberate cross-through, the moving hand reaching past the
+    /// staying one in front of the body (where no hop uncrossed could be made): their
+    /// ticks are counted apart ([`crate::pose::PoseStats::cross_through`]).
+    pub cross_throughs: u32,
 }
 
 /// The motion a climber is in the middle of.
@@ -278,6 +282,10 @@ pub struct Agent {
     loose: u32,
     /// Whether that was granted since it last came nearer the finish.
     loosened: bool,
+    /// The crossings (bits as [`crate::pose::crossing_pairs`]) of the deliberate
+    /// cross-through it is in: set by a hop planned as one, kept while the next plans
+    /// cross nothing else, cleared by a plan that may cross anything or crosses nothing.
+    pub(crate) cross_through: u64,
 }
 
 /// Checks what a climber's own planner said to an update (a block, an unblock, a move)
@@ -764,7 +772,8 @@ impl World {
                         wind: Vec2::ZERO,
                         rng: &mut agent_rng,
                         foothold,
-                        strict: false,
+                        crossings: Crossings::Any,
+                        crossed_through: 0,
                         roundabout: true,
                     },
                     start,
@@ -830,6 +839,7 @@ impl World {
                 since_progress: 0,
                 loose: 0,
                 loosened: false,
+                cross_through: 0,
             });
         }
         let mut world = Self {
@@ -1367,6 +1377,7 @@ impl World {
             wait,
             stats,
             loose,
+            cross_through,
             ..
         } = &mut self.agents[i];
         // Limbs that moved beyond their ranges and are back inside take them again.
@@ -1382,14 +1393,36 @@ impl World {
             wind,
             rng,
             foothold: &foothold,
-            strict: true,
+            crossings: Crossings::Never,
+            crossed_through: 0,
             roundabout: true,
         };
-        let feet = gait.plan_tidy(&mut ctx, body).or_else(|| {
-            ctx.strict = false;
-            gait.plan_tidy(&mut ctx, body)
-        });
+        // Every plan is tried with no limb crossing another or the torso, then (a body
+        // already tangled) crossing only where it already does, then any way.
+        let tangled = crate::pose::body_crossings(body);
+        let looser = [
+            (tangled != 0).then_some(Crossings::Kept(tangled)),
+            Some(Crossings::Any),
+        ];
+        let hands = matches!(gait, Gait::TwoArm { .. } | Gait::FourLimb { .. });
+        let hop_looser = [
+            hands.then_some(Crossings::Through),
+            (tangled != 0).then_some(Crossings::Kept(tangled)),
+            Some(Crossings::Any),
+        ];
+        let feet = looser
+            .iter()
+            .flatten()
+            .fold(gait.plan_tidy(&mut ctx, body), |feet, &c| {
+                feet.or_else(|| {
+                    ctx.crossings = c;
+                    gait.plan_tidy(&mut ctx, body)
+                })
+            });
         if let Some(feet) = feet {
+            if ctx.crossings == Crossings::Any {
+                *cross_through = 0;
+            }
             *plan = feet;
             *hop = None;
             return true;
@@ -1410,7 +1443,7 @@ impl World {
         // A hand passes close-set holds along the route to one an easy reach away on its
         // own side, where that hop can be made with no limb crossing another; else the
         // next hold, first with no limb crossing another or the torso, then any way.
-        ctx.strict = true;
+        ctx.crossings = Crossings::Never;
         let route = match gait {
             Gait::TwoArm { .. } | Gait::FourLimb { .. } => {
                 planner.path_ahead(&self.roadmap, crate::gait::LOOK_AHEAD)
@@ -1426,10 +1459,15 @@ impl World {
         let target = ahead.as_ref().map_or(next, |a| a.1);
         let planned = match ahead {
             Some((motions, _)) => Ok(motions),
-            None => gait.plan_hop(&mut ctx, body, at, next).or_else(|_| {
-                ctx.strict = false;
-                gait.plan_hop(&mut ctx, body, at, next)
-            }),
+            None => hop_looser.iter().flatten().fold(
+                gait.plan_hop(&mut ctx, body, at, next),
+                |planned, &c| {
+                    planned.or_else(|_| {
+                        ctx.crossings = c;
+                        gait.plan_hop(&mut ctx, body, at, next)
+                    })
+                },
+            ),
         };
         // A hop no human pose can make, once no route is left (`no_route`), is planned
         // again with the limbs free, and flagged: the rock decides, not the anatomy.
@@ -1466,6 +1504,13 @@ impl World {
                 *wait = 0.0;
                 *plan = motions;
                 *hop = Some((at, target));
+                if ctx.crossed_through != 0 {
+                    *cross_through = ctx.crossed_through;
+                    stats.cross_throughs += 1;
+                } else if matches!(ctx.crossings, Crossings::Never | Crossings::Any) {
+                    // Crossing nothing (the body uncrossed), or anything.
+                    *cross_through = 0;
+                }
                 true
             }
             Err(reason) => {

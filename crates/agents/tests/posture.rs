@@ -60,8 +60,10 @@ fn shipped_walls_look_human(seed: u64) {
             let at = format!("{file} seed {seed} {name}: {p:?}");
             assert!(p.ticks > 0, "{at}");
             // Before anatomical joints and hands and feet on their own sides: 60% to 99%
-            // of ticks crossing, 88% to 100% bent inwards.
-            assert!(p.fraction(p.crossing) <= 0.05, "crossing: {at}");
+            // of ticks crossing, 88% to 100% bent inwards. A deliberate cross-through
+            // (the moving hand reaching past the staying one) is counted apart.
+            assert!(p.fraction(p.crossing) <= 0.01, "crossing: {at}");
+            assert!(p.cross_through + p.crossing <= p.ticks, "{at}");
             assert!(p.fraction(p.inward) <= 0.05, "bent inwards: {at}");
             assert!(p.fraction(p.hands_together) <= 0.05, "hands together: {at}");
             assert!(

@@ -84,18 +84,26 @@ fn every_body_climbs_a_wall_of_every_kind_and_direction() {
     // Four-limb: before the whole-body search kept to poses without crossings, drew the
     // carried limbs up as a climber does and cut its detours short, the means were 18.4%
     // crossing, 16.4% bent inwards and 12.3% a foot above the hips, the median crossing
-    // 14.4% (now 11.4%, 11.0%, 7.2% and 5.2% on the machine BENCHMARKS.md names).
+    // 14.4%. Before deliberate cross-throughs (counted apart) and plans that keep a
+    // tangled body from tangling further: 11.4% crossing, median 5.2%, 14 of 45 climbs
+    // within 1% (now 7.9%, 2.2% and 21, with 3.4% of ticks in cross-throughs).
     let four = report.pose("four-limb").unwrap();
     let at = format!("{four:?}\n{report}");
-    assert!(four.crossing.mean <= 0.14, "{at}");
-    assert!(four.crossing.median <= 0.08, "{at}");
+    assert!(four.crossing.mean <= 0.095, "{at}");
+    assert!(four.crossing.median <= 0.04, "{at}");
+    assert!(four.crossing.within >= 18, "{at}");
+    assert!(four.cross_through.mean <= 0.05, "{at}");
     assert!(four.inward.mean <= 0.135, "{at}");
     assert!(four.foot_above_hips.mean <= 0.095, "{at}");
     assert!(four.hands_together.mean <= 0.04, "{at}");
-    // Two-arm: 3.1% crossing and 7.2% bent inwards before (now 1.6% and 5.8%).
+    // Two-arm: 3.1% crossing and 7.2% bent inwards before the search's changes, 1.6% and
+    // 5.8% before cross-throughs (now 0.8% and 5.9%, 35 of 45 climbs within 1% against 30,
+    // with 1.0% of ticks in cross-throughs).
     let two = report.pose("two-arm").unwrap();
     let at = format!("{two:?}\n{report}");
-    assert!(two.crossing.mean <= 0.025, "{at}");
+    assert!(two.crossing.mean <= 0.012, "{at}");
+    assert!(two.crossing.within >= 32, "{at}");
+    assert!(two.cross_through.mean <= 0.02, "{at}");
     assert!(two.inward.mean <= 0.068, "{at}");
     assert!(two.hands_together.mean <= 0.03, "{at}");
     assert_eq!(
