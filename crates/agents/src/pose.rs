@@ -5,7 +5,11 @@
 //! a climber's eye checks:
 //!
 //! - **crossing**: a link of one limb crosses a link of another, or the torso (limbs that
-//!   share a base, the arms on the neck and the legs on the hips, may touch there);
+//!   share a base, the arms on the neck and the legs on the hips, may touch there). A
+//!   tick of a deliberate cross-through ([`crate::AgentStats::cross_throughs`]: the
+//!   moving hand reaching past the staying one, in front of the body, where no hop
+//!   uncrossed could be made) in which only the arms cross each other or the torso is
+//!   counted apart, as **cross-through**;
 //! - **bent inwards**: an elbow or knee lies on the midline side of the line from its
 //!   shoulder or hip to its hand or foot, by more than [`STRAIGHT`] of the limb's reach (a
 //!   nearly straight limb bends neither way), and either past the midline or nearer it than
