@@ -868,6 +868,21 @@ struct TorsoQuery {
     /// The side of the hand on `a` and of the hand on `b` (-1 left, +1 right), when each
     /// hand should stay on its own side of the neck; `None` for a match.
     sides: Option<(f32, f32)>,
+    /// The way the climb goes in this move, a unit vector (zero: nowhere): over bare rock
+    /// the torso leans with it ([`LEAN`]).
+    heading: Vec2,
+}
+
+/// How far the torso leans with a move across the wall, in radians at a level move: the
+/// neck leads going up or across, the hips going down.
+const LEAN: f32 = 0.35;
+
+/// The torso's tilt ([`Torso::tilt`]) that leans with a move along `heading`: the neck
+/// towards it going up or across, the hips towards it going down, and upright for a move
+/// straight up or down.
+fn lean_tilt(heading: Vec2) -> f32 {
+    let leads = ((heading.y + 0.4) / 0.4).clamp(-1.0, 1.0);
+    -LEAN * heading.x * leads
 }
 
 /// Torso candidates for hands on `a` and `b`, the most comfortable first: the neck within
@@ -887,8 +902,16 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
         sway,
         dense,
         sides,
+        heading,
     } = *q;
     let r = COMFORT * reach;
+    // Among the rock the torso turns as the rock lets it; over bare rock it leans with the
+    // move (leaning among the rock too crossed the limbs more: see BENCHMARKS.md).
+    let lean = if hips && !dense {
+        lean_tilt(heading)
+    } else {
+        0.0
+    };
     // A hand on the far side of the neck crosses the other arm: such spots come after
     // every other, nearest first. The sides are the wall's, not the tilted torso's: hips
     // swung out under a hand do not make it the hand's own side.
@@ -902,6 +925,7 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
     let discs = [(a, r), (b, r)];
     let ideal = (a + b) * 0.5 - Vec2::Y * hang + sway;
     let centre = into_discs(ideal, &discs);
+    // Turns from the lean, every way round.
     let tilts: &[f32] = if hips {
         &[
             0.0, 0.45, -0.45, 0.9, -0.9, 1.4, -1.4, 2.0, -2.0, 2.6, -2.6, 3.1,
@@ -919,7 +943,7 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
         // Without rock in reach nothing can be in the way: the most comfortable spot does.
         return vec![Torso {
             neck: centre,
-            tilt: 0.0,
+            tilt: lean,
         }];
     }
     let mut out: Vec<(f32, Torso)> = Vec::new();
@@ -927,11 +951,12 @@ fn torso_candidates(q: &TorsoQuery) -> Vec<Torso> {
         if !fits(p) {
             return;
         }
-        for &tilt in tilts {
+        for &turn in tilts {
+            let tilt = ik::wrap_angle(lean + turn);
             let wrong = crossed(p);
             let cost = p.distance_squared(centre)
                 + 0.1 * p.distance_squared(now.neck)
-                + (TILT_COST * reach * tilt).powi(2)
+                + (TILT_COST * reach * turn).powi(2)
                 + if wrong > 0.0 {
                     100.0 * reach * reach + wrong * wrong
                 } else {
@@ -1860,6 +1885,10 @@ fn hand_hop(
         sway: ctx.wind * ctx.tuning.sway,
         dense: !scene.is_empty(),
         sides: Some((hand_side(lead), hand_side(trail))),
+        heading: (to
+            - grip_point(ctx.roadmap, body.limbs[trail].grip)
+                .unwrap_or_else(|| body.limbs[trail].chain.end_effector()))
+        .normalize_or_zero(),
     });
     let grips: Vec<Option<Vec2>> = body
         .limbs
@@ -2313,6 +2342,7 @@ pub(crate) fn start_body(
                 sway: Vec2::ZERO,
                 dense: true,
                 sides: None,
+                heading: Vec2::ZERO,
             }) {
                 if torso_segments(torso, torso_len)
                     .iter()
@@ -2477,6 +2507,7 @@ pub(crate) fn hop_feasible(
                 sway: Vec2::ZERO,
                 dense: !scene.is_empty(),
                 sides: None,
+                heading: Vec2::ZERO,
             }) {
                 if scene.is_empty() {
                     return Ok(());

@@ -29,6 +29,40 @@ fn climb(scenario: Scenario, seed: u64, max_seconds: f32) -> (bool, Vec<(String,
     (finished, stats)
 }
 
+/// The mean lean of a four-limb climber's torso over a climb of generated wall `wall`, in
+/// degrees: positive with the neck right of the hips.
+fn mean_lean(wall: usize) -> f32 {
+    let four = bodies(14.0)
+        .into_iter()
+        .find(|b| b.name == "four-limb")
+        .unwrap();
+    let scenario = with_body(&generate(&wall_params(wall, 14.0)).unwrap(), &four);
+    let mut world = World::new(scenario, 1).unwrap();
+    let (mut sum, mut ticks) = (0.0, 0);
+    while !world.is_over() && world.time() < 600.0 {
+        world.tick();
+        let body = world.agents()[0].body();
+        let axis = body.neck - body.tail;
+        sum += axis.x.atan2(axis.y).to_degrees();
+        ticks += 1;
+    }
+    assert!(world.agents()[0].finished(), "wall {wall}");
+    sum / ticks as f32
+}
+
+/// The torso leans with the climb: on bare rock a traverse leads with the neck (left on
+/// a climb to the left, right on one to the right), where a climb straight up hangs
+/// nearly upright. Before, every one of these climbs kept the torso upright on a
+/// traverse (0 degrees).
+#[test]
+fn the_torso_leans_with_a_traverse() {
+    let (up, left, right) = (mean_lean(0), mean_lean(18), mean_lean(27));
+    let at = format!("up {up:.1}, left {left:.1}, right {right:.1} degrees");
+    assert!(left < -10.0, "{at}");
+    assert!(right > 10.0, "{at}");
+    assert!(up.abs() < 8.0, "{at}");
+}
+
 /// The shipped walls with arms on them.
 fn walls_with_arms() -> Vec<(String, Scenario)> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/walls");
