@@ -1851,6 +1851,41 @@ fn regrips(
     out
 }
 
+/// The swing of the moving hand `trail` to `to` from the body at `torso` with every limb at
+/// `poses`, clear of the rock and crossing no part of the body the plan may not
+/// ([`Ctx::crossings`]); `None` when the hand cannot be set at that pose.
+fn trail_swing(
+    ctx: &mut Ctx<'_>,
+    scene: &Scene,
+    body: &Body,
+    trail: usize,
+    (torso, poses): (Torso, &[Vec<f32>]),
+    to: Vec2,
+) -> Option<Result<Waypoints, SwingRefusal>> {
+    let mut chain = body.limbs[trail].chain.clone();
+    if chain.set_base(torso.neck).is_err() || chain.set_angles(&poses[trail]).is_err() {
+        return None;
+    }
+    let mut checker = Checker::new(scene, &chain).preferring(&body.limbs[trail].anatomy);
+    if let Some(allowed) = ctx.crossings.allowed() {
+        checker = checker.avoiding(body_segments(
+            body,
+            ctx.spec.roles(),
+            torso,
+            ctx.spec.torso_length(),
+            poses,
+            (trail, allowed),
+        ));
+    }
+    Some(motion::plan_swing(
+        &chain,
+        to,
+        ctx.solver,
+        &mut checker,
+        ctx.rng,
+    ))
+}
+
 /// The hop with `hands.0` staying on `from` and `hands.1` moving to `to`: the torso to a
 /// comfortable clear spot (with the limbs that cannot hold on through the move let go
 /// first), then the moving hand's swing.
@@ -2018,24 +2053,10 @@ fn hand_hop(
             last = HopRefusal::NoClearPath;
             continue;
         };
-        let mut trail_chain = body.limbs[trail].chain.clone();
-        if trail_chain.set_base(torso.neck).is_err()
-            || trail_chain.set_angles(&poses[trail]).is_err()
-        {
+        let Some(swing) = trail_swing(ctx, scene, body, trail, (torso, &poses), to) else {
             continue;
-        }
-        let mut checker = Checker::new(scene, &trail_chain).preferring(&body.limbs[trail].anatomy);
-        if let Some(allowed) = ctx.crossings.allowed() {
-            checker = checker.avoiding(body_segments(
-                body,
-                roles,
-                torso,
-                torso_len,
-                &poses,
-                (trail, allowed),
-            ));
-        }
-        match motion::plan_swing(&trail_chain, to, ctx.solver, &mut checker, ctx.rng) {
+        };
+        match swing {
             Ok(waypoints) => {
                 let mut motions = VecDeque::new();
                 for (k, t) in through.iter().enumerate() {
@@ -2130,22 +2151,7 @@ fn hand_hop(
         if shift.check(torso, poses.clone(), &[torso]).is_none() {
             continue;
         }
-        let mut chain = body.limbs[trail].chain.clone();
-        if chain.set_base(torso.neck).is_err() || chain.set_angles(&poses[trail]).is_err() {
-            continue;
-        }
-        let mut checker = Checker::new(scene, &chain).preferring(&body.limbs[trail].anatomy);
-        if let Some(allowed) = ctx.crossings.allowed() {
-            checker = checker.avoiding(body_segments(
-                body,
-                roles,
-                torso,
-                torso_len,
-                &poses,
-                (trail, allowed),
-            ));
-        }
-        if let Ok(w) = motion::plan_swing(&chain, to, ctx.solver, &mut checker, ctx.rng) {
+        if let Some(Ok(w)) = trail_swing(ctx, scene, body, trail, (torso, &poses), to) {
             goals.push((torso, poses));
             swings.push(w);
         }
