@@ -590,9 +590,9 @@ impl Gait {
     /// Motions that set the body up before its next hop: the four-limb body's free feet
     /// onto footholds. `None` when nothing needs doing (or nothing can be done).
     pub(crate) fn plan_tidy(&self, ctx: &mut Ctx<'_>, body: &Body) -> Option<VecDeque<Motion>> {
-        let Self::FourLimb { .. } = self else {
+        if !self.needs_tidy(body) {
             return None;
-        };
+        }
         for leg in [2, 3] {
             if body.limbs[leg].grip.is_none()
                 && let Some(m) = plan_foot(ctx, body, leg)
@@ -601,6 +601,11 @@ impl Gait {
             }
         }
         None
+    }
+
+    /// Whether [`Gait::plan_tidy`] has anything to try: a four-limb body with a free foot.
+    pub(crate) fn needs_tidy(&self, body: &Body) -> bool {
+        matches!(self, Self::FourLimb { .. }) && body.limbs[2..4].iter().any(|l| l.grip.is_none())
     }
 }
 
@@ -1039,22 +1044,27 @@ impl Shift<'_> {
         let mut limb_points: Vec<Vec<Vec2>> = vec![Vec::new(); body.limbs.len()];
         let mut points = Vec::new();
         let mut from = start;
-        // Every limb's joints at the last sample.
-        let mut last_points: Vec<Vec<Vec2>> = body
-            .limbs
-            .iter()
-            .enumerate()
-            .map(|(i, limb)| {
-                let base = if roles[i].is_leg() {
-                    start.tail(torso_len)
-                } else {
-                    start.neck
-                };
-                let mut p = Vec::new();
-                motion::joints(base, limb.chain.lengths(), &poses[i], &mut p);
-                p
-            })
-            .collect();
+        // Every limb's joints at the last sample, for the sweep's clearance among the rock.
+        let mut last_points: Vec<Vec<Vec2>> = if scene.is_empty() {
+            Vec::new()
+        } else {
+            body.limbs
+                .iter()
+                .enumerate()
+                .map(|(i, limb)| {
+                    let base = if roles[i].is_leg() {
+                        start.tail(torso_len)
+                    } else {
+                        start.neck
+                    };
+                    let mut p = Vec::new();
+                    motion::joints(base, limb.chain.lengths(), &poses[i], &mut p);
+                    p
+                })
+                .collect()
+        };
+        // Each holding limb's chain, set to every sample in turn.
+        let mut chains: Vec<Option<Chain>> = vec![None; body.limbs.len()];
         for (leg, &to) in path.iter().enumerate() {
             // Carried limbs hang as they are (a limp limb does not turn with the hips),
             // and on the first leg draw up as they go.
@@ -1124,12 +1134,12 @@ impl Shift<'_> {
                             let pose = two_link_hold(&limb.chain, &poses[i], base, target)?;
                             poses[i].copy_from_slice(&pose);
                         } else {
-                            let mut chain = limb.chain.clone();
+                            let chain = chains[i].get_or_insert_with(|| limb.chain.clone());
                             if chain.set_base(base).is_err() || chain.set_angles(&poses[i]).is_err()
                             {
                                 return None;
                             }
-                            poses[i] = hold_pose(&chain, target, solver)?;
+                            poses[i] = hold_pose(chain, target, solver)?;
                         }
                         let inner = folded_reach(&limb.chain);
                         if scene.is_empty() && inner > 0.0 {
@@ -1294,14 +1304,25 @@ impl Shift<'_> {
         };
         // The distance from a node (its torso and its row of carried joints) to a torso and
         // every limb's pose: the neck's travel, the hips' turn and the carried limbs' sweeps.
-        let metric = |node: Torso, row: &[f32], torso: Torso, poses: &[Vec<f32>]| {
-            let mut d = node.neck.distance(torso.neck)
-                + 0.6 * self.torso_len * ik::wrap_angle(node.tilt - torso.tilt).abs();
+        // The torso's part of it comes first, so that a scan can pass over a node whose
+        // torso alone is no nearer than the best so far (each sweep only adds).
+        let torso_metric = |node: Torso, torso: Torso| {
+            node.neck.distance(torso.neck)
+                + 0.6 * self.torso_len * ik::wrap_angle(node.tilt - torso.tilt).abs()
+        };
+        // Adding the carried limbs' sweeps stops once the sum reaches `bound`.
+        let limbs_metric = |mut d: f32, row: &[f32], poses: &[Vec<f32>], bound: f32| {
             for (k, span) in &spans {
+                if d >= bound {
+                    break;
+                }
                 let (chain, levers) = (&limbs[*k].chain, &levers[*k]);
                 d += 0.5 * motion::sweep_length(chain, levers, &row[span.clone()], &poses[*k]);
             }
             d
+        };
+        let metric = |node: Torso, row: &[f32], torso: Torso, poses: &[Vec<f32>]| {
+            limbs_metric(torso_metric(node, torso), row, poses, f32::INFINITY)
         };
         let (mut lo, mut hi) = (Vec2::splat(f32::NEG_INFINITY), Vec2::splat(f32::INFINITY));
         for &(c, r) in discs {
@@ -1339,15 +1360,20 @@ impl Shift<'_> {
         };
         // The first node nearest by `metric`, read from the tree's flat rows (a failing
         // search scans thousands of nodes per sample). The neck's distance is where the
-        // metric starts and the rest only adds to it, so a node whose neck alone is no
-        // nearer than the best so far is passed over without the joint sums.
+        // metric starts and each further part only adds to it, so a node is passed over as
+        // soon as its sum so far is no nearer than the best.
         let nearest = |tree: &Tree, torso: Torso, poses: &[Vec<f32>]| {
             let (mut best, mut best_d) = (0, f32::INFINITY);
             for (i, node) in tree.torsos.iter().enumerate() {
                 if node.neck.distance(torso.neck) >= best_d {
                     continue;
                 }
-                let d = metric(*node, tree.row(i, width), torso, poses);
+                let d = limbs_metric(
+                    torso_metric(*node, torso),
+                    tree.row(i, width),
+                    poses,
+                    best_d,
+                );
                 if d < best_d {
                     (best, best_d) = (i, d);
                 }

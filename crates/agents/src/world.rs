@@ -1398,27 +1398,30 @@ impl World {
             roundabout: true,
         };
         // Every plan is tried with no limb crossing another or the torso, then (a body
-        // already tangled) crossing only where it already does, then any way.
-        let tangled = crate::pose::body_crossings(body);
-        let looser = [
-            (tangled != 0).then_some(Crossings::Kept(tangled)),
-            Some(Crossings::Any),
-        ];
+        // already tangled) crossing only where it already does, then any way. Which parts
+        // already cross is found only once a plan with none crossing has failed: a climber
+        // queueing for a hold comes here every tick.
+        let mut tangled = None;
+        let mut looser = |body: &Body, through: bool| {
+            let t = *tangled.get_or_insert_with(|| crate::pose::body_crossings(body));
+            [
+                through.then_some(Crossings::Through),
+                (t != 0).then_some(Crossings::Kept(t)),
+                Some(Crossings::Any),
+            ]
+        };
         let hands = matches!(gait, Gait::TwoArm { .. } | Gait::FourLimb { .. });
-        let hop_looser = [
-            hands.then_some(Crossings::Through),
-            (tangled != 0).then_some(Crossings::Kept(tangled)),
-            Some(Crossings::Any),
-        ];
-        let feet = looser
-            .iter()
-            .flatten()
-            .fold(gait.plan_tidy(&mut ctx, body), |feet, &c| {
-                feet.or_else(|| {
+        // (A body with nothing to tidy is not asked three times over.)
+        let feet = if gait.needs_tidy(body) {
+            gait.plan_tidy(&mut ctx, body).or_else(|| {
+                looser(body, false).iter().flatten().find_map(|&c| {
                     ctx.crossings = c;
                     gait.plan_tidy(&mut ctx, body)
                 })
-            });
+            })
+        } else {
+            None
+        };
         if let Some(feet) = feet {
             if ctx.crossings == Crossings::Any {
                 *cross_through = 0;
@@ -1459,15 +1462,17 @@ impl World {
         let target = ahead.as_ref().map_or(next, |a| a.1);
         let planned = match ahead {
             Some((motions, _)) => Ok(motions),
-            None => hop_looser.iter().flatten().fold(
-                gait.plan_hop(&mut ctx, body, at, next),
-                |planned, &c| {
-                    planned.or_else(|_| {
-                        ctx.crossings = c;
-                        gait.plan_hop(&mut ctx, body, at, next)
+            None => gait.plan_hop(&mut ctx, body, at, next).or_else(|first| {
+                looser(body, hands)
+                    .iter()
+                    .flatten()
+                    .fold(Err(first), |planned, &c| {
+                        planned.or_else(|_| {
+                            ctx.crossings = c;
+                            gait.plan_hop(&mut ctx, body, at, next)
+                        })
                     })
-                },
-            ),
+            }),
         };
         // A hop no human pose can make, once no route is left (`no_route`), is planned
         // again with the limbs free, and flagged: the rock decides, not the anatomy.
