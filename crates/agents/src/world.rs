@@ -1460,19 +1460,20 @@ impl World {
             planned
         });
         let target = ahead.as_ref().map_or(next, |a| a.1);
-        let planned = match ahead {
-            Some((motions, _)) => Ok(motions),
-            None => gait.plan_hop(&mut ctx, body, at, next).or_else(|first| {
-                looser(body, hands)
-                    .iter()
-                    .flatten()
-                    .fold(Err(first), |planned, &c| {
-                        planned.or_else(|_| {
-                            ctx.crossings = c;
-                            gait.plan_hop(&mut ctx, body, at, next)
-                        })
-                    })
-            }),
+        let planned = if let Some((motions, _)) = ahead {
+            Ok(motions)
+        } else {
+            let mut planned = gait.plan_hop(&mut ctx, body, at, next);
+            if planned.is_err() {
+                for &c in looser(body, hands).iter().flatten() {
+                    ctx.crossings = c;
+                    planned = gait.plan_hop(&mut ctx, body, at, next);
+                    if planned.is_ok() {
+                        break;
+                    }
+                }
+            }
+            planned
         };
         // A hop no human pose can make, once no route is left (`no_route`), is planned
         // again with the limbs free, and flagged: the rock decides, not the anatomy.
