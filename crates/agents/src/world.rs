@@ -183,9 +183,7 @@ pub struct AgentStats {
     /// Stalled IK solves and limb moves stopped short (each recovered from or replanned
     /// around).
     pub stalls: u32,
-    /// Moves its body refused (each blocked for it and routed around): those it found no
-    /// way to make, the way with no limb crossing another first, while another route was
-    /// left to try.
+    /// Moves its body refused (each blocked for it and routed around).
     pub refused_hops: u32,
     /// Planned motions stopped short in a tick because a link would have touched the rock
     /// or a holding limb could not keep its hold (each hop refused and routed around).
@@ -1480,21 +1478,7 @@ impl World {
             Ok(motions)
         } else {
             let mut planned = gait.plan_hop(&mut ctx, body, at, next);
-            if planned.is_err() && hands && *tangle == 0 {
-                // A hand hop with no uncrossed plan is given up while another route may go
-                // uncrossed (a deliberate cross-through aside), and the planner routes
-                // round it; once no route is left the next hop may cross (`no_route`).
-                // Only the uncrossed plans are tried meanwhile. Trying every way and
-                // refusing only the hops that cross anew read worse on the suite slice
-                // (4.1% of four-limb ticks crossing against 3.4%).
-                ctx.crossings = Crossings::Through;
-                let through = gait.plan_hop(&mut ctx, body, at, next);
-                if through.is_ok() {
-                    planned = through;
-                } else {
-                    *tangle_refused = true;
-                }
-            } else if planned.is_err() {
+            if planned.is_err() {
                 for &c in looser(body, hands).iter().flatten() {
                     ctx.crossings = c;
                     planned = gait.plan_hop(&mut ctx, body, at, next);
@@ -1502,11 +1486,21 @@ impl World {
                         break;
                     }
                 }
+                // A hop that only a crossing plan makes (a deliberate cross-through
+                // aside) is given up while another route may go uncrossed: the planner
+                // routes round it. Once no route is left the next hop may cross
+                // (`no_route`). Refusing only the plans that cross anything read worse
+                // on the suite slice (4.1% of four-limb ticks crossing against 3.4%).
                 if hands
-                    && planned.is_ok()
                     && matches!(ctx.crossings, Crossings::Any | Crossings::Kept(_))
+                    && planned.is_ok()
                 {
-                    *tangle = tangle.saturating_sub(1);
+                    if *tangle == 0 {
+                        *tangle_refused = true;
+                        planned = Err(HopRefusal::Crossing);
+                    } else {
+                        *tangle -= 1;
+                    }
                 }
             }
             planned
@@ -1521,7 +1515,6 @@ impl World {
             if loose == *body {
                 return Err(reason);
             }
-            ctx.crossings = Crossings::Any;
             let motions = gait
                 .plan_hop(&mut ctx, &loose, at, next)
                 .map_err(|_| reason)?;
