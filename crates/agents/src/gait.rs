@@ -135,9 +135,6 @@ pub enum HopRefusal {
     NoClearPath,
     /// No limb holds the climber's current hold (it has let go of everything).
     NoSupport,
-    /// Every way found crosses a limb over another or over the torso, and another route
-    /// may still go uncrossed.
-    Crossing,
 }
 
 impl std::fmt::Display for HopRefusal {
@@ -159,7 +156,6 @@ impl std::fmt::Display for HopRefusal {
             }
             Self::NoClearPath => f.write_str("no clear way to the hold was found"),
             Self::NoSupport => f.write_str("no limb holds the current hold"),
-            Self::Crossing => f.write_str("every way to the hold crosses the limbs"),
         }
     }
 }

@@ -50,8 +50,6 @@ const FORGIVENESS: u32 = 3;
 pub const MAX_JOINT_STEP: f32 = 2.0;
 /// Hops a climber with no route left may plan beyond its limbs' human ranges.
 const LOOSE_HOPS: u32 = 3;
-/// Hops a climber with no uncrossed route left may plan crossing its limbs.
-const TANGLE_HOPS: u32 = 1;
 /// Least distance every link keeps from the rock in every tick.
 const TICK_CLEARANCE: f32 = 1e-3;
 
@@ -284,12 +282,6 @@ pub struct Agent {
     loose: u32,
     /// Whether that was granted since it last came nearer the finish.
     loosened: bool,
-    /// Hops left that may be planned with a limb crossing another or the torso where no
-    /// uncrossed plan makes the hop (granted once no route is left, see `no_route`).
-    tangle: u32,
-    /// Whether a hop was refused since that was last granted because every plan for it
-    /// crossed the limbs.
-    tangle_refused: bool,
     /// The crossings (bits as [`crate::pose::crossing_pairs`]) of the deliberate
     /// cross-through it is in: set by a hop planned as one, kept while the next plans
     /// cross nothing else, cleared by a plan that may cross anything or crosses nothing.
@@ -847,8 +839,6 @@ impl World {
                 since_progress: 0,
                 loose: 0,
                 loosened: false,
-                tangle: 0,
-                tangle_refused: false,
                 cross_through: 0,
             });
         }
@@ -1388,8 +1378,6 @@ impl World {
             stats,
             loose,
             cross_through,
-            tangle,
-            tangle_refused,
             ..
         } = &mut self.agents[i];
         // Limbs that moved beyond their ranges and are back inside take them again.
@@ -1410,9 +1398,7 @@ impl World {
             roundabout: true,
         };
         // Every plan is tried with no limb crossing another or the torso, then (a body
-        // already tangled) crossing only where it already does, then any way; a hand hop
-        // made only those last two ways is refused while another route may go uncrossed
-        // (see `tangle`). Which parts
+        // already tangled) crossing only where it already does, then any way. Which parts
         // already cross is found only once a plan with none crossing has failed: a climber
         // queueing for a hold comes here every tick.
         let mut tangled = None;
@@ -1484,22 +1470,6 @@ impl World {
                     planned = gait.plan_hop(&mut ctx, body, at, next);
                     if planned.is_ok() {
                         break;
-                    }
-                }
-                // A hop that only a crossing plan makes (a deliberate cross-through
-                // aside) is given up while another route may go uncrossed: the planner
-                // routes round it. Once no route is left the next hop may cross
-                // (`no_route`). Refusing only the plans that cross anything read worse
-                // on the suite slice (4.1% of four-limb ticks crossing against 3.4%).
-                if hands
-                    && matches!(ctx.crossings, Crossings::Any | Crossings::Kept(_))
-                    && planned.is_ok()
-                {
-                    if *tangle == 0 {
-                        *tangle_refused = true;
-                        planned = Err(HopRefusal::Crossing);
-                    } else {
-                        *tangle -= 1;
                     }
                 }
             }
@@ -1602,14 +1572,6 @@ impl World {
             // queue's own limit ends this).
             a.forgive_avoided(&self.roadmap);
             a.stats.replans += 1;
-            self.emit(i, EventKind::Replan);
-            return;
-        }
-        if a.tangle_refused && a.tangle == 0 {
-            // Only tangled plans were left for some hops: let the next one cross.
-            a.tangle_refused = false;
-            a.tangle = TANGLE_HOPS;
-            a.forgive_refused(&self.roadmap);
             self.emit(i, EventKind::Replan);
             return;
         }

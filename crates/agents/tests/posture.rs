@@ -442,27 +442,3 @@ fn hands_climb_apart_on_their_own_sides_over_close_set_holds() {
         );
     }
 }
-
-/// A hop that only a crossing plan makes is given up while another route goes uncrossed.
-/// On a dense generated wall (wall 3: dense, up, seed 1) the two-arm and four-limb
-/// climbers crossed their limbs in 11.1% and 20.4% of ticks, a hand holding across the
-/// neck while the other reached past it; routing round those hops they cross in none.
-#[test]
-fn climbers_route_round_hops_only_a_crossing_plan_makes() {
-    let wall = generate(&wall_params(3, 14.0)).unwrap();
-    for body in bodies(14.0)
-        .iter()
-        .filter(|b| b.name == "two-arm" || b.name == "four-limb")
-    {
-        let (finished, stats) = climb(with_body(&wall, body), 1, 600.0);
-        assert!(finished, "{} finishes", body.name);
-        let (_, p) = &stats[0];
-        let crossing = p.fraction(p.crossing);
-        assert!(
-            crossing <= 0.01,
-            "{}: limbs crossing in {:.1}% of ticks",
-            body.name,
-            100.0 * crossing
-        );
-    }
-}
