@@ -554,6 +554,7 @@ pub fn summary_json(world: &World, pose: Option<&agents::pose::PoseMeter>) -> se
                 "energy": a.energy(),
                 "relaxed_hops": s.relaxed_hops,
                 "cross_throughs": s.cross_throughs,
+                "climbed_back": s.climbed_back,
                 "pose": pose,
             })
         })

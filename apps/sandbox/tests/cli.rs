@@ -59,6 +59,7 @@ fn run_prints_a_json_summary_and_exits_0_when_all_finish() {
             "path_length",
             "relaxed_hops",
             "cross_throughs",
+            "climbed_back",
         ] {
             assert!(!a[field].is_null(), "missing {field}");
         }

@@ -1020,6 +1020,23 @@ struct Shift<'a> {
     /// The pairs of limbs (or a limb and the torso) that may cross; `None`: any (see
     /// [`Ctx::crossings`]).
     allowed: Option<u64>,
+    /// The farthest a holding hand's joints may move per unit the torso moves (see
+    /// [`joint_lever`]).
+    lever: f32,
+}
+
+/// The farthest a holding hand's joints may move per unit the torso moves, so that none
+/// moves more than [`crate::MAX_JOINT_STEP`] in a tick at the torso's top speed, with a
+/// margin for the samples between which the plan does not look: a torso passing close by
+/// a hand turns its shoulder fast, and a shift planned so stalls in the tick it gets
+/// there.
+fn joint_lever(tuning: &Tuning) -> f32 {
+    let top = tuning.body_speed * crate::world::TICK;
+    if top > 0.0 {
+        0.75 * crate::MAX_JOINT_STEP / top
+    } else {
+        f32::INFINITY
+    }
 }
 
 impl Shift<'_> {
@@ -1040,6 +1057,7 @@ impl Shift<'_> {
             solver,
             roles,
             allowed,
+            lever,
         } = *self;
         let mut limb_points: Vec<Vec<Vec2>> = vec![Vec::new(); body.limbs.len()];
         let mut points = Vec::new();
@@ -1095,10 +1113,17 @@ impl Shift<'_> {
                 SHIFT_STEP
             };
             let steps = ((travel / step).ceil() as usize).max(1);
+            let mut last = from;
             for k in 1..=steps {
                 let t = k as f32 / steps as f32;
                 let torso = from.lerp(to, t);
                 let tail = torso.tail(torso_len);
+                // How far the torso moved since the last sample.
+                let torso_moved = last
+                    .neck
+                    .distance(torso.neck)
+                    .max(last.tail(torso_len).distance(tail));
+                last = torso;
                 if !scene.is_empty()
                     && torso_segments(torso, torso_len)
                         .iter()
@@ -1165,6 +1190,14 @@ impl Shift<'_> {
                         if scene.polyline_distance(&points)
                             <= POSE_CLEARANCE.max(0.5 * moved + SWEEP_CLEARANCE)
                         {
+                            return None;
+                        }
+                        if matches!(through[i], Through::Holds(_))
+                            && !roles[i].is_leg()
+                            && moved > lever * torso_moved + 1e-3
+                        {
+                            // Tracking would spin the arm round its hand faster than a
+                            // limb moves (a foot would let go instead, and hang).
                             return None;
                         }
                         last_points[i].clone_from(&points);
@@ -2051,6 +2084,7 @@ fn hand_hop(
                         solver: ctx.solver,
                         roles,
                         allowed: ctx.crossings.allowed(),
+                        lever: joint_lever(ctx.tuning),
                     };
                     if let Some(poses) = shift.check(
                         now,
@@ -2146,6 +2180,7 @@ fn hand_hop(
         solver: ctx.solver,
         roles,
         allowed: ctx.crossings.allowed(),
+        lever: joint_lever(ctx.tuning),
     };
     let discs = [(from, COMFORT * body.limbs[lead].chain.reach())];
     // Each goal: the torso there, the staying hand on its hold, the other limbs drawn up,

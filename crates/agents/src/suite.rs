@@ -190,6 +190,9 @@ pub struct CaseResult {
     pub refused_hops: u32,
     /// Planned motions stopped short at run time.
     pub aborted_moves: u32,
+    /// Times the climbers climbed back to the hold they came from, with no way on left
+    /// ([`crate::AgentStats::climbed_back`]).
+    pub climbed_back: u32,
     /// The pose figures of the first climber with arms (see [`crate::pose`]); `None` for
     /// the serial bodies.
     pub pose: Option<PoseStats>,
@@ -291,6 +294,7 @@ pub fn run_case(
         longest_without_progress: 0.0,
         refused_hops: 0,
         aborted_moves: 0,
+        climbed_back: 0,
         pose: None,
     };
     let mut world = match World::new(scenario, seed) {
@@ -323,6 +327,7 @@ pub fn run_case(
             .max(a.stats().longest_without_progress);
         result.refused_hops += a.stats().refused_hops;
         result.aborted_moves += a.stats().aborted_moves;
+        result.climbed_back += a.stats().climbed_back;
     }
     result
 }
@@ -522,6 +527,7 @@ pub fn run_suite(params: &SuiteParams, progress: impl Fn(usize, usize) + Sync) -
                 longest_without_progress: 0.0,
                 refused_hops: 0,
                 aborted_moves: 0,
+                climbed_back: 0,
                 pose: None,
             },
         };

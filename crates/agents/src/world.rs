@@ -7,8 +7,9 @@
 //! in and out ([`crate::EASE_SECONDS`]), every tick checking every link against the
 //! rock. A hop the body cannot make is refused: that move
 //! is blocked for this climber and D* Lite repairs the route around it. A climber with no
-//! route left forgives what it gave up on a few times, then is [`Phase::Stuck`] with the
-//! reason.
+//! route left forgives what it gave up on a few times, then (a body with arms) climbs back
+//! down to the hold it came from, retracing its moves, and goes another way; after that
+//! it is [`Phase::Stuck`] with the reason.
 
 use std::collections::VecDeque;
 
@@ -50,8 +51,20 @@ const FORGIVENESS: u32 = 3;
 pub const MAX_JOINT_STEP: f32 = 2.0;
 /// Hops a climber with no route left may plan beyond its limbs' human ranges.
 const LOOSE_HOPS: u32 = 3;
+/// Hops a climber with no uncrossed route left may plan crossing its limbs.
+const TANGLE_HOPS: u32 = 1;
+/// Times a climber is granted [`TANGLE_HOPS`] before it next comes nearer the finish; after
+/// that its hops may cross whenever no uncrossed plan makes them, so that routing round
+/// crossings never keeps it from the finish.
+const TANGLE_GRANTS: u32 = 2;
 /// Least distance every link keeps from the rock in every tick.
 const TICK_CLEARANCE: f32 = 1e-3;
+/// Holds a climber with arms remembers the way back to (see [`AgentStats::climbed_back`]).
+const BACK_HOPS: usize = 3;
+/// Times it climbs back before it next comes nearer the finish.
+const BACK_LIMIT: u32 = 3;
+/// Motions remembered since it reached its hold, beyond which it forgets the way back.
+const BACK_MOTIONS: usize = 256;
 
 /// What a climber is doing.
 #[derive(Debug, Clone, PartialEq)]
@@ -181,7 +194,9 @@ pub struct AgentStats {
     /// Stalled IK solves and limb moves stopped short (each recovered from or replanned
     /// around).
     pub stalls: u32,
-    /// Moves its body refused (each blocked for it and routed around).
+    /// Moves its body refused (each blocked for it and routed around): those it found no
+    /// way to make, the way with no limb crossing another first, while another route was
+    /// left to try.
     pub refused_hops: u32,
     /// Planned motions stopped short in a tick because a link would have touched the rock
     /// or a holding limb could not keep its hold (each hop refused and routed around).
@@ -202,6 +217,9 @@ pub struct AgentStats {
     /// staying one in front of the body (where no hop uncrossed could be made): their
     /// ticks are counted apart ([`crate::pose::PoseStats::cross_through`]).
     pub cross_throughs: u32,
+    /// Times it climbed back down to the hold it came from, retracing its moves, where no
+    /// way on was left from where it was (and then went another way).
+    pub climbed_back: u32,
 }
 
 /// The motion a climber is in the middle of.
@@ -213,6 +231,10 @@ enum Active {
         next: usize,
         grip: Option<Grip>,
         target: Vec2,
+        /// The limb's pose at the start, its grip then and where its free end was, for the
+        /// way back.
+        start: Vec<f32>,
+        before: (Option<Grip>, Vec2),
         /// The swing's timing over its whole joint-space length, the clock's reading and
         /// the progress made so far.
         ease: Ease,
@@ -282,10 +304,33 @@ pub struct Agent {
     loose: u32,
     /// Whether that was granted since it last came nearer the finish.
     loosened: bool,
+    /// Hops left that may be planned with a limb crossing another or the torso where no
+    /// uncrossed plan makes the hop (granted once no route is left, see `no_route`).
+    tangle: u32,
+    /// Whether a hop was refused since that was last granted because every plan for it
+    /// crossed the limbs.
+    tangle_refused: bool,
+    /// Times `tangle` was granted since it last came nearer the finish.
+    tangle_grants: u32,
     /// The crossings (bits as [`crate::pose::crossing_pairs`]) of the deliberate
     /// cross-through it is in: set by a hop planned as one, kept while the next plans
     /// cross nothing else, cleared by a plan that may cross anything or crosses nothing.
     pub(crate) cross_through: u64,
+    /// The way back: the motions that undo what it did since it reached its hold, the last
+    /// first (only bodies with arms remember it).
+    back_now: Vec<Motion>,
+    /// For the holds before, the most recent last: the hold, the gait then, and the
+    /// motions that undo the way from there to the next hold.
+    back_hops: VecDeque<(MilestoneId, Gait, Vec<Motion>)>,
+    /// The gait as it was when it reached its hold.
+    arrived_gait: Gait,
+    /// While it climbs back: the hold it climbs back to, the one it leaves and the gait it
+    /// had there.
+    climbing_back: Option<(MilestoneId, MilestoneId, Gait)>,
+    /// Times it climbed back since it last came nearer the finish.
+    backs: u32,
+    /// The moves it climbed back from: never tried again (unlike `refused`).
+    pub(crate) backed: Vec<(MilestoneId, MilestoneId)>,
 }
 
 /// Checks what a climber's own planner said to an update (a block, an unblock, a move)
@@ -300,6 +345,67 @@ fn planner_updated(result: Result<(), planner::PlannerError>, what: &str) {
 }
 
 impl Agent {
+    /// Forgets the way back (after a slip, a fall or an edit of the wall or the body,
+    /// which it cannot retrace).
+    pub(crate) fn forget_back(&mut self) {
+        self.back_now.clear();
+        self.back_hops.clear();
+        self.climbing_back = None;
+        self.arrived_gait = self.gait;
+    }
+
+    /// Remembers the motion that undoes the one in hand as far as it went: a swing back
+    /// through the waypoints it passed (`reached` of them, the pose now aside) to its start
+    /// and its grip then, or a shift back along its line, the free limbs drawn back as
+    /// they were.
+    fn remember_active(&mut self, reached: usize) {
+        let undo = match &self.active {
+            Some(Active::Swing {
+                limb,
+                waypoints,
+                start,
+                before,
+                ..
+            }) => Motion::Swing {
+                limb: *limb,
+                waypoints: waypoints[..reached.min(waypoints.len())]
+                    .iter()
+                    .rev()
+                    .cloned()
+                    .chain(std::iter::once(start.clone()))
+                    .collect(),
+                grip: before.0,
+                target: before.1,
+            },
+            Some(Active::Shift {
+                from,
+                carry_from,
+                turn,
+                ..
+            }) => Motion::Shift {
+                to: *from,
+                carry: carry_from.clone(),
+                turn: *turn,
+            },
+            None => return,
+        };
+        self.remember_back(undo);
+    }
+
+    /// Remembers the motion that undoes one it made, unless it is climbing back.
+    fn remember_back(&mut self, undo: Motion) {
+        if self.climbing_back.is_some()
+            || !matches!(self.gait, Gait::TwoArm { .. } | Gait::FourLimb { .. })
+        {
+            return;
+        }
+        if self.back_now.len() >= BACK_MOTIONS {
+            self.forget_back();
+            return;
+        }
+        self.back_now.push(undo);
+    }
+
     /// Forgives the moves its body refused (they may go another way now) and counts the
     /// route repaired.
     fn forgive_refused(&mut self, roadmap: &Roadmap) {
@@ -800,8 +906,9 @@ impl World {
             }
             check_route(&roadmap, item(), spec, solver, memo, start, finish)?;
             let planner = DStarLite::new(&roadmap, start, finish)?;
+            let gait = Gait::of(&spec.body, first_hand);
             agents.push(Agent {
-                gait: Gait::of(&spec.body, first_hand),
+                gait,
                 spec: spec.clone(),
                 solver,
                 body,
@@ -839,7 +946,16 @@ impl World {
                 since_progress: 0,
                 loose: 0,
                 loosened: false,
+                tangle: 0,
+                tangle_refused: false,
+                tangle_grants: 0,
                 cross_through: 0,
+                back_now: Vec::new(),
+                back_hops: VecDeque::new(),
+                arrived_gait: gait,
+                climbing_back: None,
+                backs: 0,
+                backed: Vec::new(),
             });
         }
         let mut world = Self {
@@ -1259,7 +1375,21 @@ impl World {
                 continue;
             };
             match motion {
-                Motion::Lift { limb } => self.release(i, limb),
+                Motion::Lift { limb } => {
+                    let a = &mut self.agents[i];
+                    let l = &a.body.limbs[limb];
+                    if let Some(grip) = l.grip {
+                        // Back: the limb takes its grip again where it is.
+                        let undo = Motion::Swing {
+                            limb,
+                            waypoints: vec![l.chain.angles().to_vec()],
+                            grip: Some(grip),
+                            target: l.chain.end_effector(),
+                        };
+                        a.remember_back(undo);
+                    }
+                    self.release(i, limb);
+                }
                 Motion::Pivot => {
                     let a = &mut self.agents[i];
                     a.gait.after_grab(&mut a.body, 0);
@@ -1270,6 +1400,9 @@ impl World {
                     grip,
                     target,
                 } => {
+                    let l = &self.agents[i].body.limbs[limb];
+                    let start = l.chain.angles().to_vec();
+                    let before = (l.grip, l.chain.end_effector());
                     if self.agents[i].body.limbs[limb].grip.is_some() {
                         self.release(i, limb);
                     }
@@ -1294,6 +1427,8 @@ impl World {
                         next: 0,
                         grip,
                         target,
+                        start,
+                        before,
                         ease: Ease::new(length, ramp),
                         clock: 0.0,
                         done: 0.0,
@@ -1350,6 +1485,9 @@ impl World {
     /// Chooses and plans the climber's next hop (or sets its feet first); `true` when a plan
     /// was made.
     fn decide(&mut self, i: usize, wind: Vec2) -> bool {
+        if let Some((to, from, gait)) = self.agents[i].climbing_back.take() {
+            self.climbed_back(i, to, from, gait);
+        }
         let finish = self.finish;
         let at = self.agents[i].at;
         let next = self.agents[i].planner.next_milestone(&self.roadmap);
@@ -1378,6 +1516,8 @@ impl World {
             stats,
             loose,
             cross_through,
+            tangle,
+            tangle_refused,
             ..
         } = &mut self.agents[i];
         // Limbs that moved beyond their ranges and are back inside take them again.
@@ -1398,7 +1538,9 @@ impl World {
             roundabout: true,
         };
         // Every plan is tried with no limb crossing another or the torso, then (a body
-        // already tangled) crossing only where it already does, then any way. Which parts
+        // already tangled) crossing only where it already does, then any way; a hand hop
+        // made only those last two ways is refused while another route may go uncrossed
+        // (see `tangle`). Which parts
         // already cross is found only once a plan with none crossing has failed: a climber
         // queueing for a hold comes here every tick.
         let mut tangled = None;
@@ -1464,13 +1606,33 @@ impl World {
             Ok(motions)
         } else {
             let mut planned = gait.plan_hop(&mut ctx, body, at, next);
-            if planned.is_err() {
+            if planned.is_err() && hands && *tangle == 0 {
+                // A hand hop with no uncrossed plan is given up while another route may go
+                // uncrossed (a deliberate cross-through aside), and the planner routes
+                // round it; once no route is left the next hop may cross (`no_route`).
+                // Only the uncrossed plans are tried meanwhile. Trying every way and
+                // refusing only the hops that cross anew read worse on the suite slice
+                // (4.1% of four-limb ticks crossing against 3.4%).
+                ctx.crossings = Crossings::Through;
+                let through = gait.plan_hop(&mut ctx, body, at, next);
+                if through.is_ok() {
+                    planned = through;
+                } else {
+                    *tangle_refused = true;
+                }
+            } else if planned.is_err() {
                 for &c in looser(body, hands).iter().flatten() {
                     ctx.crossings = c;
                     planned = gait.plan_hop(&mut ctx, body, at, next);
                     if planned.is_ok() {
                         break;
                     }
+                }
+                if hands
+                    && planned.is_ok()
+                    && matches!(ctx.crossings, Crossings::Any | Crossings::Kept(_))
+                {
+                    *tangle = tangle.saturating_sub(1);
                 }
             }
             planned
@@ -1485,6 +1647,7 @@ impl World {
             if loose == *body {
                 return Err(reason);
             }
+            ctx.crossings = Crossings::Any;
             let motions = gait
                 .plan_hop(&mut ctx, &loose, at, next)
                 .map_err(|_| reason)?;
@@ -1575,6 +1738,20 @@ impl World {
             self.emit(i, EventKind::Replan);
             return;
         }
+        if a.tangle_refused && a.tangle == 0 {
+            // Only tangled plans were left for some hops: let the next one cross, and once
+            // that was granted a few times without coming nearer the finish, every one.
+            a.tangle_refused = false;
+            a.tangle_grants += 1;
+            a.tangle = if a.tangle_grants > TANGLE_GRANTS {
+                u32::MAX
+            } else {
+                TANGLE_HOPS
+            };
+            a.forgive_refused(&self.roadmap);
+            self.emit(i, EventKind::Replan);
+            return;
+        }
         if !a.refused.is_empty() && a.retries < FORGIVENESS {
             a.retries += 1;
             a.forgive_refused(&self.roadmap);
@@ -1586,11 +1763,16 @@ impl World {
             // human ranges where nothing inside them makes the hop.
             a.loosened = true;
             a.loose = LOOSE_HOPS;
+            a.tangle = u32::MAX;
             a.retries = 0;
             a.forgive_refused(&self.roadmap);
             self.emit(i, EventKind::Replan);
             return;
         }
+        if self.climb_back(i) {
+            return;
+        }
+        let a = &mut self.agents[i];
         a.phase = Phase::Stuck(StuckReason::NoRoute {
             refused_hops: a.stats.refused_hops,
             slippery_holds: a.known_slippery.len() as u32,
@@ -1599,6 +1781,72 @@ impl World {
         a.plan.clear();
         a.active = None;
         self.emit(i, EventKind::Stuck);
+    }
+
+    /// With no way on from its hold, a climber with arms climbs back down to the hold it
+    /// came from as a climber reverses a move: its last motions undone in turn, the last
+    /// first, each back along the way it went (and checked against the rock every tick
+    /// again). There it never tries that move again and goes another way. `false` where
+    /// it remembers no way back, climbed back too often without coming nearer the finish,
+    /// or the way back grips a hold another climber keeps.
+    fn climb_back(&mut self, i: usize) -> bool {
+        let exclusive = self.scenario.exclusive_holds;
+        let a = &self.agents[i];
+        if a.backs >= BACK_LIMIT || a.climbing_back.is_some() {
+            return false;
+        }
+        let Some((to, gait, hop)) = a.back_hops.back() else {
+            return false;
+        };
+        let undo: VecDeque<Motion> = a
+            .back_now
+            .iter()
+            .rev()
+            .chain(hop.iter().rev())
+            .cloned()
+            .collect();
+        let taken = undo.iter().any(|m| {
+            matches!(m, Motion::Swing { grip: Some(Grip::Hold(h)), .. }
+                if exclusive && (kept_by_other(&self.occupancy, *h, i) || kept_by_other(&self.claims, *h, i)))
+        });
+        if taken || undo.is_empty() {
+            return false;
+        }
+        let (to, gait) = (*to, *gait);
+        let a = &mut self.agents[i];
+        a.back_hops.pop_back();
+        a.back_now.clear();
+        a.climbing_back = Some((to, a.at, gait));
+        a.backs += 1;
+        a.stats.climbed_back += 1;
+        a.stats.replans += 1;
+        a.plan = undo;
+        a.hop = None;
+        a.since_progress = 0;
+        self.emit(i, EventKind::Replan);
+        true
+    }
+
+    /// A climb back (see [`World::climb_back`]) is done: the climber is at the hold it
+    /// climbed back to, with the gait it had there, and routes round the move it undid.
+    fn climbed_back(&mut self, i: usize, to: MilestoneId, from: MilestoneId, gait: Gait) {
+        let a = &mut self.agents[i];
+        a.at = to;
+        a.gait = gait;
+        a.arrived_gait = gait;
+        let moved = a.planner.move_to(&self.roadmap, to);
+        planner_updated(moved, "moving back to the hold climbed back to");
+        a.forgive_refused(&self.roadmap);
+        if a.planner.block_edge(&self.roadmap, to, from).is_ok() {
+            a.backed.push((to, from));
+        }
+        // A fresh start from here: the last resorts may be granted again.
+        a.retries = 0;
+        a.loosened = false;
+        a.tangle = 0;
+        a.tangle_grants = 0;
+        a.tangle_refused = false;
+        self.emit(i, EventKind::Replan);
     }
 
     /// Marks a milestone another climber keeps as unusable for climber `i` and repairs its
@@ -1643,6 +1891,14 @@ impl World {
     /// is, the hop in hand is refused, and the climber plans again from here.
     fn abort_hop(&mut self, i: usize) {
         let a = &mut self.agents[i];
+        if a.climbing_back.is_some() {
+            // The way back is not clear after all: it plans on from where it stopped.
+            a.forget_back();
+        } else if let Some(Active::Swing { next, .. }) = a.active {
+            a.remember_active(next);
+        } else {
+            a.remember_active(0);
+        }
         a.stats.stalls += 1;
         a.stats.aborted_moves += 1;
         a.active = None;
@@ -1668,6 +1924,7 @@ impl World {
             ease,
             clock,
             done: progress,
+            ..
         }) = &mut a.active
         else {
             return;
@@ -1704,15 +1961,19 @@ impl World {
             }
         }
         let done = k >= waypoints.len();
-        *next = k;
+        let passed = waypoints.len().saturating_sub(1);
         let mut moved = chain.clone();
         if moved.set_angles(&pose).is_err() || chain_touches(self.roadmap.obstacles(), &moved) {
             self.abort_hop(i);
             return;
         }
         let a = &mut self.agents[i];
+        if let Some(Active::Swing { next, .. }) = &mut a.active {
+            *next = k;
+        }
         a.body.limbs[limb].chain = moved;
         if done {
+            a.remember_active(passed);
             a.active = None;
             if let Some(grip) = grip {
                 self.grab(i, limb, grip, target);
@@ -1849,6 +2110,7 @@ impl World {
             *d = done;
         }
         if arrived {
+            a.remember_active(0);
             a.active = None;
             a.since_progress = 0;
             a.phase = Phase::Idle;
@@ -1894,6 +2156,12 @@ impl World {
                 let from = self.position(self.agents[i].at).unwrap_or(target);
                 let a = &mut self.agents[i];
                 a.stats.path_length += from.distance(target);
+                // The way back to the hold it leaves: what it did since it got there.
+                let undo = std::mem::take(&mut a.back_now);
+                a.back_hops.push_back((a.at, a.arrived_gait, undo));
+                if a.back_hops.len() > BACK_HOPS {
+                    a.back_hops.pop_front();
+                }
                 a.at = h;
                 a.hop = None;
                 a.queued = 0.0;
@@ -1909,6 +2177,9 @@ impl World {
                     a.best_distance = left;
                     a.retries = 0;
                     a.loosened = false;
+                    a.tangle = 0;
+                    a.tangle_grants = 0;
+                    a.backs = 0;
                 }
                 let moved = a.planner.move_to(&self.roadmap, h);
                 planner_updated(moved, "moving to the hold reached");
@@ -1923,6 +2194,11 @@ impl World {
         }
         let a = &mut self.agents[i];
         a.gait.after_grab(&mut a.body, limb);
+        if a.hop.is_none() && a.climbing_back.is_none() && a.back_now.is_empty() {
+            // It just reached this hold (or has done nothing since): the gait as it is now
+            // is the one to go back to.
+            a.arrived_gait = a.gait;
+        }
     }
 
     /// A slip: the climber learns the hold is bad and drops to a lower hold, hanging from
@@ -1931,6 +2207,7 @@ impl World {
     fn slip(&mut self, i: usize, limb: usize, hold: MilestoneId, at: Vec2) {
         self.emit(i, EventKind::Slip { hold, at });
         let a = &mut self.agents[i];
+        a.forget_back();
         a.stats.slips += 1;
         a.route_before_slip = a
             .planner

@@ -188,3 +188,49 @@ fn a_worm_whose_head_slides_off_reaches_back_for_its_hold() {
         assert!(a.finished(), "{}: {:?}", a.name(), a.phase());
     }
 }
+
+/// One generated wall's climb with one of the suite's bodies.
+fn suite_case(wall: usize, body: &str, seed: u64) -> agents::suite::CaseResult {
+    use agents::generate::generate;
+    use agents::suite::{bodies, run_case, wall_params, with_body};
+    let params = wall_params(wall, 14.0);
+    let bodies = bodies(14.0);
+    let body = bodies.iter().find(|b| b.name == body).unwrap();
+    let scenario = with_body(&generate(&params).unwrap(), body);
+    run_case(
+        scenario,
+        seed,
+        600.0,
+        (params.kind, params.direction, body.name),
+    )
+}
+
+/// Where a two-arm climber's lead hand went round the tip of a rock ridge (generated
+/// wall 88, diagonal, seed 1) while the other hand stayed below it, 28.6 away, no move
+/// on was clear and it was stuck after 108 refused hops. It climbs back down to the hold
+/// it came from, each motion retraced along its own way, and goes round; every tick is
+/// still clear of the rock and no joint jumps.
+#[test]
+fn a_climber_with_no_way_on_climbs_back_and_goes_another_way() {
+    let r = suite_case(88, "two-arm", 1);
+    assert!(r.finished, "{r:?}");
+    assert!(r.climbed_back >= 1, "{r:?}");
+    assert_eq!(r.touches, 0, "{r:?}");
+    assert!(
+        r.longest_without_progress <= NO_PROGRESS_LIMIT + 2.0,
+        "{r:?}"
+    );
+    let step = r.pose.as_ref().unwrap().max_joint_step;
+    assert!(step <= 3.0, "a joint jumped {step:.2} in a tick");
+}
+
+/// A torso shift that passes the neck close by the holding hand spins the arm round the
+/// hand faster than a limb may move in a tick, and stopped short every time: on generated
+/// wall 56 (down, seed 1) a two-arm climber hanging from one hand stalled five times and
+/// was stuck. Such shifts are refused when planned, and it finishes with none stopped.
+#[test]
+fn shifts_are_planned_so_that_a_holding_arm_never_spins_round_its_hand() {
+    let r = suite_case(56, "two-arm", 1);
+    assert!(r.finished, "{r:?}");
+    assert_eq!(r.aborted_moves, 0, "{r:?}");
+}

@@ -442,3 +442,28 @@ fn hands_climb_apart_on_their_own_sides_over_close_set_holds() {
         );
     }
 }
+
+/// A hand hop with no uncrossed way is given up while another route is left. On a dense
+/// generated wall (wall 3: dense, up, seed 1) the two-arm and four-limb climbers crossed
+/// their limbs in 11.1% and 20.4% of ticks, a hand holding across the neck while the
+/// other reached past it; routing round those hops they cross in none (outside two
+/// deliberate cross-throughs of the four-limb climber, counted apart).
+#[test]
+fn climbers_route_round_hops_with_no_uncrossed_way() {
+    let wall = generate(&wall_params(3, 14.0)).unwrap();
+    for body in bodies(14.0)
+        .iter()
+        .filter(|b| b.name == "two-arm" || b.name == "four-limb")
+    {
+        let (finished, stats) = climb(with_body(&wall, body), 1, 600.0);
+        assert!(finished, "{} finishes", body.name);
+        let (_, p) = &stats[0];
+        let crossing = p.fraction(p.crossing);
+        assert!(
+            crossing <= 0.01,
+            "{}: limbs crossing in {:.1}% of ticks",
+            body.name,
+            100.0 * crossing
+        );
+    }
+}

@@ -86,25 +86,29 @@ fn every_body_climbs_a_wall_of_every_kind_and_direction() {
     // crossing, 16.4% bent inwards and 12.3% a foot above the hips, the median crossing
     // 14.4%. Before deliberate cross-throughs (counted apart) and plans that keep a
     // tangled body from tangling further: 11.4% crossing, median 5.2%, 14 of 45 climbs
-    // within 1% (now 7.9%, 2.2% and 21, with 3.4% of ticks in cross-throughs).
+    // within 1%. Before hand hops with no uncrossed way were routed round while another
+    // route was left: 7.9%, 2.2% and 21, 11.2% bent inwards and 7.3% a foot above the
+    // hips, with 3.2% of ticks in cross-throughs (now 3.3%, 0.0% and 31, 8.4% and 6.1%,
+    // with 4.0% in cross-throughs).
     let four = report.pose("four-limb").unwrap();
     let at = format!("{four:?}\n{report}");
-    assert!(four.crossing.mean <= 0.095, "{at}");
-    assert!(four.crossing.median <= 0.04, "{at}");
-    assert!(four.crossing.within >= 18, "{at}");
+    assert!(four.crossing.mean <= 0.04, "{at}");
+    assert!(four.crossing.median <= 0.005, "{at}");
+    assert!(four.crossing.within >= 28, "{at}");
     assert!(four.cross_through.mean <= 0.05, "{at}");
-    assert!(four.inward.mean <= 0.135, "{at}");
-    assert!(four.foot_above_hips.mean <= 0.095, "{at}");
-    assert!(four.hands_together.mean <= 0.04, "{at}");
+    assert!(four.inward.mean <= 0.095, "{at}");
+    assert!(four.foot_above_hips.mean <= 0.07, "{at}");
+    assert!(four.hands_together.mean <= 0.035, "{at}");
     // Two-arm: 3.1% crossing and 7.2% bent inwards before the search's changes, 1.6% and
-    // 5.8% before cross-throughs (now 0.8% and 5.9%, 35 of 45 climbs within 1% against 30,
-    // with 1.0% of ticks in cross-throughs).
+    // 5.8% before cross-throughs, 0.8% and 5.9% (35 of 45 climbs within 1%) before hops
+    // with no uncrossed way were routed round (now 0.1% and 4.9%, 44 within, with 0.2% of
+    // ticks in cross-throughs).
     let two = report.pose("two-arm").unwrap();
     let at = format!("{two:?}\n{report}");
-    assert!(two.crossing.mean <= 0.012, "{at}");
-    assert!(two.crossing.within >= 32, "{at}");
+    assert!(two.crossing.mean <= 0.004, "{at}");
+    assert!(two.crossing.within >= 42, "{at}");
     assert!(two.cross_through.mean <= 0.02, "{at}");
-    assert!(two.inward.mean <= 0.068, "{at}");
+    assert!(two.inward.mean <= 0.06, "{at}");
     assert!(two.hands_together.mean <= 0.03, "{at}");
     assert_eq!(
         two.foot_above_hips.within, 45,
@@ -113,7 +117,7 @@ fn every_body_climbs_a_wall_of_every_kind_and_direction() {
 }
 
 /// The suite as BENCHMARKS.md reports it: 200 walls, seeds 1 to 3, every body, at least
-/// 99% each. About 8 minutes on two cores:
+/// 99% each. About 30 minutes on two cores:
 /// `cargo test --release -p stick-solo-agents --all-features --test suite -- --ignored`.
 #[test]
 #[ignore = "the whole suite takes minutes; run it with --ignored"]

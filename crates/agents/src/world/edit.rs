@@ -69,8 +69,10 @@ impl World {
             plan(a, &self.roadmap, self.finish)?;
             a.stats.replans += 1;
             // Plans made on the old wall are planned again (a motion under way finishes,
-            // checked against the rock every tick).
+            // checked against the rock every tick), and the way back, made on it too, is
+            // forgotten.
             a.plan.clear();
+            a.forget_back();
             if a.active.is_none() {
                 a.hop = None;
             }
@@ -236,6 +238,7 @@ impl World {
             self.finish = id;
             self.replan_each(|a, roadmap, finish| {
                 a.planner = planner::DStarLite::new(roadmap, a.at, finish)?;
+                a.backed.clear();
                 for &s in &a.known_slippery {
                     let blocked = a.planner.block(roadmap, s);
                     super::planner_updated(blocked, "blocking a known slippery hold");
@@ -421,6 +424,7 @@ impl World {
         a.spec.body = body;
         a.body = new_body;
         a.plan.clear();
+        a.forget_back();
         a.active = None;
         a.hop = None;
         if !a.is_over() {
